@@ -1,0 +1,31 @@
+# The README's two commands: `make demo` (the main job) and `make test` (lint + every
+# test). Both run `make setup` first, which creates or reuses .venv.
+VENV ?= $(CURDIR)/.venv
+PY := $(VENV)/bin/python
+RUN_DIR ?= $(CURDIR)/runs/demo-sim
+
+.PHONY: setup test lint unit demo bench lock clean
+
+setup:
+	@bash tools/setup_env.sh
+
+lint: setup
+	$(VENV)/bin/ruff check src bench tools
+	$(VENV)/bin/ruff format --check src bench tools
+
+test: setup lint
+	$(PY) -m pytest
+
+demo: setup
+	$(VENV)/bin/morvarid demo --run-dir $(RUN_DIR)
+
+bench: setup
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+lock:
+	rm -rf /tmp/morvarid-lock-venv && python3.11 -m venv /tmp/morvarid-lock-venv
+	/tmp/morvarid-lock-venv/bin/pip install -q -r requirements.in
+	/tmp/morvarid-lock-venv/bin/pip freeze | python3 tools/lock_filter.py > requirements.lock
+
+clean:
+	rm -rf $(VENV) runs build install log

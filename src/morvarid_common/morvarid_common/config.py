@@ -1,0 +1,106 @@
+"""Declare ROS parameters from a frozen dataclass and build the config from them.
+
+A node describes its parameters once, as a frozen dataclass whose fields carry their
+defaults and a ``doc`` string in the field metadata::
+
+    @dataclass(frozen=True)
+    class MixerConfig:
+        watchdog_timeout: float = param(0.5, "s without a command before zero thrust")
+
+        def validate(self) -> None:
+            if self.watchdog_timeout <= 0: raise ValueError("watchdog_timeout must be > 0")
+
+``declare_config(node, MixerConfig)`` declares every field as a parameter with its
+description, reads the values (YAML files and ``-p`` overrides included), builds the
+dataclass and calls its ``validate()``. The dataclass itself has no rclpy import, so the
+pure layer can build and validate it in tests.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def param(default: Any, doc: str, **kwargs: Any) -> Any:
+    """A dataclass field with a default and a description for the ROS parameter."""
+    if isinstance(default, list):
+        value = list(default)
+        return dataclasses.field(
+            default_factory=lambda: list(value), metadata={"doc": doc, **kwargs}
+        )
+    return dataclasses.field(default=default, metadata={"doc": doc, **kwargs})
+
+
+def _ros_type(annotation: Any):
+    from rcl_interfaces.msg import ParameterType
+
+    origin = typing.get_origin(annotation)
+    if origin in (list, tuple):
+        (arg, *_) = typing.get_args(annotation) or (str,)
+        return {
+            float: ParameterType.PARAMETER_DOUBLE_ARRAY,
+            int: ParameterType.PARAMETER_INTEGER_ARRAY,
+            bool: ParameterType.PARAMETER_BOOL_ARRAY,
+            str: ParameterType.PARAMETER_STRING_ARRAY,
+        }[arg]
+    return {
+        float: ParameterType.PARAMETER_DOUBLE,
+        int: ParameterType.PARAMETER_INTEGER,
+        bool: ParameterType.PARAMETER_BOOL,
+        str: ParameterType.PARAMETER_STRING,
+    }[annotation]
+
+
+def _coerce(annotation: Any, value: Any) -> Any:
+    origin = typing.get_origin(annotation)
+    if origin in (list, tuple):
+        (arg, *_) = typing.get_args(annotation) or (str,)
+        items = [arg(v) for v in (value or [])]
+        return tuple(items) if origin is tuple else items
+    if annotation is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def declare_config(node, cls: type[T], prefix: str = "") -> T:
+    """Declare every field of the frozen dataclass ``cls`` on ``node`` and build it.
+
+    Raises ValueError (with the parameter name) when a value has the wrong type or the
+    dataclass's ``validate()`` refuses it: the node then fails at start with a clear
+    message instead of running with a bad configuration.
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    hints = typing.get_type_hints(cls)
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        name = prefix + f.name
+        annotation = hints[f.name]
+        if f.default is not dataclasses.MISSING:
+            default = f.default
+        elif f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+            default = f.default_factory()  # type: ignore[misc]
+        else:
+            raise TypeError(f"config field {f.name} needs a default")
+        if isinstance(default, tuple):
+            default = list(default)
+        descriptor = ParameterDescriptor(
+            name=name, type=_ros_type(annotation), description=f.metadata.get("doc", "")
+        )
+        if node.has_parameter(name):
+            value = node.get_parameter(name).value
+        else:
+            try:
+                value = node.declare_parameter(name, default, descriptor).value
+            except Exception as exc:  # InvalidParameterTypeException and friends
+                raise ValueError(f"parameter {name!r}: {exc}") from exc
+        values[f.name] = _coerce(annotation, value)
+    cfg = cls(**values)
+    validate = getattr(cfg, "validate", None)
+    if callable(validate):
+        validate()
+    return cfg

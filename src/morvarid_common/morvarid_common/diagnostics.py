@@ -1,0 +1,51 @@
+"""A 1 Hz diagnostics publisher for thin node adapters.
+
+Each node keeps its counters in its pure layer and hands a status function to
+``DiagnosticsTimer``; the timer turns the returned ``Status`` into a
+diagnostic_msgs/DiagnosticArray on ``diagnostics`` with the node's hardware id.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+
+
+@dataclass
+class Status:
+    level: int = OK
+    message: str = "ok"
+    values: dict = field(default_factory=dict)
+    name: str = ""
+
+
+class DiagnosticsTimer:
+    """Publish ``status_fn()`` (a Status or a list of them) on ``diagnostics``."""
+
+    def __init__(self, node, status_fn, period: float = 1.0, hardware_id: str = ""):
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self._node = node
+        self._fn = status_fn
+        self._hw = hardware_id or node.get_name()
+        self._pub = node.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self._timer = node.create_timer(period, self.publish)
+
+    def publish(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        statuses = self._fn()
+        if isinstance(statuses, Status):
+            statuses = [statuses]
+        msg = DiagnosticArray()
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        for s in statuses:
+            d = DiagnosticStatus()
+            d.level = bytes([int(s.level)])
+            d.name = f"{self._node.get_name()}: {s.name}" if s.name else self._node.get_name()
+            d.message = s.message
+            d.hardware_id = self._hw
+            d.values = [KeyValue(key=str(k), value=str(v)) for k, v in s.values.items()]
+            msg.status.append(d)
+        self._pub.publish(msg)

@@ -1,0 +1,1 @@
+"""NMEA 0183 serial drivers for the Morvarid GNSS, compass, IMU and echo sounders."""

@@ -1,0 +1,1 @@
+"""Extended Kalman filter over the Morvarid Fossen hull model."""

@@ -1,0 +1,1 @@
+"""Survey planner, search-ball and LOS guidance laws and the differential-thrust mixer."""

@@ -1,0 +1,1 @@
+"""Morvarid 3-DOF Fossen hull model, thrusters, environment, seabed and battery (pure numpy)."""

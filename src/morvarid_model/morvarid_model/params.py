@@ -1,0 +1,135 @@
+"""Hull parameters of the 3-DOF model (paper Table 2, eq 6-7).
+
+All values SI. Damping follows the paper's design ratios m11/du = 10, m22/dv = 5,
+m33/dr = 2 (Table 2 gives "?" for Morvarid's damping) and eq 7 (after Ma 2015) for the
+higher orders: d_x2 = 0.2 d_x1, d_x3 = 0.1 d_x1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+RHO_WATER = 1025.0  # kg/m^3, sea water (the Caspian is brackish, about 1010)
+
+
+@dataclass(frozen=True)
+class HullParams:
+    """Rigid-body plus added mass, damping and geometry of a twin-thruster USV.
+
+    ``du``, ``dv``, ``dr`` are the linear damping coefficients (kg/s, kg/s, kg m^2/s);
+    ``du2``.. the second order (|x| x) and ``du3``.. the third order (x^3) terms.
+    ``thruster_sep`` is the paper's B (1.2 m on Morvarid): the lever of each thruster is
+    B/2. ``thruster_x`` is where the thrusters sit along the hull (m, + forward), used
+    only for the yaw moment of a misaligned thruster's side force.
+    """
+
+    name: str = "morvarid"
+    mass: float = 700.0
+    length: float = 3.0
+    m11: float = 735.0
+    m22: float = 1453.0
+    m33: float = 1150.0
+    du: float = 73.5
+    dv: float = 290.6
+    dr: float = 575.0
+    du2: float = 0.2 * 73.5
+    dv2: float = 0.2 * 290.6
+    dr2: float = 0.2 * 575.0
+    du3: float = 0.1 * 73.5
+    dv3: float = 0.1 * 290.6
+    dr3: float = 0.1 * 575.0
+    thruster_sep: float = 1.2
+    thruster_x: float = -1.2
+
+    def validate(self) -> None:
+        for name in ("m11", "m22", "m33", "length", "thruster_sep"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"hull parameter {name} must be > 0, got {getattr(self, name)}")
+        for name in ("du", "dv", "dr", "du2", "dv2", "dr2", "du3", "dv3", "dr3"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"hull damping {name} must be >= 0, got {getattr(self, name)}")
+
+
+def with_design_damping(p: HullParams, ratios=(10.0, 5.0, 2.0), k2=0.2, k3=0.1) -> HullParams:
+    """Damping from the paper's design ratios m11/du, m22/dv, m33/dr and eq 7."""
+    du, dv, dr = p.m11 / ratios[0], p.m22 / ratios[1], p.m33 / ratios[2]
+    return replace(
+        p,
+        du=du,
+        dv=dv,
+        dr=dr,
+        du2=k2 * du,
+        dv2=k2 * dv,
+        dr2=k2 * dr,
+        du3=k3 * du,
+        dv3=k3 * dv,
+        dr3=k3 * dr,
+    )
+
+
+MORVARID = HullParams()
+
+# Table 2's other USVs (test cases for the model). Higher orders from eq 7 as for Morvarid.
+MUSKE_2008 = HullParams(
+    name="muske_ashrafiuon_2008",
+    mass=1.61,
+    length=0.4,
+    m11=1.69,
+    m22=1.8,
+    m33=0.027,
+    du=2.22,
+    dv=13.4,
+    dr=0.05,
+    du2=0.2 * 2.22,
+    dv2=0.2 * 13.4,
+    dr2=0.2 * 0.05,
+    du3=0.1 * 2.22,
+    dv3=0.1 * 13.4,
+    dr3=0.1 * 0.05,
+    thruster_sep=0.2,
+    thruster_x=-0.15,
+)
+KJERSTAD_2009 = HullParams(
+    name="kjerstad_2009",
+    mass=23.8,
+    length=1.2,
+    m11=25.8,
+    m22=33.8,
+    m33=2.7,
+    du=2.0,
+    dv=7.0,
+    dr=0.5,
+    du2=0.4,
+    dv2=1.4,
+    dr2=0.1,
+    du3=0.2,
+    dv3=0.7,
+    dr3=0.05,
+    thruster_sep=0.4,
+    thruster_x=-0.5,
+)
+
+HULLS = {p.name: p for p in (MORVARID, MUSKE_2008, KJERSTAD_2009)}
+
+
+def added_mass_eq6(
+    mass: float, length: float, depth: float, beam: float, width: float, rho: float = RHO_WATER
+) -> tuple[float, float, float]:
+    """Eq 6 (after Muske 2008): (m11, m22, m33) from the hull's dimensions.
+
+    m11 = 1.05 m; m22 = m + 0.5 rho pi D^2 L;
+    m33 = (m (L^2 + W^2) + 0.5 (0.1 m B^2 + rho pi D^2 L^3)) / 12.
+
+    Discrepancy: with Morvarid's stated numbers (m 700 kg, L 3 m, D 0.8 m) eq 6 gives
+    m22 of about 3791 kg (at rho 1000), not Table 2's 1453 kg. Table 2's values are the
+    ones the paper simulated with, so they are the defaults (``MORVARID``); this helper
+    is kept for hulls with no identified values and the test documents the gap.
+    """
+    m11 = 1.05 * mass
+    m22 = mass + 0.5 * rho * math.pi * depth**2 * length
+    m33 = (
+        mass * (length**2 + width**2)
+        + 0.5 * (0.1 * mass * beam**2 + rho * math.pi * depth**2 * length**3)
+    ) / 12.0
+    return m11, m22, m33

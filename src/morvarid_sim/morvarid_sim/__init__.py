@@ -1,0 +1,1 @@
+"""Simulated Morvarid hull speaking the boat's serial protocols through pseudo-terminals."""
