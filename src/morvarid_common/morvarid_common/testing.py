@@ -1,0 +1,116 @@
+"""Test helpers shared by every package's tests (no rclpy import at module level).
+
+``allocate_domain_id()`` hands out a ROS_DOMAIN_ID no other test or run on this machine
+holds, by taking an exclusive ``fcntl`` lock on ``/tmp/morvarid-domain-locks/<id>``;
+the lock is released when the returned handle is closed or the process dies, so a
+crashed test never leaks its id. Used by the pytest fixtures in
+``morvarid_bringup.testing`` and by in-process node tests (``rclpy.init(context=ctx,
+domain_id=...)``).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import random
+from pathlib import Path
+
+LOCK_DIR = Path(os.environ.get("MORVARID_DOMAIN_LOCK_DIR", "/tmp/morvarid-domain-locks"))
+# 0 is the default domain a user's own tools sit on; keep tests away from it.
+DOMAIN_RANGE = range(30, 102)
+
+
+class DomainLease:
+    """A held ROS_DOMAIN_ID; ``close()`` (or garbage collection) releases it."""
+
+    def __init__(self, domain_id: int, fd: int):
+        self.domain_id = domain_id
+        self._fd = fd
+
+    def close(self) -> None:
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
+
+    def __enter__(self) -> DomainLease:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        self.close()
+
+
+def allocate_domain_id() -> DomainLease:
+    """Lock and return a free ROS_DOMAIN_ID in 30..101."""
+    LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    ids = list(DOMAIN_RANGE)
+    random.shuffle(ids)
+    for domain_id in ids:
+        fd = os.open(LOCK_DIR / str(domain_id), os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            continue
+        return DomainLease(domain_id, fd)
+    raise RuntimeError("no free ROS_DOMAIN_ID in 30..101: too many concurrent test runs")
+
+
+class NodeTestContext:
+    """An rclpy Context on a private domain for in-process node tests.
+
+    with NodeTestContext() as ctx:
+        node = MixerNode(context=ctx.context, parameter_overrides=[...])
+        ctx.spin_until(node, lambda: got, timeout=5.0)
+    """
+
+    def __init__(self):
+        self._lease = allocate_domain_id()
+        self.domain_id = self._lease.domain_id
+        self.context = None
+        self.executor = None
+
+    def __enter__(self) -> NodeTestContext:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context, domain_id=self.domain_id)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        return self
+
+    def add(self, *nodes) -> None:
+        for n in nodes:
+            self.executor.add_node(n)
+
+    def spin_for(self, seconds: float) -> None:
+        import time
+
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def spin_until(self, predicate, timeout: float = 5.0) -> bool:
+        import time
+
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return bool(predicate())
+
+    def __exit__(self, *exc) -> None:
+        import rclpy
+
+        try:
+            if self.executor is not None:
+                for n in list(self.executor.get_nodes()):
+                    self.executor.remove_node(n)
+                    n.destroy_node()
+                self.executor.shutdown()
+        finally:
+            rclpy.try_shutdown(context=self.context)
+            self._lease.close()
