@@ -114,3 +114,79 @@ class NodeTestContext:
         finally:
             rclpy.try_shutdown(context=self.context)
             self._lease.close()
+
+
+class NodeProcesses:
+    """Start real node processes for a process-level test, and always clean them up.
+
+    with NodeProcesses(domain_id) as procs:
+        procs.start("sim_hull", ["sim_hull_node", "--ros-args", "-p", "speedup:=10.0"])
+        ...
+    Each process gets its own session/process group (so the whole group can be
+    signalled), ROS_DOMAIN_ID, and a log file under ``log_dir``. On exit every group is
+    sent SIGINT, then SIGTERM, then SIGKILL after short timeouts, whether the test
+    passed or failed.
+    """
+
+    def __init__(self, domain_id: int, log_dir=None, env=None):
+        import tempfile
+
+        self.domain_id = domain_id
+        self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix="morvarid-test-"))
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ if env is None else env)
+        self.env["ROS_DOMAIN_ID"] = str(domain_id)
+        self.env.setdefault("PYTHONUNBUFFERED", "1")
+        self.procs: dict = {}
+
+    def start(self, name: str, argv: list[str], extra_env=None):
+        import subprocess
+
+        env = dict(self.env)
+        env.update(extra_env or {})
+        log = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in stop()
+        proc = subprocess.Popen(
+            argv, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True
+        )
+        proc._morvarid_log = log  # type: ignore[attr-defined]
+        self.procs[name] = proc
+        return proc
+
+    def log_text(self, name: str) -> str:
+        return (self.log_dir / f"{name}.log").read_text(errors="replace")
+
+    def stop(self, name: str, timeouts=(5.0, 3.0)) -> int | None:
+        import signal
+        import subprocess
+
+        proc = self.procs.pop(name, None)
+        if proc is None:
+            return None
+        for sig, wait in ((signal.SIGINT, timeouts[0]), (signal.SIGTERM, timeouts[1])):
+            if proc.poll() is not None:
+                break
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                proc.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+        try:  # the group may hold children even after the leader exited
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        proc.wait()
+        proc._morvarid_log.close()  # type: ignore[attr-defined]
+        return proc.returncode
+
+    def stop_all(self) -> None:
+        for name in list(self.procs):
+            self.stop(name)
+
+    def __enter__(self) -> NodeProcesses:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop_all()
