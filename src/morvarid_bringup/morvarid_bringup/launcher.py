@@ -1,0 +1,328 @@
+"""The headless launcher: one process per node, watched, stopped cleanly.
+
+ros2 launch is not in the PyPI ROS wheels, so this is our own (see
+../shared/design/node-graph.md). What it does for ``morvarid launch PROFILE``:
+
+1. writes the run directory: ``profile.yaml`` (the profile as used, overrides
+   applied), ``params/<node>.yaml`` (each node's merged parameters), ``logs/<node>.log``;
+2. starts every node as its own process in its own session/process group, with
+   ROS_DOMAIN_ID, ``--ros-args -r __node:=NAME --params-file ...`` and its remappings,
+   and asks the kernel to SIGTERM it should the launcher die (PR_SET_PDEATHSIG);
+3. waits until every node is in the ROS graph, naming the missing ones on time-out;
+4. prints a one-line live status (nodes up, run time, mission progress when the
+   guidance publishes it);
+5. on SIGINT/SIGTERM, on ``--duration``, when a node exits: stops every node (SIGINT
+   to its group, then SIGTERM, then SIGKILL after time-outs) and exits. A node that
+   dies unexpectedly makes the launcher exit non-zero within about 0.2 s, naming the
+   node, its exit code and the tail of its log. A node marked ``on_exit: shutdown``
+   that exits 0 ends the run successfully (the guidance at mission end).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from .profiles import Profile, ProfileError, node_parameters
+
+PR_SET_PDEATHSIG = 1
+EXIT_NODE_DIED = 3
+EXIT_STARTUP = 4
+
+
+def _child_setup() -> None:  # runs in the child between fork and exec
+    os.setsid()
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except Exception:
+        pass
+
+
+def find_executable(package: str, executable: str) -> str:
+    """Where a node's executable is: colcon install (lib/<pkg>/) or this venv's bin."""
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        cand = Path(prefix) / "lib" / package / executable
+        if cand.exists() and os.access(cand, os.X_OK):
+            return str(cand)
+    cand = Path(sys.executable).parent / executable
+    if cand.exists():
+        return str(cand)
+    found = shutil.which(executable)
+    if found:
+        return found
+    raise ProfileError(f"executable {executable!r} of package {package} not found")
+
+
+@dataclass
+class Running:
+    name: str
+    proc: subprocess.Popen
+    log_path: Path
+    on_exit: str
+    wait: bool
+    log_file: object
+
+
+def tail(path: Path, lines: int = 15) -> str:
+    try:
+        text = path.read_text(errors="replace")
+    except OSError:
+        return ""
+    return "\n".join(text.splitlines()[-lines:])
+
+
+def stop_process(r: Running, sigint_timeout: float = 5.0, sigterm_timeout: float = 3.0) -> None:
+    """SIGINT to the node's group, then SIGTERM, then SIGKILL; reap it."""
+    for sig, timeout in ((signal.SIGINT, sigint_timeout), (signal.SIGTERM, sigterm_timeout)):
+        if r.proc.poll() is not None:
+            break
+        try:
+            os.killpg(r.proc.pid, sig)
+        except ProcessLookupError:
+            break
+        try:
+            r.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            continue
+    try:  # anything left in the group (the leader may be gone already)
+        os.killpg(r.proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    try:
+        r.proc.wait(timeout=5.0)
+    except subprocess.TimeoutExpired:
+        pass
+    try:
+        r.log_file.close()
+    except Exception:
+        pass
+
+
+class Launcher:
+    def __init__(
+        self,
+        profile: Profile,
+        run_dir: Path,
+        domain_id: int,
+        duration: float | None = None,
+        startup_timeout: float = 60.0,
+        status: bool = True,
+        status_period: float = 1.0,
+        out=sys.stderr,
+    ):
+        self.profile = profile
+        self.run_dir = Path(run_dir).resolve()
+        self.domain_id = domain_id
+        self.duration = duration
+        self.startup_timeout = startup_timeout
+        self.status = status
+        self.status_period = status_period
+        self.out = out
+        self.running: dict[str, Running] = {}
+        self.run_tag = uuid.uuid4().hex
+        self._signal: int | None = None
+        self._progress: dict | None = None
+        self._clock: float | None = None
+
+    # ---------------------------------------------------------------- output
+    def say(self, msg: str) -> None:
+        if self._status_shown and self.out.isatty():
+            self.out.write("\r\033[K")
+        self._status_shown = False
+        print(f"[morvarid launch {self.profile.name}] {msg}", file=self.out, flush=True)
+
+    _status_shown = False
+
+    def show_status(self, up: int, elapsed: float) -> None:
+        parts = [f"{up}/{len(self.running)} nodes up", f"wall {elapsed:6.1f} s"]
+        if self._clock is not None:
+            parts.append(f"sim {self._clock:7.1f} s")
+        p = self._progress
+        if p:
+            parts.append(f"line {p.get('line', '?')} of {p.get('lines', '?')}")
+            if "fraction" in p:
+                parts.append(f"{100.0 * float(p['fraction']):5.1f} % of path")
+            if p.get("cte") is not None:
+                parts.append(f"xte {float(p['cte']):+6.2f} m")
+            if p.get("remaining_m") is not None and p.get("speed"):
+                left = float(p["remaining_m"]) / max(float(p["speed"]), 0.1)
+                parts.append(f"~{left:5.0f} s left")
+            if p.get("state"):
+                parts.append(str(p["state"]))
+        line = " | ".join(parts)
+        if self.out.isatty():
+            self.out.write("\r\033[K" + line)
+            self.out.flush()
+            self._status_shown = True
+        else:
+            print(line, file=self.out, flush=True)
+
+    # ---------------------------------------------------------------- start
+    def prepare(self) -> dict[str, list[str]]:
+        """Write the run directory and build each node's command line."""
+        (self.run_dir / "logs").mkdir(parents=True, exist_ok=True)
+        (self.run_dir / "params").mkdir(parents=True, exist_ok=True)
+        (self.run_dir / "profile.yaml").write_text(
+            yaml.safe_dump(self.profile.to_dict(), sort_keys=False)
+        )
+        commands: dict[str, list[str]] = {}
+        for name, spec in self.profile.nodes.items():
+            params = node_parameters(spec, self.profile, self.run_dir)
+            pfile = self.run_dir / "params" / f"{name}.yaml"
+            pfile.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}, sort_keys=False))
+            cmd = [find_executable(spec.package, spec.executable), *spec.args, "--ros-args"]
+            cmd += ["-r", f"__node:={name}"]
+            if self.profile.namespace:
+                cmd += ["-r", f"__ns:={self.profile.namespace}"]
+            for src, dst in spec.remappings.items():
+                cmd += ["-r", f"{src}:={dst}"]
+            cmd += ["--params-file", str(pfile)]
+            commands[name] = cmd
+        (self.run_dir / "commands.json").write_text(json.dumps(commands, indent=1))
+        return commands
+
+    def child_env(self) -> dict[str, str]:
+        env = dict(os.environ)
+        env["ROS_DOMAIN_ID"] = str(self.domain_id)
+        env["MORVARID_RUN_DIR"] = str(self.run_dir)
+        env["MORVARID_RUN_TAG"] = self.run_tag
+        env["PYTHONUNBUFFERED"] = "1"
+        env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+        env["ROS_LOG_DIR"] = str(self.run_dir / "logs" / "ros")
+        return env
+
+    def start(self, commands: dict[str, list[str]]) -> None:
+        env = self.child_env()
+        for name, cmd in commands.items():
+            spec = self.profile.nodes[name]
+            log_path = self.run_dir / "logs" / f"{name}.log"
+            log = open(log_path, "wb")  # noqa: SIM115 - closed in stop_process
+            proc = subprocess.Popen(
+                cmd,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                env=env,
+                preexec_fn=_child_setup,
+                cwd=self.run_dir,
+            )
+            self.running[name] = Running(name, proc, log_path, spec.on_exit, spec.wait, log)
+        self.say(
+            f"started {len(commands)} nodes on ROS_DOMAIN_ID {self.domain_id}, "
+            f"run dir {self.run_dir}"
+        )
+
+    # ---------------------------------------------------------------- watch
+    def _exited(self) -> Running | None:
+        for r in self.running.values():
+            if r.proc.poll() is not None and r.on_exit != "ignore":
+                return r
+        return None
+
+    def _died(self, r: Running) -> int:
+        code = r.proc.returncode
+        if r.on_exit == "shutdown" and code == 0:
+            self.say(f"node {r.name} finished (exit 0): ending the run")
+            return 0
+        how = f"killed by signal {-code}" if code < 0 else f"exit code {code}"
+        self.say(f"ERROR: node {r.name} died unexpectedly ({how}); last lines of {r.log_path}:")
+        print(tail(r.log_path), file=self.out, flush=True)
+        return EXIT_NODE_DIED
+
+    def _on_signal(self, signum, _frame) -> None:
+        self._signal = signum
+
+    def run(self) -> int:
+        """Start the profile and watch it; returns the launcher's exit code."""
+        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            commands = self.prepare()
+            self.start(commands)
+            return self._watch()
+        except ProfileError as exc:
+            self.say(f"ERROR: {exc}")
+            return 2
+        finally:
+            self.stop_all()
+            for s, h in old.items():
+                signal.signal(s, h)
+
+    def _watch(self) -> int:
+        from .graph import GraphWatcher
+
+        t0 = time.monotonic()
+        watcher = GraphWatcher(self.domain_id, ns=self.profile.namespace)
+        try:
+            expected = {n for n, r in self.running.items() if r.wait}
+            all_up = False
+            last_status = 0.0
+            while True:
+                if self._signal is not None:
+                    name = signal.Signals(self._signal).name
+                    self.say(f"{name} received: stopping every node")
+                    return 128 + self._signal
+                r = self._exited()
+                if r is not None:
+                    return self._died(r)
+                now = time.monotonic()
+                elapsed = now - t0
+                watcher.spin(0.1)
+                self._progress = watcher.progress or self._progress
+                self._clock = watcher.clock
+                up = expected & watcher.node_names()
+                if not all_up:
+                    if up == expected:
+                        all_up = True
+                        self.say(f"all {len(expected)} nodes are up after {elapsed:.1f} s")
+                    elif elapsed > self.startup_timeout:
+                        missing = ", ".join(sorted(expected - up))
+                        self.say(
+                            f"ERROR: node(s) never appeared in the ROS graph within "
+                            f"{self.startup_timeout:.0f} s: {missing}"
+                        )
+                        for n in sorted(expected - up):
+                            print(
+                                f"--- last lines of {n}:\n{tail(self.running[n].log_path)}",
+                                file=self.out,
+                                flush=True,
+                            )
+                        return EXIT_STARTUP
+                if self.duration is not None and elapsed >= self.duration:
+                    self.say(f"duration of {self.duration:g} s reached: stopping")
+                    return 0
+                if self.status and now - last_status >= self.status_period:
+                    last_status = now
+                    self.show_status(len(up), elapsed)
+        finally:
+            watcher.close()
+
+    # ---------------------------------------------------------------- stop
+    def stop_all(self) -> None:
+        alive = [r for r in self.running.values() if r.proc.poll() is None]
+        for r in alive:  # SIGINT to all first, so they stop in parallel
+            try:
+                os.killpg(r.proc.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + 5.0
+        for r in alive:
+            try:
+                r.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        for r in self.running.values():
+            stop_process(r, sigint_timeout=0.0, sigterm_timeout=3.0)
+        if alive:
+            codes = ", ".join(f"{r.name}={r.proc.returncode}" for r in self.running.values())
+            self.say(f"stopped ({codes})")

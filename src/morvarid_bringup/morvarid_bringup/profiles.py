@@ -1,0 +1,278 @@
+"""Launch profiles: which nodes a run starts, with which parameters (pure, no rclpy).
+
+A profile is a YAML file in ``morvarid_bringup/profiles/``::
+
+    name: sim
+    description: simulated survey
+    namespace: ""                 # optional, e.g. /morvarid
+    use_sim_time: true            # given to every node as a parameter
+    nodes:
+      sim_hull:                   # the ROS node name
+        package: morvarid_sim
+        executable: sim_hull_node
+        parameters: [morvarid_sim/config/sim_hull.yaml]   # <package>/<path in its share>
+        set: {run_dir: $(run_dir), speedup: 10.0}         # parameter overrides
+        remappings: {thrusters/port/thrust: thrusters/port/cmd}
+        on_exit: fail             # fail (default) | shutdown (exit 0 ends the run) | ignore
+        wait: true                # must appear in the ROS graph (default true)
+
+Substitutions in any string: ``$(run_dir)``, ``$(env NAME)``, ``$(env NAME default)``
+and ``$(share package)``. Command-line overrides (``--set node.param=value``,
+``--remap node:from:=to``, ``--without node``) are applied by ``apply_overrides``.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ON_EXIT = ("fail", "shutdown", "ignore")
+_SUBST = re.compile(r"\$\((\w+)(?:\s+([^)\s]+))?(?:\s+([^)]*))?\)")
+
+
+class ProfileError(ValueError):
+    """A profile or an override that cannot be used, with the reason."""
+
+
+@dataclass
+class NodeSpec:
+    name: str
+    package: str
+    executable: str
+    parameters: list[str] = field(default_factory=list)
+    set: dict[str, Any] = field(default_factory=dict)
+    remappings: dict[str, str] = field(default_factory=dict)
+    on_exit: str = "fail"
+    wait: bool = True
+    args: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Profile:
+    name: str
+    description: str = ""
+    namespace: str = ""
+    use_sim_time: bool = False
+    nodes: dict[str, NodeSpec] = field(default_factory=dict)
+    source: str = ""
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "description": self.description,
+            "namespace": self.namespace,
+            "use_sim_time": self.use_sim_time,
+            "nodes": {
+                n.name: {
+                    "package": n.package,
+                    "executable": n.executable,
+                    "parameters": list(n.parameters),
+                    "set": dict(n.set),
+                    "remappings": dict(n.remappings),
+                    "on_exit": n.on_exit,
+                    "wait": n.wait,
+                    "args": list(n.args),
+                }
+                for n in self.nodes.values()
+            },
+        }
+
+
+def profiles_dir() -> Path:
+    from morvarid_common.paths import share_dir
+
+    return share_dir("morvarid_bringup") / "profiles"
+
+
+def find_profile(name_or_path: str) -> Path:
+    """A profile by name (``sim``) from the package, or by file path."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") and p.exists():
+        return p
+    candidate = profiles_dir() / f"{name_or_path}.yaml"
+    if candidate.exists():
+        return candidate
+    known = sorted(x.stem for x in profiles_dir().glob("*.yaml"))
+    raise ProfileError(f"no profile {name_or_path!r} (known: {', '.join(known)})")
+
+
+def parse_profile(data: Any, source: str = "") -> Profile:
+    if not isinstance(data, dict):
+        raise ProfileError(f"{source}: a profile is a YAML mapping")
+    nodes_in = data.get("nodes")
+    if not isinstance(nodes_in, dict) or not nodes_in:
+        raise ProfileError(f"{source}: 'nodes' must be a non-empty mapping of node name -> spec")
+    nodes: dict[str, NodeSpec] = {}
+    for name, spec in nodes_in.items():
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", str(name)):
+            raise ProfileError(f"{source}: node name {name!r} is not a valid ROS node name")
+        if not isinstance(spec, dict):
+            raise ProfileError(f"{source}: node {name}: spec must be a mapping")
+        unknown = set(spec) - {f for f in NodeSpec.__dataclass_fields__ if f != "name"}
+        if unknown:
+            raise ProfileError(f"{source}: node {name}: unknown keys {sorted(unknown)}")
+        for key in ("package", "executable"):
+            if not spec.get(key):
+                raise ProfileError(f"{source}: node {name}: '{key}' is required")
+        on_exit = spec.get("on_exit", "fail")
+        if on_exit not in ON_EXIT:
+            raise ProfileError(f"{source}: node {name}: on_exit must be one of {ON_EXIT}")
+        nodes[name] = NodeSpec(
+            name=name,
+            package=str(spec["package"]),
+            executable=str(spec["executable"]),
+            parameters=[str(x) for x in spec.get("parameters") or []],
+            set=dict(spec.get("set") or {}),
+            remappings={str(k): str(v) for k, v in (spec.get("remappings") or {}).items()},
+            on_exit=on_exit,
+            wait=bool(spec.get("wait", True)),
+            args=[str(x) for x in spec.get("args") or []],
+        )
+    return Profile(
+        name=str(data.get("name", Path(source).stem if source else "profile")),
+        description=str(data.get("description", "")),
+        namespace=str(data.get("namespace", "") or ""),
+        use_sim_time=bool(data.get("use_sim_time", False)),
+        nodes=nodes,
+        source=source,
+    )
+
+
+def load_profile(name_or_path: str) -> Profile:
+    path = find_profile(name_or_path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ProfileError(f"{path}: not valid YAML: {exc}") from exc
+    return parse_profile(data, str(path))
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def apply_overrides(
+    profile: Profile,
+    sets: list[str] = (),
+    remaps: list[str] = (),
+    without: list[str] = (),
+    only: list[str] = (),
+) -> Profile:
+    """A copy of ``profile`` with command-line overrides applied.
+
+    ``sets``: ``node.param=value`` (value parsed as YAML, so 10 is an int, 1.5 a float,
+    [1, 2] a list), or ``*.param=value`` for every node. ``remaps``: ``node:from:=to``.
+    ``without``: node names to leave out; ``only``: keep just these nodes.
+    """
+    prof = copy.deepcopy(profile)
+    for name in list(without):
+        if name not in prof.nodes:
+            raise ProfileError(f"--without {name}: no such node in profile {prof.name}")
+        del prof.nodes[name]
+    if only:
+        missing = [n for n in only if n not in prof.nodes]
+        if missing:
+            raise ProfileError(f"--only: no such node(s) {missing} in profile {prof.name}")
+        prof.nodes = {n: s for n, s in prof.nodes.items() if n in only}
+    for item in sets:
+        key, sep, value = item.partition("=")
+        node, dot, param = key.partition(".")
+        if not sep or not dot or not param:
+            raise ProfileError(f"--set {item!r}: expected NODE.PARAM=VALUE")
+        targets = list(prof.nodes) if node == "*" else [node]
+        for t in targets:
+            if t not in prof.nodes:
+                raise ProfileError(f"--set {item!r}: no node {t!r} in profile {prof.name}")
+            prof.nodes[t].set[param] = _parse_value(value)
+    for item in remaps:
+        node, sep, rule = item.partition(":")
+        src, sep2, dst = rule.partition(":=")
+        if not sep or not sep2 or not src or not dst:
+            raise ProfileError(f"--remap {item!r}: expected NODE:FROM:=TO")
+        if node not in prof.nodes:
+            raise ProfileError(f"--remap {item!r}: no node {node!r} in profile {prof.name}")
+        prof.nodes[node].remappings[src] = dst
+    return prof
+
+
+def substitute(value: Any, run_dir: Path) -> Any:
+    """Resolve ``$(run_dir)``, ``$(env NAME [default])``, ``$(share pkg)`` recursively."""
+    if isinstance(value, dict):
+        return {k: substitute(v, run_dir) for k, v in value.items()}
+    if isinstance(value, list):
+        return [substitute(v, run_dir) for v in value]
+    if not isinstance(value, str):
+        return value
+
+    def repl(m: re.Match) -> str:
+        kind, arg, default = m.group(1), m.group(2), m.group(3)
+        if kind == "run_dir":
+            return str(run_dir)
+        if kind == "env":
+            if arg is None:
+                raise ProfileError("$(env NAME) needs a variable name")
+            if arg in os.environ:
+                return os.environ[arg]
+            if default is not None:
+                return default
+            raise ProfileError(f"$(env {arg}): variable not set and no default given")
+        if kind == "share":
+            from morvarid_common.paths import share_dir
+
+            return str(share_dir(arg))
+        raise ProfileError(f"unknown substitution $({kind} ...)")
+
+    out = _SUBST.sub(repl, value)
+    # keep numbers numbers when the whole string was a substitution of one
+    return out
+
+
+def resolve_parameter_file(ref: str) -> Path:
+    """``package/relative/path.yaml`` in that package's share dir, or a plain path."""
+    p = Path(ref)
+    if p.is_absolute() or p.exists():
+        return p
+    package, _, rel = ref.partition("/")
+    from morvarid_common.paths import share_dir
+
+    path = share_dir(package) / rel
+    if not path.exists():
+        raise ProfileError(f"parameter file {ref!r} not found ({path})")
+    return path
+
+
+def node_parameters(spec: NodeSpec, profile: Profile, run_dir: Path) -> dict[str, Any]:
+    """The merged parameters one node gets: its files in order, then its overrides.
+
+    From each file the ``/**`` section, then the node's own section (by name, with or
+    without namespace), are taken, as ROS does when several match.
+    """
+    params: dict[str, Any] = {}
+    for ref in spec.parameters:
+        path = resolve_parameter_file(substitute(ref, run_dir))
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise ProfileError(f"{path}: not valid YAML: {exc}") from exc
+        if not isinstance(data, dict):
+            raise ProfileError(f"{path}: a parameter file is a mapping of node names")
+        keys = ["/**", spec.name, "/" + spec.name]
+        if profile.namespace:
+            keys.append(profile.namespace.rstrip("/") + "/" + spec.name)
+        for key in keys:
+            section = data.get(key)
+            if isinstance(section, dict) and isinstance(section.get("ros__parameters"), dict):
+                params.update(section["ros__parameters"])
+    if profile.use_sim_time:
+        params["use_sim_time"] = True
+    params.update(spec.set)
+    return substitute(params, run_dir)

@@ -1,0 +1,155 @@
+"""pytest fixtures for process-level tests (loaded by the workspace conftest.py).
+
+- ``ros_domain``: a ROS_DOMAIN_ID leased for this test only (file lock, see
+  morvarid_common.testing), so concurrent test runs on one machine never cross.
+- ``launch``: starts ``morvarid launch`` runs as subprocesses on that domain, each
+  in its own session; at teardown every run is interrupted, then killed, and the test
+  fails if any process of the run (found by its MORVARID_RUN_TAG environment
+  variable MORVARID_RUN_DIR) is left behind.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from morvarid_common.testing import NodeProcesses, allocate_domain_id
+
+
+@pytest.fixture
+def ros_domain():
+    lease = allocate_domain_id()
+    try:
+        yield lease.domain_id
+    finally:
+        lease.close()
+
+
+def morvarid_command() -> list[str]:
+    return [sys.executable, "-m", "morvarid_bringup.cli"]
+
+
+def processes_of_run(run_dir: Path) -> list:
+    """Live processes started by the launcher of ``run_dir`` (by MORVARID_RUN_DIR)."""
+    import psutil
+
+    target = str(Path(run_dir).resolve())
+    found = []
+    for p in psutil.process_iter(["pid"]):
+        try:
+            env = p.environ()
+        except (psutil.NoSuchProcess, psutil.AccessDenied, psutil.ZombieProcess):
+            continue
+        if env.get("MORVARID_RUN_DIR") == target:
+            try:
+                if p.status() != psutil.STATUS_ZOMBIE:
+                    found.append(p)
+            except psutil.NoSuchProcess:
+                pass
+    return found
+
+
+@dataclass
+class LaunchRun:
+    proc: subprocess.Popen
+    run_dir: Path
+    log_path: Path
+
+    def wait(self, timeout: float) -> int:
+        return self.proc.wait(timeout=timeout)
+
+    def output(self) -> str:
+        return self.log_path.read_text(errors="replace")
+
+    def wait_for_output(self, text: str, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if text in self.output():
+                return True
+            if self.proc.poll() is not None:
+                return text in self.output()
+            time.sleep(0.1)
+        return text in self.output()
+
+    def signal(self, sig=signal.SIGINT) -> None:
+        if self.proc.poll() is None:
+            os.kill(self.proc.pid, sig)
+
+
+class LaunchFactory:
+    def __init__(self, domain_id: int, tmp_path: Path):
+        self.domain_id = domain_id
+        self.tmp_path = tmp_path
+        self.runs: list[LaunchRun] = []
+
+    def __call__(self, profile: str, *args: str, run_dir: Path | None = None) -> LaunchRun:
+        run_dir = Path(run_dir or self.tmp_path / f"run{len(self.runs)}").resolve()
+        run_dir.mkdir(parents=True, exist_ok=True)
+        log_path = run_dir.parent / f"{run_dir.name}-launcher.log"
+        cmd = [
+            *morvarid_command(),
+            "launch",
+            profile,
+            "--domain-id",
+            str(self.domain_id),
+            "--run-dir",
+            str(run_dir),
+            "--no-status",
+            *args,
+        ]
+        env = dict(os.environ, PYTHONUNBUFFERED="1", ROS_DOMAIN_ID=str(self.domain_id))
+        log = open(log_path, "wb")  # noqa: SIM115 - closed at teardown
+        proc = subprocess.Popen(
+            cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True
+        )
+        run = LaunchRun(proc, run_dir, log_path)
+        run._log = log  # type: ignore[attr-defined]
+        self.runs.append(run)
+        return run
+
+    def cleanup(self) -> list[str]:
+        """Stop every run; return descriptions of processes that were left behind."""
+        leftovers = []
+        for run in self.runs:
+            if run.proc.poll() is None:
+                run.signal(signal.SIGINT)
+                try:
+                    run.proc.wait(timeout=15)
+                except subprocess.TimeoutExpired:
+                    os.killpg(run.proc.pid, signal.SIGKILL)
+                    run.proc.wait()
+            deadline = time.monotonic() + 5.0
+            left = processes_of_run(run.run_dir)
+            while left and time.monotonic() < deadline:
+                time.sleep(0.2)
+                left = processes_of_run(run.run_dir)
+            for p in left:
+                try:
+                    leftovers.append(f"{p.pid} {' '.join(p.cmdline())}")
+                    p.kill()
+                except Exception:
+                    pass
+            run._log.close()  # type: ignore[attr-defined]
+        return leftovers
+
+
+@pytest.fixture
+def launch(ros_domain, tmp_path):
+    factory = LaunchFactory(ros_domain, tmp_path)
+    try:
+        yield factory
+    finally:
+        leftovers = factory.cleanup()
+    assert not leftovers, f"processes of the run were left behind: {leftovers}"
+
+
+@pytest.fixture
+def node_processes(ros_domain, tmp_path):
+    with NodeProcesses(ros_domain, log_dir=tmp_path / "logs") as procs:
+        yield procs
