@@ -1,0 +1,1 @@
+"""Morvarid control modes (manual, RC, GUI, autonomous), failsafes and the TCP shore link."""
