@@ -61,7 +61,9 @@ def _coerce(annotation: Any, value: Any) -> Any:
         (arg, *_) = typing.get_args(annotation) or (str,)
         items = [arg(v) for v in (value or [])]
         return tuple(items) if origin is tuple else items
-    if annotation is float and isinstance(value, int) and not isinstance(value, bool):
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise TypeError(f"expected a number, got {value!r}")
         return float(value)
     return value
 
@@ -88,8 +90,13 @@ def declare_config(node, cls: type[T], prefix: str = "") -> T:
             raise TypeError(f"config field {f.name} needs a default")
         if isinstance(default, tuple):
             default = list(default)
+        # Floats are declared with dynamic typing so that "rate: 5" in a YAML file (an
+        # integer to the parser) is accepted; _coerce then checks the value is numeric.
         descriptor = ParameterDescriptor(
-            name=name, type=_ros_type(annotation), description=f.metadata.get("doc", "")
+            name=name,
+            type=_ros_type(annotation),
+            description=f.metadata.get("doc", ""),
+            dynamic_typing=annotation is float,
         )
         if node.has_parameter(name):
             value = node.get_parameter(name).value
@@ -98,7 +105,10 @@ def declare_config(node, cls: type[T], prefix: str = "") -> T:
                 value = node.declare_parameter(name, default, descriptor).value
             except Exception as exc:  # InvalidParameterTypeException and friends
                 raise ValueError(f"parameter {name!r}: {exc}") from exc
-        values[f.name] = _coerce(annotation, value)
+        try:
+            values[f.name] = _coerce(annotation, value)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"parameter {name!r}: {exc}") from exc
     cfg = cls(**values)
     validate = getattr(cfg, "validate", None)
     if callable(validate):

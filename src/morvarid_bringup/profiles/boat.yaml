@@ -1,0 +1,36 @@
+name: boat
+description: on the boat - the four drivers on the real serial ports, EKF, planner, guidance, mixer
+use_sim_time: false
+nodes:
+  gnss:
+    package: morvarid_drivers
+    executable: gnss_node
+    parameters: [morvarid_drivers/config/gnss.yaml, morvarid_bringup/config/boat_ports.yaml]
+  compass:
+    package: morvarid_drivers
+    executable: compass_node
+    parameters: [morvarid_drivers/config/compass.yaml, morvarid_bringup/config/boat_ports.yaml]
+  imu:
+    package: morvarid_drivers
+    executable: imu_node
+    parameters: [morvarid_drivers/config/imu.yaml, morvarid_bringup/config/boat_ports.yaml]
+  sonar:
+    package: morvarid_drivers
+    executable: sonar_node
+    parameters: [morvarid_drivers/config/sonar.yaml, morvarid_bringup/config/boat_ports.yaml]
+  ekf:
+    package: morvarid_ekf
+    executable: ekf_node
+    parameters: [morvarid_ekf/config/ekf.yaml]
+  planner:
+    package: morvarid_guidance
+    executable: planner_node
+    parameters: [morvarid_guidance/config/planner.yaml]
+  guidance:
+    package: morvarid_guidance
+    executable: guidance_node
+    parameters: [morvarid_guidance/config/guidance.yaml]
+  mixer:
+    package: morvarid_guidance
+    executable: mixer_node
+    parameters: [morvarid_guidance/config/mixer.yaml]

@@ -1,0 +1,128 @@
+"""Pure tests of launch profiles: parsing, overrides, substitutions, parameter merging."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from morvarid_bringup.profiles import (
+    ProfileError,
+    apply_overrides,
+    load_profile,
+    node_parameters,
+    parse_profile,
+    profiles_dir,
+    substitute,
+)
+
+BASE = {
+    "name": "t",
+    "use_sim_time": True,
+    "nodes": {
+        "a": {"package": "morvarid_sim", "executable": "sim_hull_node", "set": {"x": 1}},
+        "b": {"package": "morvarid_guidance", "executable": "mixer_node", "on_exit": "shutdown"},
+    },
+}
+
+
+def test_parse_and_defaults():
+    prof = parse_profile(BASE, "t.yaml")
+    assert list(prof.nodes) == ["a", "b"]
+    assert prof.nodes["a"].on_exit == "fail" and prof.nodes["a"].wait is True
+    assert prof.nodes["b"].on_exit == "shutdown"
+
+
+@pytest.mark.parametrize(
+    "bad, reason",
+    [
+        ({"nodes": {}}, "non-empty"),
+        ({"nodes": {"1x": {"package": "p", "executable": "e"}}}, "valid ROS node name"),
+        ({"nodes": {"a": {"executable": "e"}}}, "'package' is required"),
+        ({"nodes": {"a": {"package": "p", "executable": "e", "on_exit": "x"}}}, "on_exit"),
+        ({"nodes": {"a": {"package": "p", "executable": "e", "typo": 1}}}, "unknown keys"),
+        ([1, 2], "mapping"),
+    ],
+)
+def test_bad_profiles_are_refused_with_a_reason(bad, reason):
+    with pytest.raises(ProfileError, match=reason):
+        parse_profile(bad, "bad.yaml")
+
+
+def test_overrides():
+    prof = parse_profile(BASE)
+    out = apply_overrides(
+        prof,
+        sets=["a.speedup=10", "*.seed=7", "b.name=[1, 2.5]"],
+        remaps=["a:x:=y"],
+        without=[],
+    )
+    assert out.nodes["a"].set == {"x": 1, "speedup": 10, "seed": 7}
+    assert out.nodes["b"].set == {"seed": 7, "name": [1, 2.5]}
+    assert out.nodes["a"].remappings == {"x": "y"}
+    assert prof.nodes["a"].set == {"x": 1}, "the original profile is not modified"
+    assert list(apply_overrides(prof, without=["a"]).nodes) == ["b"]
+    assert list(apply_overrides(prof, only=["a"]).nodes) == ["a"]
+    for bad in (
+        dict(sets=["a=1"]),
+        dict(sets=["zz.p=1"]),
+        dict(remaps=["a:x"]),
+        dict(without=["zz"]),
+    ):
+        with pytest.raises(ProfileError):
+            apply_overrides(prof, **bad)
+
+
+def test_substitutions(monkeypatch, tmp_path):
+    monkeypatch.setenv("MORVARID_T", "v")
+    monkeypatch.delenv("MORVARID_UNSET", raising=False)
+    assert substitute("$(run_dir)/dev/gnss", tmp_path) == f"{tmp_path}/dev/gnss"
+    assert substitute({"k": ["$(env MORVARID_T)"]}, tmp_path) == {"k": ["v"]}
+    assert substitute("$(env MORVARID_UNSET fallback)", tmp_path) == "fallback"
+    assert substitute(3.5, tmp_path) == 3.5
+    with pytest.raises(ProfileError, match="not set"):
+        substitute("$(env MORVARID_UNSET)", tmp_path)
+    assert Path(substitute("$(share morvarid_bringup)", tmp_path), "package.xml").exists()
+
+
+def test_node_parameters_merge_files_then_overrides(tmp_path):
+    f1 = tmp_path / "one.yaml"
+    f1.write_text(
+        yaml.safe_dump(
+            {
+                "/**": {"ros__parameters": {"p": 1, "q": 1}},
+                "a": {"ros__parameters": {"q": 2, "r": "$(run_dir)"}},
+                "other": {"ros__parameters": {"z": 9}},
+            }
+        )
+    )
+    data = dict(BASE)
+    data["nodes"] = {
+        "a": {"package": "p", "executable": "e", "parameters": [str(f1)], "set": {"r2": 3}}
+    }
+    prof = parse_profile(data)
+    params = node_parameters(prof.nodes["a"], prof, tmp_path)
+    assert params == {"p": 1, "q": 2, "r": str(tmp_path), "use_sim_time": True, "r2": 3}
+
+
+def test_missing_parameter_file_is_named():
+    data = {
+        "nodes": {
+            "a": {
+                "package": "p",
+                "executable": "e",
+                "parameters": ["morvarid_sim/config/nope.yaml"],
+            }
+        }
+    }
+    prof = parse_profile(data)
+    with pytest.raises(ProfileError, match="nope.yaml"):
+        node_parameters(prof.nodes["a"], prof, Path("/tmp"))
+
+
+def test_shipped_profiles_load_and_resolve(tmp_path):
+    names = sorted(p.stem for p in profiles_dir().glob("*.yaml"))
+    assert {"sim", "boat"} <= set(names)
+    for name in names:
+        prof = load_profile(name)
+        for spec in prof.nodes.values():
+            node_parameters(spec, prof, tmp_path)  # every parameter file exists and parses
