@@ -17,6 +17,7 @@
   <exec_depend>python3-pynmea2</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-numpy</test_depend>
   <test_depend>python3-hypothesis</test_depend>
 
   <export>

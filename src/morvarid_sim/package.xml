@@ -22,6 +22,7 @@
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-serial</test_depend>
   <test_depend>morvarid_drivers</test_depend>
 
   <export>
