@@ -101,8 +101,15 @@ def declare_config(node, cls: type[T], prefix: str = "") -> T:
         if node.has_parameter(name):
             value = node.get_parameter(name).value
         else:
+            # An empty list says nothing of its element type (rclpy would infer a byte
+            # array): declare such a parameter by its type; unset reads back as None.
+            declared = default
+            if isinstance(default, list) and not default:
+                from rclpy.parameter import Parameter
+
+                declared = Parameter.Type(descriptor.type)
             try:
-                value = node.declare_parameter(name, default, descriptor).value
+                value = node.declare_parameter(name, declared, descriptor).value
             except Exception as exc:  # InvalidParameterTypeException and friends
                 raise ValueError(f"parameter {name!r}: {exc}") from exc
         try:

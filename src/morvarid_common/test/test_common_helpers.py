@@ -19,6 +19,7 @@ class DemoConfig:
     flag: bool = param(False, "a flag")
     gains: list[float] = param([1.0, 2.0], "gains")
     ports: list[str] = param(["a"], "ports")
+    windows: list[float] = param([], "empty by default")
 
     def validate(self) -> None:
         if self.rate <= 0:
@@ -61,11 +62,13 @@ def test_declare_config_defaults_overrides_and_validation():
                 Parameter("rate", value=5),  # an int where a float is declared: coerced
                 Parameter("gains", value=[3.0]),
                 Parameter("ports", value=["p", "q"]),
+                Parameter("windows", value=[30.0, 60.0]),
             ],
         )
         cfg2 = declare_config(node2, DemoConfig)
         assert cfg2.rate == 5.0 and isinstance(cfg2.rate, float)
         assert cfg2.gains == [3.0] and cfg2.ports == ["p", "q"]
+        assert cfg.windows == [] and cfg2.windows == [30.0, 60.0]
         node3 = Node(
             "demo3", context=ctx.context, parameter_overrides=[Parameter("rate", value=-1.0)]
         )
