@@ -71,6 +71,10 @@ def with_design_damping(p: HullParams, ratios=(10.0, 5.0, 2.0), k2=0.2, k3=0.1) 
 MORVARID = HullParams()
 
 # Table 2's other USVs (test cases for the model). Higher orders from eq 7 as for Morvarid.
+# Table 2 gives masses, added masses and linear damping only; the thruster geometry
+# (thruster_sep, thruster_x) of both, and Kjerstad's mass and length (printed "-"), are
+# placeholders of a plausible size: they do not enter eq 5 (mass, length) or only scale
+# the yaw moment of eq 4 (thruster_sep).
 MUSKE_2008 = HullParams(
     name="muske_ashrafiuon_2008",
     mass=1.61,
@@ -122,7 +126,8 @@ def added_mass_eq6(
     m33 = (m (L^2 + W^2) + 0.5 (0.1 m B^2 + rho pi D^2 L^3)) / 12.
 
     Discrepancy: with Morvarid's stated numbers (m 700 kg, L 3 m, D 0.8 m) eq 6 gives
-    m22 of about 3791 kg (at rho 1000), not Table 2's 1453 kg. Table 2's values are the
+    m22 of about 3791 kg (sea water, rho 1025; 3716 kg at rho 1000), not Table 2's
+    1453 kg. Table 2's values are the
     ones the paper simulated with, so they are the defaults (``MORVARID``); this helper
     is kept for hulls with no identified values and the test documents the gap.
     """
