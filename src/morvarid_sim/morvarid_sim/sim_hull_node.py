@@ -1,0 +1,264 @@
+"""sim_hull_node: the simulated Morvarid hull and its serial devices (thin ROS adapter).
+
+Integrates ``engine.SimEngine`` (the 3-DOF hull of ``morvarid_model``) at a fixed step
+from the thruster commands and writes the simulated devices' NMEA / $VNYMR byte streams
+into pseudo-terminals (``ptys.DeviceSet``), as docs/interfaces.md specifies.
+
+Subscribes: ``thrusters/port/thrust``, ``thrusters/stbd/thrust`` (std_msgs/Float64, N,
+zero-order hold; a command older than ``cmd_timeout`` sim seconds counts as zero).
+Publishes: ``sim/ground_truth`` (nav_msgs/Odometry, map -> base_link, twist in the body
+frame; simulated truth), ``battery`` (sensor_msgs/BatteryState, simulated pack),
+``diagnostics``, and with ``use_sim_time`` true ``clock`` (rosgraph_msgs/Clock).
+
+Time: with ``use_sim_time`` the simulator is the clock. It advances sim time by ``dt``
+per step, publishes ``clock``, and stamps its messages with its own sim time; it paces
+itself on the monotonic wall clock (``pacing.Pacer``, a steady-time ROS timer), never on
+the clock topic it publishes, at ``speedup`` x real time (0 = as fast as possible).
+Results do not depend on the speed-up: the steps are fixed, only when commands arrive
+(in sim time) can shift. Without ``use_sim_time`` messages are stamped with the node
+clock (run at speedup 1 then).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+
+from morvarid_common.config import declare_config
+from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.runner import run_node
+from morvarid_common.timeutil import fill_stamp
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import BatteryState
+from std_msgs.msg import Float64
+
+from .config import DEVICES, SimConfig
+from .engine import SimEngine
+from .pacing import Pacer
+from .ptys import DeviceSet
+
+
+def resolve_run_dir(param_value: str) -> str:
+    """``run_dir`` parameter, else $MORVARID_RUN_DIR, else a fresh temporary directory."""
+    if param_value:
+        return param_value
+    env = os.environ.get("MORVARID_RUN_DIR", "")
+    if env:
+        return env
+    return tempfile.mkdtemp(prefix="morvarid-sim-")
+
+
+class SimHullNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("sim_hull", **kwargs)
+        self.cfg = cfg = declare_config(self, SimConfig)
+        self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.engine = SimEngine(cfg)
+        self.run_dir = resolve_run_dir(cfg.run_dir)
+        self.devices = DeviceSet(self.run_dir, DEVICES, cfg.device_symlinks)
+        self._sync_presence()
+        self._every_gt = cfg.every(cfg.ground_truth_rate)
+        self._every_clock = cfg.every(cfg.clock_rate)
+        self._every_batt = cfg.every(cfg.battery_rate)
+        self._cmd = [0.0, 0.0]
+        self._cmd_t = [-math.inf, -math.inf]
+        self._cmd_stale = [True, True]
+        self.counts = {"commands": 0, "bad_commands": 0, "command_timeouts": 0}
+        reliable = QoSProfile(depth=10)
+        # deep enough for a tick's burst of ground truth at a high speed-up
+        self._gt_pub = self.create_publisher(Odometry, "sim/ground_truth", QoSProfile(depth=50))
+        self._batt_pub = self.create_publisher(BatteryState, "battery", qos_profile_sensor_data)
+        self._clock_pub = (
+            self.create_publisher(ClockMsg, "clock", QoSProfile(depth=10))
+            if self.use_sim_time
+            else None
+        )
+        self.create_subscription(
+            Float64, "thrusters/port/thrust", lambda m: self._on_cmd(0, m), reliable
+        )
+        self.create_subscription(
+            Float64, "thrusters/stbd/thrust", lambda m: self._on_cmd(1, m), reliable
+        )
+        if self.use_sim_time:
+            diag_period = cfg.speedup if cfg.speedup > 1 else (10.0 if cfg.speedup == 0 else 1.0)
+        else:
+            diag_period = 1.0
+        self._diag = DiagnosticsTimer(self, self._status, period=diag_period)
+        # as fast as possible: short ticks, so commands are taken in often
+        self.pacer = Pacer(cfg.speedup, cfg.dt, budget=0.005 if cfg.speedup == 0 else 0.02)
+        self._timer = self.create_timer(
+            self.pacer.timer_period(), self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+        self.get_logger().info(
+            f"simulated hull '{cfg.hull}' dt {cfg.dt} s speedup {cfg.speedup} "
+            f"use_sim_time {self.use_sim_time}; devices in {self.run_dir}: "
+            + ", ".join(f"{k}={v}" for k, v in self.devices.paths().items())
+        )
+
+    # ------------------------------------------------------------------ inputs
+    def _on_cmd(self, side: int, msg: Float64) -> None:
+        v = float(msg.data)
+        self.counts["commands"] += 1
+        if not math.isfinite(v):
+            self.counts["bad_commands"] += 1
+            v = 0.0
+        self._cmd[side] = v
+        self._cmd_t[side] = self.engine.t
+
+    def _command(self, side: int, t: float) -> float:
+        if t - self._cmd_t[side] > self.cfg.cmd_timeout:
+            if not self._cmd_stale[side]:
+                self._cmd_stale[side] = True
+                self.counts["command_timeouts"] += 1
+            return 0.0
+        self._cmd_stale[side] = False
+        return self._cmd[side]
+
+    # ------------------------------------------------------------------ stepping
+    def _tick(self) -> None:
+        eng, pacer = self.engine, self.pacer
+        n = pacer.due(eng.sim.steps)
+        i = 0
+        while i < n:
+            self._step()
+            i += 1
+            if (i & 7) == 0 and pacer.over_budget():
+                break
+        pacer.update_rate(eng.sim.steps)
+
+    def _step(self) -> None:
+        eng = self.engine
+        t = eng.t
+        out = eng.step(self._command(0, t), self._command(1, t))
+        if eng.dropouts:
+            self._sync_presence()
+        for dev, data in out:
+            self.devices.write(dev, data)
+        k = eng.sim.steps
+        if self._clock_pub is not None and k % self._every_clock == 0:
+            msg = ClockMsg()
+            fill_stamp(msg.clock, eng.t)
+            self._clock_pub.publish(msg)
+        if k % self._every_gt == 0:
+            self._publish_ground_truth()
+        if k % self._every_batt == 0:
+            self._publish_battery()
+
+    def _sync_presence(self) -> None:
+        for name, present in self.engine.present.items():
+            if self.devices.set_present(name, present):
+                state = "back at " + str(self.devices.paths()[name]) if present else "gone"
+                self.get_logger().warn(f"fault injection: device {name} {state}")
+
+    def _stamp(self, stamp) -> None:
+        if self.use_sim_time:
+            fill_stamp(stamp, self.engine.t)
+        else:
+            stamp.sec, stamp.nanosec = self.get_clock().now().seconds_nanoseconds()
+
+    def _publish_ground_truth(self) -> None:
+        x, y, psi, u, v, r = self.engine.sim.state
+        msg = Odometry()
+        self._stamp(msg.header.stamp)
+        msg.header.frame_id = "map"
+        msg.child_frame_id = "base_link"
+        msg.pose.pose.position.x = float(x)
+        msg.pose.pose.position.y = float(y)
+        msg.pose.pose.orientation.z = math.sin(0.5 * psi)
+        msg.pose.pose.orientation.w = math.cos(0.5 * psi)
+        msg.twist.twist.linear.x = float(u)
+        msg.twist.twist.linear.y = float(v)
+        msg.twist.twist.angular.z = float(r)
+        self._gt_pub.publish(msg)
+
+    def _publish_battery(self) -> None:
+        b = self.engine.battery
+        msg = BatteryState()
+        self._stamp(msg.header.stamp)
+        msg.header.frame_id = "base_link"
+        msg.voltage = float(b.voltage)
+        msg.current = -float(b.current)  # ROS: negative while discharging
+        msg.charge = float(b.charge_ah)
+        msg.capacity = float(b.params.capacity_ah)
+        msg.design_capacity = float(b.params.capacity_ah)
+        msg.percentage = float(b.soc)
+        msg.temperature = math.nan
+        msg.power_supply_status = BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
+        msg.power_supply_health = (
+            BatteryState.POWER_SUPPLY_HEALTH_GOOD
+            if not b.depleted
+            else BatteryState.POWER_SUPPLY_HEALTH_DEAD
+        )
+        msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_LION
+        msg.present = True
+        msg.location = "simulated pack"
+        msg.serial_number = "simulated"
+        self._batt_pub.publish(msg)
+
+    # ------------------------------------------------------------------ diagnostics
+    def _status(self) -> list[Status]:
+        eng = self.engine
+        sim_status = Status(
+            name="simulation",
+            level=ERROR if eng.battery.depleted else OK,
+            message="simulated hull running"
+            if not eng.battery.depleted
+            else "simulated battery depleted: thrust cut",
+            values={
+                "sim_time": f"{eng.t:.2f}",
+                "steps": eng.sim.steps,
+                "speedup_target": self.cfg.speedup,
+                "speedup_achieved": f"{self.pacer.achieved:.1f}",
+                "lag_resets": self.pacer.lag_resets,
+                "battery_soc": f"{eng.battery.soc:.4f}",
+                **self.counts,
+                "thruster_bad_commands": eng.sim.thrusters.bad_commands,
+                "gnss_outage_epochs": eng.counters.outage_epochs,
+                "run_dir": self.run_dir,
+            },
+        )
+        out = [sim_status]
+        for name, dev in self.devices.devices.items():
+            c = eng.counters.devices[name]
+            st = dev.stats
+            if not dev.is_open:
+                level, message = WARN, "simulated device absent (fault injection)"
+            elif st.dropped_writes:
+                level, message = WARN, "simulated device: writes dropped (no reader?)"
+            else:
+                level, message = OK, "simulated device ok"
+            out.append(
+                Status(
+                    name=f"device {name}",
+                    level=level,
+                    message=message,
+                    values={
+                        "path": dev.slave_path or "",
+                        "sentences": c.sentences,
+                        "corrupted": c.corrupted,
+                        "truncated": c.truncated,
+                        "suppressed": c.suppressed,
+                        "bytes_written": st.bytes_written,
+                        "dropped_writes": st.dropped_writes,
+                        "dropped_bytes": st.dropped_bytes,
+                        "opens": st.opens,
+                    },
+                )
+            )
+        return out
+
+    def close(self) -> None:
+        self.devices.close()
+
+
+def main(args=None) -> int:
+    return run_node(SimHullNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
