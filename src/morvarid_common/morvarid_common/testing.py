@@ -66,9 +66,10 @@ class NodeTestContext:
         ctx.spin_until(node, lambda: got, timeout=5.0)
     """
 
-    def __init__(self):
-        self._lease = allocate_domain_id()
-        self.domain_id = self._lease.domain_id
+    def __init__(self, domain_id: int | None = None):
+        """On a freshly leased domain, or on ``domain_id`` (a run's, leased elsewhere)."""
+        self._lease = allocate_domain_id() if domain_id is None else None
+        self.domain_id = self._lease.domain_id if domain_id is None else int(domain_id)
         self.context = None
         self.executor = None
 
@@ -113,7 +114,8 @@ class NodeTestContext:
                 self.executor.shutdown()
         finally:
             rclpy.try_shutdown(context=self.context)
-            self._lease.close()
+            if self._lease is not None:
+                self._lease.close()
 
 
 class NodeProcesses:
