@@ -17,6 +17,10 @@
   <exec_depend>python3-pynmea2</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pymap3d</test_depend>
+  <test_depend>nav_msgs</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
+  <test_depend>morvarid_sim</test_depend>
   <test_depend>python3-numpy</test_depend>
   <test_depend>python3-hypothesis</test_depend>
 

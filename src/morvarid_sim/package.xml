@@ -23,7 +23,6 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-serial</test_depend>
-  <test_depend>morvarid_drivers</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,0 +1,50 @@
+"""gnss_node: GNSS receiver over serial -> gnss/fix, gnss/vel, gnss/time_reference.
+
+Publishes (relative names): ``gnss/fix`` (sensor_msgs/NavSatFix), ``gnss/vel``
+(geometry_msgs/TwistWithCovarianceStamped, ENU velocity over ground),
+``gnss/time_reference`` (sensor_msgs/TimeReference: UTC from ZDA/RMC/GGA, stamped with
+the receive time), ``gnss/nmea`` (std_msgs/String, every sentence candidate as
+received) and ``diagnostics``. Parameters: ``gnss.GnssConfig``; mapping rules in
+``gnss.py``.
+"""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import TwistWithCovarianceStamped
+from morvarid_common.config import declare_config
+from morvarid_common.runner import run_node
+from sensor_msgs.msg import NavSatFix, TimeReference
+from std_msgs.msg import String
+
+from . import gnss, ros_convert
+from .core import DriverCore
+from .driver_node import RAW_QOS, SENSOR_QOS, SerialDriverNode
+
+
+class GnssNode(SerialDriverNode):
+    def __init__(self, node_name: str = "gnss", **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.cfg = cfg = declare_config(self, gnss.GnssConfig)
+        self.fix_pub = self.create_publisher(NavSatFix, "gnss/fix", SENSOR_QOS)
+        self.vel_pub = self.create_publisher(TwistWithCovarianceStamped, "gnss/vel", SENSOR_QOS)
+        self.time_pub = self.create_publisher(TimeReference, "gnss/time_reference", SENSOR_QOS)
+        raw = self.create_publisher(String, "gnss/nmea", RAW_QOS)
+        core = DriverCore(gnss.GnssMapper(cfg), gnss.SUPPORTED, cfg)
+        self.add_input("gnss", cfg.port, cfg.frame_id, core, cfg, raw)
+        self.start_inputs()
+
+    def publish_output(self, inp, out, stamp: float) -> None:
+        if isinstance(out, gnss.GnssFix):
+            self.fix_pub.publish(ros_convert.navsatfix(out, stamp, inp.frame_id))
+        elif isinstance(out, gnss.GnssVelocity):
+            self.vel_pub.publish(ros_convert.twist(out, stamp, inp.frame_id))
+        elif isinstance(out, gnss.GnssTime):
+            self.time_pub.publish(ros_convert.time_reference(out, stamp, self.cfg.time_ref_source))
+
+
+def main(args=None) -> int:
+    return run_node(GnssNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

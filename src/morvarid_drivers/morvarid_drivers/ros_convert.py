@@ -1,0 +1,152 @@
+"""Pure driver outputs -> ROS messages (message classes imported on first use).
+
+No rclpy import: this module only needs the message packages, so it can be tested (and
+used by a bag re-parser) without a node. Stamps are float seconds on the node clock
+(the receive time of the chunk that completed the sentence).
+
+REP-145: a quantity a message type carries but the device did not measure has
+``covariance[0] = -1`` (compass: angular velocity without ROT and linear acceleration;
+PASHR: angular velocity and linear acceleration).
+"""
+
+from __future__ import annotations
+
+from morvarid_common.timeutil import fill_stamp
+
+from .compass import Heading
+from .gnss import GnssFix, GnssTime, GnssVelocity, velocity_covariance
+from .imu import ImuSample, quaternion_from_euler
+from .sonar import Depth, WaterTemperature
+
+_UNMEASURED = [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+_NAN = float("nan")
+
+
+def _nan(v: float | None) -> float:
+    return _NAN if v is None else float(v)
+
+
+def navsatfix(fix: GnssFix, stamp: float, frame_id: str):
+    from sensor_msgs.msg import NavSatFix
+
+    msg = NavSatFix()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = frame_id
+    msg.status.status = fix.status
+    msg.status.service = fix.service
+    msg.latitude = _nan(fix.latitude)
+    msg.longitude = _nan(fix.longitude)
+    msg.altitude = _nan(fix.altitude)
+    msg.position_covariance = [float(c) for c in fix.covariance]
+    msg.position_covariance_type = fix.covariance_type
+    return msg
+
+
+def twist(v: GnssVelocity, stamp: float, frame_id: str):
+    """ENU velocity over ground (geometry_msgs/TwistWithCovarianceStamped)."""
+    from geometry_msgs.msg import TwistWithCovarianceStamped
+
+    msg = TwistWithCovarianceStamped()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = frame_id
+    msg.twist.twist.linear.x = float(v.east)
+    msg.twist.twist.linear.y = float(v.north)
+    msg.twist.covariance = velocity_covariance(v)
+    return msg
+
+
+def time_reference(tr: GnssTime, stamp: float, source: str):
+    from sensor_msgs.msg import TimeReference
+
+    msg = TimeReference()
+    fill_stamp(msg.header.stamp, stamp)
+    fill_stamp(msg.time_ref, tr.utc)
+    msg.source = source
+    return msg
+
+
+def heading_imu(h: Heading, stamp: float, frame_id: str):
+    """Compass heading as sensor_msgs/Imu: yaw known, roll/pitch with huge variance."""
+    from sensor_msgs.msg import Imu
+
+    from .core import UNKNOWN_VARIANCE
+
+    msg = Imu()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = frame_id
+    x, y, z, w = quaternion_from_euler(0.0, 0.0, h.yaw)
+    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
+    oc = [0.0] * 9
+    oc[0] = oc[4] = UNKNOWN_VARIANCE
+    oc[8] = h.yaw_variance
+    msg.orientation_covariance = oc
+    if h.yaw_rate is not None:
+        msg.angular_velocity.z = float(h.yaw_rate)
+        ac = [0.0] * 9
+        ac[0] = ac[4] = UNKNOWN_VARIANCE
+        ac[8] = float(h.yaw_rate_variance)
+        msg.angular_velocity_covariance = ac
+    else:
+        msg.angular_velocity_covariance = list(_UNMEASURED)
+    msg.linear_acceleration_covariance = list(_UNMEASURED)
+    return msg
+
+
+def imu(sample: ImuSample, stamp: float, frame_id: str):
+    from sensor_msgs.msg import Imu
+
+    msg = Imu()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = frame_id
+    if sample.orientation is not None:
+        o = msg.orientation
+        o.x, o.y, o.z, o.w = (float(c) for c in sample.orientation)
+        msg.orientation_covariance = [float(c) for c in sample.orientation_covariance]
+    else:
+        msg.orientation_covariance = list(_UNMEASURED)
+    if sample.angular_velocity is not None:
+        a = msg.angular_velocity
+        a.x, a.y, a.z = (float(c) for c in sample.angular_velocity)
+        msg.angular_velocity_covariance = [float(c) for c in sample.angular_velocity_covariance]
+    else:
+        msg.angular_velocity_covariance = list(_UNMEASURED)
+    if sample.linear_acceleration is not None:
+        a = msg.linear_acceleration
+        a.x, a.y, a.z = (float(c) for c in sample.linear_acceleration)
+        msg.linear_acceleration_covariance = [
+            float(c) for c in sample.linear_acceleration_covariance
+        ]
+    else:
+        msg.linear_acceleration_covariance = list(_UNMEASURED)
+    return msg
+
+
+def range_msg(d: Depth, stamp: float, frame_id: str, fov: float, min_range, max_range):
+    from sensor_msgs.msg import Range
+
+    msg = Range()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = frame_id
+    msg.radiation_type = Range.ULTRASOUND
+    msg.field_of_view = float(fov)
+    msg.min_range = float(min_range)
+    msg.max_range = float(max_range)
+    msg.range = float(d.depth)
+    return msg
+
+
+def temperature(t: WaterTemperature, stamp: float, frame_id: str):
+    from sensor_msgs.msg import Temperature
+
+    msg = Temperature()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = frame_id
+    msg.temperature = float(t.celsius)
+    msg.variance = float(t.variance)
+    return msg
+
+
+def raw(text: str):
+    from std_msgs.msg import String
+
+    return String(data=text)
