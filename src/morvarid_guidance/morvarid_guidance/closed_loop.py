@@ -1,0 +1,172 @@
+"""Pure closed loop (simulated): planner + guidance + mixer + the hull simulator, no ROS.
+
+``run_closed_loop(plan, algorithm, ...)`` steps ``morvarid_model.hull_sim.HullSimulator``
+(3-DOF eq 2/4/5 with thruster lag, saturation and misalignment, water current) at
+``dt`` and runs guidance and the mixer every ``control_dt`` (10 Hz by default, the node
+rate), feeding the guidance the simulated truth state, optionally with white
+measurement noise. It records the trajectory and the guidance outputs for
+``line_stats``. Used by the guidance tests, ``bench/bench_guidance.py`` and the bringup
+package. Everything here is simulated.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from morvarid_model.environment import EnvironmentParams
+from morvarid_model.hull_sim import HullSimulator
+from morvarid_model.params import MORVARID, HullParams
+from morvarid_model.thrusters import ThrusterParams
+
+from .guidance import Guidance, GuidanceConfig
+from .mixer import Mixer, MixerConfig
+from .path import KIND_CODES
+from .planner import Plan
+
+STATE_CODES = {"idle": 0, "transit": 1, "running": 2, "complete": 3}
+
+
+@dataclass(frozen=True)
+class Noise:
+    """White measurement noise on the state fed to guidance (1 sigma, SI)."""
+
+    position: float = 0.0
+    heading: float = 0.0
+    velocity: float = 0.0
+    yaw_rate: float = 0.0
+
+
+@dataclass
+class ClosedLoopResult:
+    """Samples at the control rate (row k: state when guidance ran the k-th time)."""
+
+    plan: Plan
+    algorithm: str
+    t: np.ndarray
+    states: np.ndarray  # (n, 6) truth [x, y, psi, u, v, r]
+    e: np.ndarray  # guidance cross-track error (+ port)
+    psi_d: np.ndarray
+    u_d: np.ndarray
+    wrench: np.ndarray  # (n, 2) tau_u, tau_r from guidance
+    thrust_cmd: np.ndarray  # (n, 2) mixer output T_port, T_stbd
+    state_code: np.ndarray  # STATE_CODES
+    segment_code: np.ndarray  # path.KIND_CODES, -1 for hold/idle
+    line: np.ndarray  # survey line index of the segment, -1 turns/transit/hold
+    done_time: float | None
+    guidance_step_us: float  # mean wall-clock cost of one guidance update
+    guidance: Guidance
+
+    @property
+    def xy(self) -> np.ndarray:
+        return self.states[:, :2]
+
+    @property
+    def final_state(self) -> np.ndarray:
+        return self.states[-1]
+
+
+def default_start(plan: Plan, behind: float = 40.0, right: float = 10.0) -> np.ndarray:
+    """A start state near the path start: ``behind`` m before the first point along the
+    first line's direction and ``right`` m to starboard of it, heading along, at rest."""
+    h = plan.lines[0].heading if plan.lines else 0.0
+    p0 = np.asarray(plan.points[0], float)
+    d = np.array([math.cos(h), math.sin(h)])
+    nl = np.array([-d[1], d[0]])
+    p = p0 - behind * d - right * nl
+    return np.array([p[0], p[1], h, 0.0, 0.0, 0.0])
+
+
+def run_closed_loop(
+    plan: Plan,
+    algorithm: str = "alos",
+    *,
+    guidance_config: GuidanceConfig | None = None,
+    mixer_config: MixerConfig | None = None,
+    hull: HullParams = MORVARID,
+    thrusters: ThrusterParams | None = None,
+    env: EnvironmentParams | None = None,
+    x0=None,
+    dt: float = 0.05,
+    control_dt: float = 0.1,
+    t_max: float | None = None,
+    noise: Noise | None = None,
+    seed: int = 0,
+    stop_when_done: bool = True,
+) -> ClosedLoopResult:
+    """Run the simulated closed loop until the mission is done or ``t_max``."""
+    gcfg = replace(guidance_config or GuidanceConfig(), algorithm=algorithm)
+    thr = thrusters or ThrusterParams()
+    mcfg = mixer_config or MixerConfig(
+        max_thrust=thr.max_thrust, reverse_limit=thr.reverse_ratio * thr.max_thrust
+    )
+    sim = HullSimulator(
+        hull=hull,
+        thrusters=thr,
+        env=env or EnvironmentParams(),
+        dt=dt,
+        x0=default_start(plan) if x0 is None else x0,
+    )
+    guidance = Guidance(gcfg, hull)
+    mixer = Mixer(mcfg, hull)
+    guidance.set_plan(plan, sim.state)
+    rng = np.random.default_rng(seed)
+    n_sub = max(1, int(round(control_dt / dt)))
+    if t_max is None:
+        t_max = 2.5 * guidance.track.length / plan.speed + 180.0
+    rows: dict[str, list] = {
+        k: [] for k in ("t", "s", "e", "psi_d", "u_d", "w", "th", "st", "seg", "line")
+    }
+    cost = 0.0
+    calls = 0
+    done_time = None
+    while sim.t <= t_max:
+        s = sim.state
+        meas = s.copy()
+        if noise is not None:
+            meas[:2] += rng.normal(0.0, noise.position, 2)
+            meas[2] += rng.normal(0.0, noise.heading)
+            meas[3:5] += rng.normal(0.0, noise.velocity, 2)
+            meas[5] += rng.normal(0.0, noise.yaw_rate)
+        t = sim.t
+        c0 = time.perf_counter()
+        out = guidance.update(t, meas)
+        cost += time.perf_counter() - c0
+        calls += 1
+        mixer.command(out.tau_u, out.tau_r, t)
+        tp, ts = mixer.update(t)
+        rows["t"].append(t)
+        rows["s"].append(s)
+        rows["e"].append(out.e)
+        rows["psi_d"].append(out.psi_d)
+        rows["u_d"].append(out.u_d)
+        rows["w"].append((out.tau_u, out.tau_r))
+        rows["th"].append((tp, ts))
+        rows["st"].append(STATE_CODES.get(out.state, 0))
+        rows["seg"].append(KIND_CODES.get(out.segment, -1))
+        rows["line"].append(out.line)
+        if guidance.done and done_time is None:
+            done_time = t
+            if stop_when_done:
+                break
+        for _ in range(n_sub):
+            sim.step(tp, ts)
+    return ClosedLoopResult(
+        plan=plan,
+        algorithm=algorithm,
+        t=np.asarray(rows["t"]),
+        states=np.asarray(rows["s"]),
+        e=np.asarray(rows["e"]),
+        psi_d=np.asarray(rows["psi_d"]),
+        u_d=np.asarray(rows["u_d"]),
+        wrench=np.asarray(rows["w"]),
+        thrust_cmd=np.asarray(rows["th"]),
+        state_code=np.asarray(rows["st"]),
+        segment_code=np.asarray(rows["seg"]),
+        line=np.asarray(rows["line"]),
+        done_time=done_time,
+        guidance_step_us=1e6 * cost / max(calls, 1),
+        guidance=guidance,
+    )

@@ -1,0 +1,200 @@
+"""``planner_node`` (node name ``planner``): missions in, survey plan out.
+
+Thin adapter around ``mission`` and ``planner``. A mission comes from the YAML file of
+the ``mission_file`` parameter at start (a path, or a name under this package's
+``config/missions/``) and at run time from ``mission/request`` (std_msgs/String, the
+mission file format as YAML or JSON). Every request is answered on ``mission/status``
+(std_msgs/String JSON ``{"accepted": bool, "reason": str, "lines": n}``, transient
+local). A refused mission (malformed, degenerate, self-intersecting or non-convex
+quadrilateral, spacing <= 0 or wider than the area, too many lines, coordinates out of
+range) keeps the current plan.
+
+Publishes (transient local, reliable): ``mission/path`` (nav_msgs/Path in
+``frame_id``, one pose per path point, yaw along the path) and ``mission/plan``
+(std_msgs/String, the morvarid.plan/1 JSON of docs/interfaces.md); ``diagnostics``.
+Subscribes ``odometry/filtered`` for the boat position, so a plan starts at the path
+end nearest the boat. With ``geojson_file`` set, each accepted plan is also written as
+GeoJSON there.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from geometry_msgs.msg import PoseStamped
+from morvarid_common.config import declare_config, param
+from morvarid_common.diagnostics import OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.paths import share_dir
+from morvarid_common.runner import run_node
+from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from .mission import MissionError, MissionLimits, load_mission, parse_mission
+from .planner import Plan, plan_survey, plan_to_geojson
+
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    mission_file: str = param("", "mission YAML at start: a path or a name in config/missions/")
+    datum_lat: float = param(36.856451, "deg, map origin latitude (shared with the EKF)")
+    datum_lon: float = param(53.369, "deg, map origin longitude")
+    datum_alt: float = param(0.0, "m, map origin ellipsoidal altitude")
+    frame_id: str = param("map", "frame of mission/path")
+    max_lines: int = param(200, "refuse missions with more survey lines")
+    max_points: int = param(200000, "refuse missions with more path points")
+    max_extent: float = param(20000.0, "m, refuse corners farther from the datum")
+    min_edge: float = param(0.5, "m, shorter edges make a degenerate quadrilateral")
+    turning_diameter: float = param(10.0, "m, boat turning diameter: closer lines get bulb turns")
+    use_boat_position: bool = param(True, "start at the path end nearest the boat (odometry)")
+    geojson_file: str = param("", "write each accepted plan as GeoJSON here ('' = off)")
+
+    def limits(self) -> MissionLimits:
+        return MissionLimits(
+            max_lines=self.max_lines,
+            max_points=self.max_points,
+            max_extent=self.max_extent,
+            min_edge=self.min_edge,
+            turning_diameter=self.turning_diameter,
+        )
+
+    def validate(self) -> None:
+        if not -90.0 <= self.datum_lat <= 90.0 or not -180.0 <= self.datum_lon <= 180.0:
+            raise ValueError("datum_lat/datum_lon out of range")
+        self.limits().validate()
+
+
+def resolve_mission_file(name: str) -> Path:
+    """A path as given if it exists, else ``config/missions/<name>`` of this package."""
+    p = Path(name).expanduser()
+    if p.exists():
+        return p
+    cand = share_dir("morvarid_guidance") / "config" / "missions" / name
+    if cand.exists():
+        return cand
+    raise MissionError(f"mission file {name!r} not found (nor in config/missions/)")
+
+
+def path_message(plan: Plan, frame_id: str, stamp) -> PathMsg:
+    msg = PathMsg()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    pts = plan.points
+    n = len(pts)
+    for i in range(n):
+        j0, j1 = (i, i + 1) if i + 1 < n else (i - 1, i)
+        yaw = math.atan2(pts[j1][1] - pts[j0][1], pts[j1][0] - pts[j0][0])
+        ps = PoseStamped()
+        ps.header = msg.header
+        ps.pose.position.x = float(pts[i][0])
+        ps.pose.position.y = float(pts[i][1])
+        ps.pose.orientation.z = math.sin(0.5 * yaw)
+        ps.pose.orientation.w = math.cos(0.5 * yaw)
+        msg.poses.append(ps)
+    return msg
+
+
+class PlannerNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("planner", **kwargs)
+        self.cfg = declare_config(self, PlannerConfig)
+        self.datum = (self.cfg.datum_lat, self.cfg.datum_lon, self.cfg.datum_alt)
+        self.limits = self.cfg.limits()
+        self.plan: Plan | None = None
+        self.boat: tuple[float, float] | None = None
+        self.accepted = 0
+        self.refused = 0
+        self.last_reason = ""
+        self.pub_path = self.create_publisher(PathMsg, "mission/path", LATCHED)
+        self.pub_plan = self.create_publisher(String, "mission/plan", LATCHED)
+        self.pub_status = self.create_publisher(String, "mission/status", LATCHED)
+        self.create_subscription(String, "mission/request", self._on_request, 10)
+        if self.cfg.use_boat_position:
+            self.create_subscription(Odometry, "odometry/filtered", self._on_odom, 10)
+        self.diagnostics = DiagnosticsTimer(self, self._status)
+        if self.cfg.mission_file:
+            try:
+                mission = load_mission(resolve_mission_file(self.cfg.mission_file))
+            except MissionError as exc:
+                self._answer(False, f"mission_file: {exc}", 0)
+            else:
+                self._try(mission, source=f"mission_file {self.cfg.mission_file}")
+
+    # ------------------------------------------------------------------ inputs
+    def _on_odom(self, msg: Odometry) -> None:
+        p = msg.pose.pose.position
+        if math.isfinite(p.x) and math.isfinite(p.y):
+            self.boat = (float(p.x), float(p.y))
+
+    def _on_request(self, msg: String) -> None:
+        try:
+            mission = parse_mission(msg.data)
+        except MissionError as exc:
+            self._answer(False, str(exc), 0)
+            return
+        self._try(mission, source="mission/request")
+
+    # ------------------------------------------------------------------ planning
+    def _try(self, mission, source: str) -> None:
+        try:
+            plan = plan_survey(mission, self.datum, self.limits, self.boat)
+        except MissionError as exc:
+            self._answer(False, str(exc), 0)
+            return
+        self.plan = plan
+        self._publish_plan(plan)
+        self._answer(True, f"{source}: {plan.name or 'mission'} planned", len(plan.lines))
+        self.get_logger().info(
+            f"plan {plan.name!r}: {len(plan.lines)} lines, {len(plan.points)} points, "
+            f"{plan.length:.0f} m, turn radius {plan.turn_radius:.1f} m"
+        )
+        if self.cfg.geojson_file:
+            try:
+                Path(self.cfg.geojson_file).write_text(json.dumps(plan_to_geojson(plan)))
+            except OSError as exc:
+                self.get_logger().error(f"cannot write {self.cfg.geojson_file}: {exc}")
+
+    def _answer(self, accepted: bool, reason: str, lines: int) -> None:
+        if accepted:
+            self.accepted += 1
+        else:
+            self.refused += 1
+            self.get_logger().warning(f"mission refused: {reason} (current plan kept)")
+        self.last_reason = reason
+        self.pub_status.publish(
+            String(data=json.dumps({"accepted": accepted, "reason": reason, "lines": lines}))
+        )
+
+    def _publish_plan(self, plan: Plan) -> None:
+        stamp = self.get_clock().now().to_msg()
+        self.pub_path.publish(path_message(plan, self.cfg.frame_id, stamp))
+        self.pub_plan.publish(String(data=plan.to_json()))
+
+    def _status(self) -> Status:
+        values = {
+            "accepted": self.accepted,
+            "refused": self.refused,
+            "last_reason": self.last_reason,
+            "lines": len(self.plan.lines) if self.plan else 0,
+            "points": len(self.plan.points) if self.plan else 0,
+        }
+        if self.plan is None:
+            return Status(WARN, "no plan", values)
+        return Status(OK, f"plan {self.plan.name!r}: {len(self.plan.lines)} lines", values)
+
+
+def main(args=None) -> int:
+    return run_node(lambda: PlannerNode(), args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
