@@ -1,0 +1,223 @@
+"""mode_arbiter_node: the live command source of highest priority drives the mixer.
+
+Thin adapter around ``arbiter.Arbiter`` (the modes, priorities and failsafes are
+documented there and in the package README).
+
+Subscribes: ``cmd/manual``, ``cmd/rc``, ``cmd/gui`` (geometry_msgs/WrenchStamped),
+``guidance/cmd_wrench`` (the auto source), ``cmd/<source>/thrust``
+(geometry_msgs/Vector3Stamped, x = T_port, y = T_stbd, N) for every source,
+``odometry/filtered``, ``gnss/fix``, ``battery`` and ``control/request``
+(std_msgs/String JSON ``{"id": .., "request": start|pause|resume|abort|set_mode|
+link_lost|clear_failsafe|status, "mode": ..}``).
+
+Publishes: ``control/cmd_wrench`` (WrenchStamped at ``rate``, the mixer's input),
+``control_mode`` (std_msgs/String, transient local: manual|rc|gui|auto|hold|return|
+stop), ``control/status`` (std_msgs/String JSON, transient local: mode, reason,
+failsafes, armed...), ``control/response`` (std_msgs/String JSON ``{"id", "request",
+"ok", "reason", "mode"}``) and ``diagnostics``. Every mode switch is logged with its
+reason. Time is the node clock only (receive time of each message), so sim time works.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from morvarid_common.config import declare_config
+from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.runner import run_node
+from morvarid_common.timeutil import fill_stamp
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import (
+    DurabilityPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+from sensor_msgs.msg import BatteryState, NavSatFix, NavSatStatus
+from std_msgs.msg import String
+
+from .arbiter import SOURCES, Arbiter, ArbiterConfig
+from .point_control import PointControlConfig
+
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+
+
+def _yaw(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+class ModeArbiterNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("mode_arbiter", **kwargs)
+        self.cfg = declare_config(self, ArbiterConfig)
+        self.point_cfg = declare_config(self, PointControlConfig, prefix="hold.")
+        self.arbiter = Arbiter(self.cfg, self.point_cfg)
+        self.bad_json = 0
+        self._last_status = None
+        self.pub_cmd = self.create_publisher(WrenchStamped, "control/cmd_wrench", 10)
+        self.pub_mode = self.create_publisher(String, "control_mode", LATCHED)
+        self.pub_status = self.create_publisher(String, "control/status", LATCHED)
+        self.pub_resp = self.create_publisher(String, "control/response", 20)
+        topics = {"manual": "cmd/manual", "rc": "cmd/rc", "gui": "cmd/gui"}
+        topics["auto"] = "guidance/cmd_wrench"
+        for src in SOURCES:
+            self.create_subscription(
+                WrenchStamped, topics[src], lambda m, s=src: self._on_wrench(s, m), 10
+            )
+            self.create_subscription(
+                Vector3Stamped, f"cmd/{src}/thrust", lambda m, s=src: self._on_thrust(s, m), 10
+            )
+        self.create_subscription(Odometry, "odometry/filtered", self._on_odom, 10)
+        self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, qos_profile_sensor_data)
+        self.create_subscription(BatteryState, "battery", self._on_battery, qos_profile_sensor_data)
+        self.create_subscription(String, "control/request", self._on_request, 20)
+        self.timer = self.create_timer(1.0 / self.cfg.rate, self._step)
+        self.diag = DiagnosticsTimer(self, self._diagnostics)
+        self._publish_mode(self.arbiter.mode)
+        self.get_logger().info(
+            f"mode arbiter at {self.cfg.rate:g} Hz: priority manual > rc > gui > auto; "
+            f"auto {'armed' if self.arbiter.auto_armed else 'waits for start'}; "
+            f"gui loss -> {self.cfg.gui_loss_action}, no source -> {self.cfg.no_source_action}, "
+            f"EKF -> {self.cfg.ekf_action}, battery low -> {self.cfg.battery_low_action}"
+        )
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # ------------------------------------------------------------------ inputs
+    def _on_wrench(self, source: str, msg: WrenchStamped) -> None:
+        self.arbiter.command(source, self._now(), msg.wrench.force.x, msg.wrench.torque.z)
+
+    def _on_thrust(self, source: str, msg: Vector3Stamped) -> None:
+        self.arbiter.thrust(source, self._now(), msg.vector.x, msg.vector.y)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        p = msg.pose.pose
+        c = msg.pose.covariance
+        var = max(c[0], c[7])
+        pos_std = math.sqrt(var) if var >= 0 else -1.0
+        yaw_std = math.sqrt(c[35]) if c[35] >= 0 else -1.0
+        tw = msg.twist.twist
+        self.arbiter.odometry(
+            self._now(),
+            p.position.x,
+            p.position.y,
+            _yaw(p.orientation),
+            tw.linear.x,
+            tw.linear.y,
+            tw.angular.z,
+            pos_std,
+            yaw_std,
+        )
+
+    def _on_fix(self, msg: NavSatFix) -> None:
+        valid = (
+            msg.status.status >= NavSatStatus.STATUS_FIX
+            and math.isfinite(msg.latitude)
+            and math.isfinite(msg.longitude)
+        )
+        self.arbiter.gnss(self._now(), valid)
+
+    def _on_battery(self, msg: BatteryState) -> None:
+        self.arbiter.battery(self._now(), msg.voltage, msg.percentage)
+
+    def _on_request(self, msg: String) -> None:
+        try:
+            req = json.loads(msg.data)
+        except (ValueError, RecursionError):
+            self.bad_json += 1
+            req = None
+        t = self._now()
+        if req is None:
+            resp = self.arbiter.request(t, None)
+            rid = None
+        else:
+            resp = self.arbiter.request(t, req)
+            rid = req.get("id") if isinstance(req, dict) else None
+        name = req.get("request") if isinstance(req, dict) else None
+        if name == "link_lost":
+            self.get_logger().warn("shore link reports the GUI client lost")
+        elif not resp.ok:
+            self.get_logger().warn(f"request {name!r} refused: {resp.reason}")
+        else:
+            self.get_logger().info(f"request {name!r}: {resp.reason}")
+        out = {"id": rid, "request": name, "ok": resp.ok, "reason": resp.reason}
+        self._step()  # act on the request now, and report the mode it leads to
+        out["mode"] = self.arbiter.mode
+        self.pub_resp.publish(String(data=json.dumps(out)))
+
+    # ------------------------------------------------------------------ step
+    def _step(self) -> None:
+        t = self._now()
+        out = self.arbiter.step(t)
+        msg = WrenchStamped()
+        fill_stamp(msg.header.stamp, t)
+        msg.header.frame_id = "base_link"
+        msg.wrench.force.x = float(out.tau_u)
+        msg.wrench.torque.z = float(out.tau_r)
+        self.pub_cmd.publish(msg)
+        if out.switched:
+            sw = self.arbiter.switches[-1]
+            text = f"mode {sw.previous} -> {sw.mode}: {sw.reason}"
+            if sw.mode in ("stop", "hold", "return") and "failsafe" in sw.reason:
+                self.get_logger().warn(text)
+            else:
+                self.get_logger().info(text)
+            self._publish_mode(out.mode)
+        status = self.arbiter.status(t)
+        key = json.dumps({k: v for k, v in status.items() if k != "source_age"}, sort_keys=True)
+        if key != self._last_status:
+            self._last_status = key
+            self.pub_status.publish(String(data=json.dumps(status)))
+
+    def _publish_mode(self, mode: str) -> None:
+        self.pub_mode.publish(String(data=mode))
+
+    def _diagnostics(self) -> Status:
+        t = self._now()
+        a = self.arbiter
+        st = a.status(t)
+        c = a.counters
+        fs = st["failsafes"]
+        level = OK
+        if fs:
+            level = ERROR if a.mode == "stop" else WARN
+        values = {
+            "mode": a.mode,
+            "reason": a.reason,
+            "failsafes": ",".join(fs) or "none",
+            "auto_armed": a.auto_armed,
+            "gui_enabled": a.gui_enabled,
+            "office": a.office or "none",
+            "switches": c.switches,
+            "last_switch": (
+                f"{a.switches[-1].previous}->{a.switches[-1].mode} ({a.switches[-1].reason})"
+                if a.switches
+                else "none"
+            ),
+            "bad_commands": c.bad_commands,
+            "bad_odometry": c.bad_odometry,
+            "bad_battery": c.bad_battery,
+            "bad_requests": c.bad_requests + self.bad_json,
+            "refused_requests": c.refused_requests,
+            "time_jumps": c.time_jumps,
+        }
+        for src, age in st["source_age"].items():
+            values[f"{src}_age"] = "never" if age is None else age
+            values[f"{src}_commands"] = c.commands[src]
+        for name, n in sorted(c.failsafe_triggers.items()):
+            values[f"failsafe_{name}"] = n
+        return Status(level=level, message=f"{a.mode}: {a.reason}", values=values)
+
+
+def main(args=None) -> int:
+    return run_node(ModeArbiterNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
