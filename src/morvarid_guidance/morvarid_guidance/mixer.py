@@ -13,7 +13,10 @@ Eq 4 with ENU signs, tau_u = T_p + T_s and tau_r = (T_s - T_p) B/2, is inverted 
    thrust is the least that moves the boat; with ``min_thrust_fraction`` f > 0 a side
    commanded below f * max_thrust in magnitude gets 0 (a thrust the motor cannot make
    is not asked for).
-3. Slew-rate limit: each side changes by at most ``slew_rate`` N/s between updates.
+3. Slew-rate limit on thrust increases: each side's magnitude rises by at most
+   ``slew_rate`` N/s (spin-up, and through zero on a reversal); a decrease toward zero
+   is applied at once, so a stop command, a failsafe of the mode arbiter or a dead
+   command source reaches zero thrust in one update rather than after a ramp.
 4. Watchdog: no command for longer than ``watchdog_timeout`` -> both sides 0 at once
    (no slew) and ``tripped``; output resumes only with a command received after the
    trip (a fresh one). Time is whatever clock the caller passes (the node's clock, so
@@ -31,6 +34,15 @@ from dataclasses import dataclass
 from morvarid_common.config import param
 from morvarid_model.dynamics import tau_to_thrust
 from morvarid_model.params import HULLS, HullParams
+
+
+def _slew(target: float, previous: float, step: float) -> float:
+    """Limit a rise in |thrust| to ``step``; decreases toward zero are immediate."""
+    if target * previous < 0.0:  # a reversal passes through zero at once
+        previous = 0.0
+    if abs(target) <= abs(previous):
+        return target
+    return previous + math.copysign(min(abs(target) - abs(previous), step), target)
 
 
 @dataclass(frozen=True)
@@ -153,8 +165,8 @@ class Mixer:
         if c.slew_rate > 0 and self._t_out is not None:
             step = c.slew_rate * max(0.0, t - self._t_out)
             p0, s0 = self.output
-            tp = min(max(tp, p0 - step), p0 + step)
-            ts = min(max(ts, s0 - step), s0 + step)
+            tp = _slew(tp, p0, step)
+            ts = _slew(ts, s0, step)
         self._t_out = t
         self.output = (tp, ts)
         return self.output

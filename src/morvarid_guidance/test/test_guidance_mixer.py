@@ -70,6 +70,23 @@ def test_slew_rate_limits_each_side():
     assert outs[9] == pytest.approx(100.0) and outs[-1] == pytest.approx(150.0)
 
 
+def test_slew_limits_rises_only_so_a_stop_is_immediate():
+    m = Mixer(MixerConfig(slew_rate=100.0))
+    m.update(0.0)
+    for k in range(1, 31):
+        m.command(300.0, 0.0, 0.1 * k)
+        m.update(0.1 * k)
+    assert m.output == pytest.approx((150.0, 150.0))
+    m.command(0.0, 0.0, 3.1)  # stop: zero at once, no ramp down
+    assert m.update(3.1) == pytest.approx((0.0, 0.0))
+    m.command(100.0, 0.0, 3.2)  # back up: rises at the slew rate again
+    assert m.update(3.2) == pytest.approx((10.0, 10.0))
+    m.command(0.0, -300.0, 3.3)  # a reversal: through zero at once, then limited
+    tp, ts = m.update(3.3)
+    assert tp == pytest.approx(20.0)  # port keeps rising: 10 N more
+    assert ts == pytest.approx(-10.0)  # starboard: +10 -> 0 at once, then 10 N of reverse
+
+
 def test_watchdog_trips_zeroes_and_resumes_only_on_a_fresh_command():
     m = Mixer(NO_SLEW)
     assert m.status()[0] == "warn"  # nothing received yet
