@@ -13,6 +13,7 @@
   <exec_depend>morvarid_drivers</exec_depend>
   <exec_depend>morvarid_ekf</exec_depend>
   <exec_depend>morvarid_guidance</exec_depend>
+  <exec_depend>morvarid_control</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -26,6 +27,7 @@
   <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pymap3d</test_depend>
   <test_depend>nav_msgs</test_depend>
   <test_depend>python3-psutil</test_depend>
   <test_depend>python3-hypothesis</test_depend>

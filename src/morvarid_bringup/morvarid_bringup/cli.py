@@ -50,14 +50,56 @@ def add_launch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-status", action="store_true", help="no live status line")
 
 
-def cmd_launch(args: argparse.Namespace) -> int:
+def profile_options(profile) -> argparse.ArgumentParser:
+    """A parser of the options a profile declares (``--speedup``, ``--guidance``...)."""
+    p = argparse.ArgumentParser(prog=f"morvarid launch {profile.name}", add_help=False)
+    for arg in profile.arguments:
+        p.add_argument(arg, help=f"the {profile.name} profile's {arg}")
+    for opt in profile.options.values():
+        help_text = opt.help + (f" (sets {', '.join(opt.set)})" if opt.set else "")
+        p.add_argument(
+            f"--{opt.name.replace('_', '-')}",
+            dest=f"opt_{opt.name}",
+            default=None,
+            help=help_text,
+            metavar=opt.name.upper(),
+        )
+    return p
+
+
+def load_launch_profile(args: argparse.Namespace, extra: list[str]):
+    """The profile with its own options and the command-line overrides applied."""
+    from .profiles import ProfileError, apply_overrides, bind_arguments, load_profile
+
+    profile = load_profile(args.profile)
+    opts, unknown = profile_options(profile).parse_known_args(extra)
+    # nodes run in the run directory: a positional argument naming a file is made absolute
+    values = {}
+    for a in profile.arguments:
+        v = getattr(opts, a, None)
+        if v is not None:
+            values[a] = str(Path(v).resolve()) if Path(v).exists() else v
+    profile = bind_arguments(profile, values)
+    if unknown:
+        known = ", ".join("--" + o.replace("_", "-") for o in profile.options) or "none"
+        raise ProfileError(
+            f"unknown option(s) {' '.join(unknown)} for profile {profile.name} "
+            f"(its own options: {known})"
+        )
+    sets = []
+    for name, opt in profile.options.items():
+        value = getattr(opts, f"opt_{name}")
+        if value is not None:
+            sets += opt.to_sets(value)
+    return apply_overrides(profile, sets + args.sets, args.remaps, args.without, args.only)
+
+
+def cmd_launch(args: argparse.Namespace, extra: list[str]) -> int:
     from .launcher import Launcher
-    from .profiles import ProfileError, apply_overrides, load_profile
+    from .profiles import ProfileError
 
     try:
-        profile = apply_overrides(
-            load_profile(args.profile), args.sets, args.remaps, args.without, args.only
-        )
+        profile = load_launch_profile(args, extra)
     except ProfileError as exc:
         print(f"morvarid launch: {exc}", file=sys.stderr)
         return 2
@@ -85,22 +127,66 @@ def cmd_profiles(_args: argparse.Namespace) -> int:
     for path in sorted(profiles_dir().glob("*.yaml")):
         prof = load_profile(str(path))
         print(f"{prof.name:10s} {len(prof.nodes):2d} nodes  {prof.description}")
+        for opt in prof.options.values():
+            print(f"    --{opt.name.replace('_', '-'):14s} {opt.help}")
     return 0
+
+
+# subcommand -> (module, function, help): argument parsing is the module's own
+TOOLS = {
+    "report": ("morvarid_bringup.report", "main", "per-line cross-track statistics of a bag"),
+    "replay": ("morvarid_bringup.replay", "main", "publish a recorded bag again, with clock"),
+    "shore": ("morvarid_control.shore_client", "main", "terminal client of the shore link"),
+    "demo": ("morvarid_bringup.demo", "main", "the main job: a simulated survey, reported"),
+}
+BAG_TOOLS = {
+    "info": ("morvarid_bringup.bag", "info_main"),
+    "repair": ("morvarid_bringup.repair", "main"),
+}
+
+
+def run_tool(module: str, function: str, argv: list[str]) -> int:
+    import importlib
+
+    return int(getattr(importlib.import_module(module), function)(argv) or 0)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="morvarid", description="Morvarid survey boat tools")
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("launch", help="start a profile's node graph")
+    p = sub.add_parser(
+        "launch",
+        help="start a profile's node graph",
+        epilog="A profile may declare options of its own (sim: --speedup, --guidance, "
+        "--current...): `morvarid profiles` lists them.",
+    )
     add_launch_arguments(p)
-    p.set_defaults(func=cmd_launch)
+    p.set_defaults(func=None)
     p = sub.add_parser("profiles", help="list the launch profiles")
     p.set_defaults(func=cmd_profiles)
+    for name, (_m, _f, text) in TOOLS.items():
+        sub.add_parser(name, help=text, add_help=False)
+    p = sub.add_parser("bag", help="info | repair BAG", add_help=False)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in TOOLS:
+        module, function, _ = TOOLS[argv[0]]
+        return run_tool(module, function, argv[1:])
+    if argv and argv[0] == "bag":
+        if len(argv) < 2 or argv[1] not in BAG_TOOLS:
+            print("usage: morvarid bag {info,repair} BAG [...]", file=sys.stderr)
+            return 2
+        module, function = BAG_TOOLS[argv[1]]
+        return run_tool(module, function, argv[2:])
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if args.command == "launch":
+        return int(cmd_launch(args, extra) or 0)
+    if extra:
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
     return int(args.func(args) or 0)
 
 

@@ -132,10 +132,16 @@ class Launcher:
         self.running: dict[str, Running] = {}
         self.run_tag = uuid.uuid4().hex
         self._signal: int | None = None
+        self.reason = ""  # how the run ended, also written to <run_dir>/launch_result.txt
         self._progress: dict | None = None
         self._clock: float | None = None
 
     # ---------------------------------------------------------------- output
+    def end(self, code: int, reason: str) -> int:
+        self.reason = reason
+        self.say(reason)
+        return code
+
     def say(self, msg: str) -> None:
         if self._status_shown and self.out.isatty():
             self.out.write("\r\033[K")
@@ -233,10 +239,12 @@ class Launcher:
     def _died(self, r: Running) -> int:
         code = r.proc.returncode
         if r.on_exit == "shutdown" and code == 0:
-            self.say(f"node {r.name} finished (exit 0): ending the run")
-            return 0
+            return self.end(0, f"node {r.name} finished (exit 0): ending the run")
         how = f"killed by signal {-code}" if code < 0 else f"exit code {code}"
-        self.say(f"ERROR: node {r.name} died unexpectedly ({how}); last lines of {r.log_path}:")
+        self.end(
+            EXIT_NODE_DIED,
+            f"ERROR: node {r.name} died unexpectedly ({how}); last lines of {r.log_path}:",
+        )
         print(tail(r.log_path), file=self.out, flush=True)
         return EXIT_NODE_DIED
 
@@ -246,17 +254,23 @@ class Launcher:
     def run(self) -> int:
         """Start the profile and watch it; returns the launcher's exit code."""
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        code = 1
         try:
             commands = self.prepare()
             self.start(commands)
-            return self._watch()
+            code = self._watch()
+            return code
         except ProfileError as exc:
-            self.say(f"ERROR: {exc}")
-            return 2
+            code = self.end(2, f"ERROR: {exc}")
+            return code
         finally:
             self.stop_all()
             for s, h in old.items():
                 signal.signal(s, h)
+            try:
+                (self.run_dir / "launch_result.txt").write_text(f"exit {code}: {self.reason}\n")
+            except OSError:
+                pass
 
     def _watch(self) -> int:
         from .graph import GraphWatcher
@@ -270,8 +284,7 @@ class Launcher:
             while True:
                 if self._signal is not None:
                     name = signal.Signals(self._signal).name
-                    self.say(f"{name} received: stopping every node")
-                    return 128 + self._signal
+                    return self.end(128 + self._signal, f"{name} received: stopping every node")
                 r = self._exited()
                 if r is not None:
                     return self._died(r)
@@ -287,9 +300,10 @@ class Launcher:
                         self.say(f"all {len(expected)} nodes are up after {elapsed:.1f} s")
                     elif elapsed > self.startup_timeout:
                         missing = ", ".join(sorted(expected - up))
-                        self.say(
+                        self.end(
+                            EXIT_STARTUP,
                             f"ERROR: node(s) never appeared in the ROS graph within "
-                            f"{self.startup_timeout:.0f} s: {missing}"
+                            f"{self.startup_timeout:.0f} s: {missing}",
                         )
                         for n in sorted(expected - up):
                             print(
@@ -299,8 +313,7 @@ class Launcher:
                             )
                         return EXIT_STARTUP
                 if self.duration is not None and elapsed >= self.duration:
-                    self.say(f"duration of {self.duration:g} s reached: stopping")
-                    return 0
+                    return self.end(0, f"duration of {self.duration:g} s reached: stopping")
                 if self.status and now - last_status >= self.status_period:
                     last_status = now
                     self.show_status(len(up), elapsed)

@@ -54,6 +54,45 @@ class NodeSpec:
 
 
 @dataclass
+class OptionSpec:
+    """A profile's own command-line option (``--speedup 10``) and the parameters it sets.
+
+    ``set`` lists ``node.param`` targets. With ``split`` the value is split on that
+    separator and the parts go to the targets in order (``--current 0.1,-0.2``).
+    ``type`` is float, int or str; ``choices`` limits the values.
+    """
+
+    name: str
+    set: list[str]
+    help: str = ""
+    type: str = "str"
+    split: str = ""
+    choices: list[str] = field(default_factory=list)
+
+    def to_sets(self, value: str) -> list[str]:
+        parts = value.split(self.split) if self.split else [value]
+        if len(parts) != len(self.set):
+            raise ProfileError(
+                f"--{self.name} {value!r}: expected {len(self.set)} value(s) separated by "
+                f"{self.split!r}"
+            )
+        conv = {"float": float, "int": int, "str": str}[self.type]
+        out = []
+        for target, part in zip(self.set, parts, strict=True):
+            part = part.strip()
+            try:
+                conv(part)
+            except ValueError as exc:
+                raise ProfileError(
+                    f"--{self.name} {value!r}: {part!r} is not a {self.type}"
+                ) from exc
+            if self.choices and part not in self.choices:
+                raise ProfileError(f"--{self.name} {part!r}: choose from {self.choices}")
+            out.append(f"{target}={part}")
+        return out
+
+
+@dataclass
 class Profile:
     name: str
     description: str = ""
@@ -61,6 +100,8 @@ class Profile:
     use_sim_time: bool = False
     nodes: dict[str, NodeSpec] = field(default_factory=dict)
     source: str = ""
+    options: dict[str, OptionSpec] = field(default_factory=dict)
+    arguments: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {
@@ -134,7 +175,29 @@ def parse_profile(data: Any, source: str = "") -> Profile:
             wait=bool(spec.get("wait", True)),
             args=[str(x) for x in spec.get("args") or []],
         )
+    options: dict[str, OptionSpec] = {}
+    for oname, ospec in (data.get("options") or {}).items():
+        if not isinstance(ospec, dict) or not ospec.get("set"):
+            raise ProfileError(f"{source}: option {oname}: needs a 'set' list of node.param")
+        targets = [str(t) for t in ospec["set"]]
+        for t in targets:
+            node, _, param = t.partition(".")
+            if node not in nodes or not param:
+                raise ProfileError(f"{source}: option {oname}: {t!r} is not NODE.PARAM of a node")
+        if ospec.get("type", "str") not in ("str", "float", "int"):
+            raise ProfileError(f"{source}: option {oname}: type must be str, float or int")
+        options[str(oname)] = OptionSpec(
+            name=str(oname),
+            set=targets,
+            help=str(ospec.get("help", "")),
+            type=str(ospec.get("type", "str")),
+            split=str(ospec.get("split", "")),
+            choices=[str(c) for c in ospec.get("choices") or []],
+        )
+    arguments = [str(a) for a in data.get("arguments") or []]
     return Profile(
+        arguments=arguments,
+        options=options,
         name=str(data.get("name", Path(source).stem if source else "profile")),
         description=str(data.get("description", "")),
         namespace=str(data.get("namespace", "") or ""),
@@ -151,6 +214,36 @@ def load_profile(name_or_path: str) -> Profile:
     except yaml.YAMLError as exc:
         raise ProfileError(f"{path}: not valid YAML: {exc}") from exc
     return parse_profile(data, str(path))
+
+
+def bind_arguments(profile: Profile, values: dict[str, str]) -> Profile:
+    """Replace ``$(arg NAME)`` in every node's parameters, overrides and args.
+
+    A profile lists its positional arguments (``arguments: [bag]``), given after the
+    profile name: ``morvarid launch replay runs/x/bag``.
+    """
+    missing = [a for a in profile.arguments if a not in values]
+    if missing:
+        raise ProfileError(f"profile {profile.name} needs argument(s): {' '.join(missing)}")
+    prof = copy.deepcopy(profile)
+
+    def bind(v: Any) -> Any:
+        if isinstance(v, dict):
+            return {k: bind(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [bind(x) for x in v]
+        if isinstance(v, str):
+            for name, val in values.items():
+                v = v.replace(f"$(arg {name})", val)
+            if "$(arg " in v:
+                raise ProfileError(f"profile {profile.name}: unknown argument in {v!r}")
+        return v
+
+    for spec in prof.nodes.values():
+        spec.set = bind(spec.set)
+        spec.parameters = bind(spec.parameters)
+        spec.args = bind(spec.args)
+    return prof
 
 
 def _parse_value(text: str) -> Any:

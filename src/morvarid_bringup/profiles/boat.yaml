@@ -1,5 +1,5 @@
 name: boat
-description: on the boat - the four drivers on the real serial ports, EKF, planner, guidance, mixer
+description: on the boat - the four drivers on the real serial ports, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
 use_sim_time: false
 nodes:
   gnss:
@@ -34,3 +34,17 @@ nodes:
     package: morvarid_guidance
     executable: mixer_node
     parameters: [morvarid_guidance/config/mixer.yaml]
+    set: {cmd_topic: control/cmd_wrench}
+  mode_arbiter:
+    package: morvarid_control
+    executable: mode_arbiter_node
+    parameters: [morvarid_control/config/mode_arbiter.yaml]
+    set: {auto_armed_at_start: false}
+  shore_link:
+    package: morvarid_control
+    executable: shore_link_node
+    parameters: [morvarid_control/config/shore_link.yaml]
+  recorder:
+    package: morvarid_bringup
+    executable: recorder_node
+    set: {output: $(run_dir)/bag}

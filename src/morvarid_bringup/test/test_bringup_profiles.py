@@ -126,3 +126,65 @@ def test_shipped_profiles_load_and_resolve(tmp_path):
         prof = load_profile(name)
         for spec in prof.nodes.values():
             node_parameters(spec, prof, tmp_path)  # every parameter file exists and parses
+
+
+def _cli_profile(tmp_path, argv):
+    import argparse
+
+    from morvarid_bringup.cli import build_parser, load_launch_profile
+
+    args, extra = build_parser().parse_known_args(argv)
+    assert isinstance(args, argparse.Namespace)
+    return load_launch_profile(args, extra)
+
+
+def test_profile_options_and_arguments(tmp_path):
+    data = dict(BASE)
+    data["arguments"] = ["bag"]
+    data["nodes"] = {
+        "a": {"package": "p", "executable": "e", "set": {"input": "$(arg bag)"}},
+        "b": {"package": "p", "executable": "e"},
+    }
+    data["options"] = {
+        "current": {
+            "set": ["a.current_east", "a.current_north"],
+            "split": ",",
+            "type": "float",
+            "help": "E,N m/s",
+        },
+        "guidance": {"set": ["b.algorithm"], "choices": ["los", "ilos"]},
+    }
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(data))
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    prof = _cli_profile(
+        tmp_path,
+        [
+            "launch",
+            str(path),
+            str(bag),
+            "--current",
+            "0.1,-0.2",
+            "--guidance",
+            "ilos",
+            "--set",
+            "b.x=1",
+        ],
+    )
+    assert prof.nodes["a"].set == {
+        "input": str(bag.resolve()),
+        "current_east": 0.1,
+        "current_north": -0.2,
+    }
+    assert prof.nodes["b"].set == {"algorithm": "ilos", "x": 1}
+    with pytest.raises(ProfileError, match="expected 2 value"):
+        _cli_profile(tmp_path, ["launch", str(path), str(bag), "--current", "0.1"])
+    with pytest.raises(ProfileError, match="choose from"):
+        _cli_profile(tmp_path, ["launch", str(path), str(bag), "--guidance", "pid"])
+    with pytest.raises(ProfileError, match="unknown option"):
+        _cli_profile(tmp_path, ["launch", str(path), str(bag), "--bogus", "1"])
+    with pytest.raises(ProfileError, match="not a float"):
+        _cli_profile(tmp_path, ["launch", str(path), str(bag), "--current", "a,b"])
+    with pytest.raises(ProfileError, match=r"NODE\.PARAM"):
+        parse_profile({"nodes": BASE["nodes"], "options": {"x": {"set": ["zz.p"]}}})

@@ -7,7 +7,7 @@ mode_arbiter:
     manual_timeout: 0.5
     rc_timeout: 1.5            # ArduPilot Rover FS_TIMEOUT
     gui_timeout: 1.5           # the shore link lost while in gui
-    auto_timeout: 0.3          # guidance dead -> zero thrust well within 0.5 s
+    auto_timeout: 0.4          # guidance dead -> zero thrust within 0.5 s (4 missed 10 Hz commands)
     manual_loss_action: continue
     rc_loss_action: continue   # RC goes quiet -> auto resumes
     gui_loss_action: hold

@@ -85,7 +85,7 @@ class ArbiterConfig:
     manual_timeout: float = param(0.5, "s without a manual command before manual is lost")
     rc_timeout: float = param(1.5, "s without an RC command before RC is lost (FS_TIMEOUT)")
     gui_timeout: float = param(1.5, "s without a GUI command before the shore link is lost")
-    auto_timeout: float = param(0.3, "s without a guidance command before auto is lost")
+    auto_timeout: float = param(0.4, "s without a guidance command before auto is lost")
     manual_loss_action: str = param("continue", "manual lost while driving: stop|hold|continue")
     rc_loss_action: str = param("continue", "RC lost while driving: stop|hold|continue")
     gui_loss_action: str = param("hold", "shore link lost while in gui: stop|hold|continue")
