@@ -1,0 +1,242 @@
+#!/usr/bin/env python3
+"""Benchmark of the Morvarid EKF against filterpy's ExtendedKalmanFilter (same process).
+
+Both filters run the *same* model and the *same* simulated data (``morvarid_ekf.synthetic``:
+a survey of the simulated hull with the project's GNSS/compass/IMU error model): the
+discrete hull model, its Jacobian F and Q come from ``morvarid_ekf.model.ProcessModel``
+and the measurement functions and Jacobians from ``morvarid_ekf.filter.HullEkf``, the
+thrust goes through the same thruster lag, and the heading residual is wrapped in both.
+filterpy has no gating, so for the comparison run our gates are opened (1e12); the
+timing of our filter is also printed with its default gates. Printed:
+
+- microseconds per predict + update (one sensor message) for our ``HullEkf``, for the
+  full ``Estimator`` (event handling, history snapshots for out-of-order input,
+  statistics) and for filterpy;
+- the largest difference of the state (heading wrapped) and of P between the two;
+- the speed ratio filterpy / ours (target >= 2).
+
+Usage: bench/bench_ekf.py [--duration 120] [--repeat 5] [--current]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+from morvarid_ekf.estimator import (
+    Estimator,
+    GnssFix,
+    Heading,
+    ImuSample,
+    ThrustCommand,
+)
+from morvarid_ekf.filter import HullEkf, wrap
+from morvarid_ekf.synthetic import simulate_survey
+from morvarid_model.environment import EnvironmentParams
+from morvarid_model.thrusters import Thrusters
+
+from morvarid_ekf.config import EkfConfig
+
+
+def _initial(ekf: HullEkf, run) -> tuple[float, np.ndarray, np.ndarray]:
+    x, P = ekf.default_prior()
+    x[:6] = run.truth[0]
+    P[0, 0] = P[1, 1] = 1.0
+    P[2, 2] = 0.01
+    P[3, 3] = P[4, 4] = 0.1
+    P[5, 5] = 0.01
+    return float(run.t[0]), x, P
+
+
+def run_ours(cfg: EkfConfig, run, record: bool):
+    ekf = HullEkf(cfg)
+    t0, x0, P0 = _initial(ekf, run)
+    ekf.initialize(t0, x0, P0)
+    xs, Ps = [], []
+    n_upd = 0
+    start = time.perf_counter()
+    for ev in run.events:
+        ekf.predict(ev.t)
+        tp = type(ev)
+        if tp is ThrustCommand:
+            ekf.set_command(ev.port, ev.stbd)
+            continue
+        if tp is ImuSample:
+            ekf.update_imu(ev.yaw_rate, ev.ax, ev.ay, ev.var_rate, ev.var_accel)
+        elif tp is Heading:
+            ekf.update_heading(ev.yaw, ev.var)
+        elif tp is GnssFix:
+            ekf.update_gnss_position(ev.e, ev.n, ev.cov)
+        else:
+            ekf.update_gnss_velocity(ev.ve, ev.vn, ev.cov)
+        n_upd += 1
+        if record:
+            xs.append(ekf.x.copy())
+            Ps.append(ekf.P.copy())
+    elapsed = time.perf_counter() - start
+    return elapsed, n_upd, xs, Ps, ekf
+
+
+def run_estimator(cfg: EkfConfig, run):
+    est = Estimator(cfg)
+    n_upd = sum(1 for ev in run.events if type(ev) is not ThrustCommand)
+    start = time.perf_counter()
+    for ev in run.events:
+        est.process(ev)
+    return time.perf_counter() - start, n_upd, est
+
+
+class _ModelEkf(ExtendedKalmanFilter):
+    """filterpy's EKF with the state prediction of our discrete model (predict_x)."""
+
+    x_next = None
+
+    def predict_x(self, u=0):
+        self.x = self.x_next
+
+
+def run_filterpy(cfg: EkfConfig, run, record: bool):
+    holder = HullEkf(cfg)  # measurement functions and the model, evaluated at filterpy's x
+    model = holder.model
+    n = holder.n
+    t0, x0, P0 = _initial(holder, run)
+    kf = _ModelEkf(dim_x=n, dim_z=1)
+    kf.x = x0.reshape(-1, 1).copy()
+    kf.P = P0.copy()
+    th = Thrusters(holder.thruster_params)
+    th.reset()
+    cmd = (0.0, 0.0)
+    t = t0
+    max_dt = cfg.max_predict_dt
+    cache = {}
+
+    def jac(x, fn):
+        holder.x = x.reshape(-1)
+        hx, H = fn()
+        cache["hx"] = hx.reshape(-1, 1)
+        return H
+
+    def hx_of(x):
+        return cache["hx"]
+
+    def heading_residual(a, b):
+        r = a - b
+        r[0, 0] = wrap(r[0, 0])
+        return r
+
+    def imu_h():
+        return holder.h_imu(True)
+
+    gnss_R = holder.gnss_white_cov
+    xs, Ps = [], []
+    n_upd = 0
+    start = time.perf_counter()
+    for ev in run.events:
+        dt = ev.t - t
+        if dt > 0.0:
+            steps = max(1, math.ceil(dt / max_dt - 1e-9))
+            h = dt / steps
+            for _ in range(steps):
+                th.step(cmd[0], cmd[1], h)
+                tau = holder._tau(th.mean_port, th.mean_stbd)
+                x_next, F, Q = model.step(kf.x.reshape(-1), tau, h)
+                kf.x_next = x_next.reshape(-1, 1)
+                kf.F = F
+                kf.Q = Q
+                kf.predict()
+            t = ev.t
+        holder.thrusters.t_port, holder.thrusters.t_stbd = th.t_port, th.t_stbd
+        tp = type(ev)
+        if tp is ThrustCommand:
+            cmd = (ev.port, ev.stbd)
+            continue
+        if tp is ImuSample:
+            z = np.array([[ev.yaw_rate], [ev.ax], [ev.ay]])
+            R = np.diag([ev.var_rate, ev.var_accel, ev.var_accel])
+            kf.update(z, jac, hx_of, R=R, args=(imu_h,))
+        elif tp is Heading:
+            z = np.array([[ev.yaw]])
+
+            def h_head():
+                H = np.zeros((1, n))
+                H[0, 2] = 1.0
+                return holder.x[[2]].copy(), H
+
+            kf.update(
+                z, jac, hx_of, R=np.array([[ev.var]]), args=(h_head,), residual=heading_residual
+            )
+        elif tp is GnssFix:
+            z = np.array([[ev.e], [ev.n]])
+            kf.update(z, jac, hx_of, R=gnss_R(ev.cov), args=(holder.h_gnss_position,))
+        else:
+            z = np.array([[ev.ve], [ev.vn]])
+            kf.update(z, jac, hx_of, R=ev.cov, args=(holder.h_gnss_velocity,))
+        n_upd += 1
+        if record:
+            xs.append(kf.x.reshape(-1).copy())
+            Ps.append(kf.P.copy())
+    return time.perf_counter() - start, n_upd, xs, Ps
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=120.0, help="simulated survey, s")
+    ap.add_argument("--repeat", type=int, default=5, help="timing repeats (best is kept)")
+    ap.add_argument("--current", action="store_true", help="water-current states on")
+    args = ap.parse_args()
+
+    env = EnvironmentParams(gust_force=10, gust_moment=5, wave_force=10, wave_moment=5, seed=0)
+    run = simulate_survey(args.duration, env=env, seed=0)
+    base = EkfConfig(water_current=args.current)
+    open_gates = replace(base, gate_gnss=1e12, gate_gnss_vel=1e12, gate_compass=1e12, gate_imu=1e12)
+    n_states = HullEkf(base).n
+    print(f"simulated survey: {args.duration:.0f} s, {len(run.events)} events, {n_states} states")
+
+    # correctness: same model, same data, gates open in ours (filterpy has none)
+    _, n1, xs_ours, Ps_ours, ekf = run_ours(open_gates, run, record=True)
+    _, n2, xs_fp, Ps_fp = run_filterpy(open_gates, run, record=True)
+    assert n1 == n2
+    dx = np.array(xs_ours) - np.array(xs_fp)
+    dx[:, 2] = [wrap(v) for v in dx[:, 2]]
+    dP = np.array(Ps_ours) - np.array(Ps_fp)
+    max_dx = float(np.max(np.abs(dx)))
+    max_dP = float(np.max(np.abs(dP)))
+    print(
+        f"identical estimates: max |x_ours - x_filterpy| = {max_dx:.3e}, "
+        f"max |P_ours - P_filterpy| = {max_dP:.3e} over {n1} updates "
+        f"({'OK' if max_dx <= 1e-9 and max_dP <= 1e-9 else 'DIFFERENT'} at 1e-9)"
+    )
+
+    # interleaved repeats, best of each: a load spike on this shared box then hits one
+    # sample of each filter, not a whole block of one of them
+    fns = {
+        "ours_open": lambda: run_ours(open_gates, run, record=False),
+        "ours": lambda: run_ours(base, run, record=False),
+        "est": lambda: run_estimator(base, run),
+        "fp": lambda: run_filterpy(open_gates, run, record=False),
+    }
+    best = {k: math.inf for k in fns}
+    for _ in range(args.repeat):
+        for k, fn in fns.items():
+            el, n, *_ = fn()
+            best[k] = min(best[k], el / n * 1e6)
+    us_ours_open, us_ours, us_est, us_fp = (best[k] for k in ("ours_open", "ours", "est", "fp"))
+    print(f"ours  HullEkf  predict+update: {us_ours_open:7.1f} us  (gates open, as compared)")
+    print(f"ours  HullEkf  predict+update: {us_ours:7.1f} us  (default gates)")
+    print(f"ours  Estimator per message  : {us_est:7.1f} us  (events, history, statistics)")
+    print(f"filterpy EKF   predict+update: {us_fp:7.1f} us")
+    ratio = us_fp / us_ours_open
+    print(
+        f"speed ratio filterpy / ours  : {ratio:7.2f}x  (target >= 2: "
+        f"{'met' if ratio >= 2.0 else 'NOT met'})"
+    )
+    print(f"P repairs in our run: {ekf.pd_repairs} of {ekf.pd_checks} checks")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

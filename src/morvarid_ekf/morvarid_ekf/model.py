@@ -1,0 +1,367 @@
+"""Discrete process model of the EKF: the Fossen hull of eq 2 + 5 plus augmented states.
+
+State layout (``StateLayout``), always starting with the paper's x_k (eq 8):
+
+    [x, y, psi, u, v, r]          eta = (x, y, psi) in map ENU, nu = (u, v, r) body FLU
+    [d_u, d_v, d_r]               optional: unmodelled tau_w / M as Gauss-Markov
+                                  accelerations (m/s^2, m/s^2, rad/s^2)
+    [b_e, b_n]                    optional: GNSS position bias (first-order Gauss-Markov)
+    [c_e, c_n]                    optional: water current, ENU m/s (random walk)
+
+Continuous model (``morvarid_model.dynamics.f``, Fossen 2011 eq 10.1-10.3 for the
+current, Do et al. 2004 for C(nu)):
+
+    eta' = R(psi) nu                                                   (eq 2)
+    nu'  = f_nu(psi, nu, tau, c) + d                                   (eq 5 + d)
+    d'   = -d / tau_d + w_d,   b' = -b / tau_b + w_b,   c' = w_c
+
+Discretisation (the paper's eq 8, ``x_k = x_{k-1} + T f(x_{k-1}, u_k)``): an explicit
+Euler step of length h <= ``max_predict_dt`` for eta and nu, and the exact solution
+e^{-h/tau} for the linear Gauss-Markov states. The transition matrix returned with it is
+the *exact* Jacobian of that discrete map, F = I + h J(x) for the hull rows (J the
+analytic Jacobian of f, the same expressions as ``morvarid_model.dynamics.jacobian``
+extended by the d and c columns) and diag(e^{-h/tau}) for the Gauss-Markov rows, so the
+EKF linearises the model it actually propagates (a test checks F against central finite
+differences of ``step``). Euler's own error at h = 0.02 s against the simulator's RK4 is
+under 5 cm and half a degree after 30 s of a hard turn with no measurement at all (see
+the tests), far below the GNSS noise; process noise (``discrete_q``) covers it.
+
+The model is evaluated with plain floats (``math``), not numpy: for a 6..13-state
+filter the per-call overhead of numpy on tiny arrays costs more than the arithmetic
+(the same choice as ``morvarid_model.hull_sim``), and the EKF runs it at 50 Hz plus
+every re-filtered step. ``test_ekf_model.py`` checks it against
+``morvarid_model.dynamics.f`` and ``jacobian`` to rounding.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from morvarid_model.params import HullParams
+
+X, Y, PSI, U, V, R = range(6)
+
+
+class StateLayout:
+    """Indices of the optional state blocks (-1 when a block is absent)."""
+
+    def __init__(self, disturbance: bool = True, bias: bool = True, current: bool = False):
+        n = 6
+        self.d = self.b = self.c = -1
+        names = ["x", "y", "psi", "u", "v", "r"]
+        if disturbance:
+            self.d = n
+            n += 3
+            names += ["d_u", "d_v", "d_r"]
+        if bias:
+            self.b = n
+            n += 2
+            names += ["b_e", "b_n"]
+        if current:
+            self.c = n
+            n += 2
+            names += ["c_e", "c_n"]
+        self.n = n
+        self.names = tuple(names)
+
+    def __repr__(self) -> str:
+        return f"StateLayout({', '.join(self.names)})"
+
+
+def hull_coeffs(p: HullParams) -> tuple:
+    """Constants of ``rates`` for a hull (same order as ``morvarid_model.hull_sim``)."""
+    return (
+        1.0 / p.m11,
+        1.0 / p.m22,
+        1.0 / p.m33,
+        p.m22,
+        p.m11,
+        p.m11 - p.m22,
+        p.du,
+        p.du2,
+        p.du3,
+        p.dv,
+        p.dv2,
+        p.dv3,
+        p.dr,
+        p.dr2,
+        p.dr3,
+    )
+
+
+def rates(psi, u, v, r, tu, tv, tr, ce, cn, k):
+    """Eq 2 + 5 rates and their analytic partial derivatives (plain floats).
+
+    Returns ``(xd, yd, ud, vd, rd, Ju, Jv, Jr)`` where ``Ju`` is the tuple of partials of
+    u' with respect to (psi, u, v, r, c_e, c_n), likewise ``Jv`` and ``Jr``; the
+    kinematic partials follow from xd, yd and cos/sin (see ``step``). The disturbance
+    states add +1 on the diagonal of the nu rows and are not included here.
+    """
+    im11, im22, im33, m22, m11, m12, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3 = k
+    c = math.cos(psi)
+    s = math.sin(psi)
+    uc = c * ce + s * cn  # current in the body frame
+    vc = c * cn - s * ce
+    ur = u - uc
+    vr = v - vc
+    aur = ur if ur >= 0.0 else -ur
+    avr = vr if vr >= 0.0 else -vr
+    ar = r if r >= 0.0 else -r
+    ud = (m22 * vr * r - ur * (du + aur * du2 + ur * ur * du3) + tu) * im11 + r * vc
+    vd = (-m11 * ur * r - vr * (dv + avr * dv2 + vr * vr * dv3) + tv) * im22 - r * uc
+    rd = (m12 * ur * vr - r * (dr + ar * dr2 + r * r * dr3) + tr) * im33
+    ddu = (du + 2.0 * du2 * aur + 3.0 * du3 * ur * ur) * im11
+    ddv = (dv + 2.0 * dv2 * avr + 3.0 * dv3 * vr * vr) * im22
+    ddr = (dr + 2.0 * dr2 * ar + 3.0 * dr3 * r * r) * im33
+    # partials with respect to the body-frame current (uc, vc)
+    u_uc = ddu
+    u_vc = r - m22 * r * im11
+    v_uc = m11 * r * im22 - r
+    v_vc = ddv
+    r_uc = -m12 * vr * im33
+    r_vc = -m12 * ur * im33
+    # d(uc)/d(psi) = vc, d(vc)/d(psi) = -uc; d(uc, vc)/d(ce, cn) = [[c, s], [-s, c]]
+    Ju = (
+        u_uc * vc - u_vc * uc,
+        -ddu,
+        m22 * r * im11,
+        m22 * vr * im11 + vc,
+        u_uc * c - u_vc * s,
+        u_uc * s + u_vc * c,
+    )
+    Jv = (
+        v_uc * vc - v_vc * uc,
+        -m11 * r * im22,
+        -ddv,
+        -m11 * ur * im22 - uc,
+        v_uc * c - v_vc * s,
+        v_uc * s + v_vc * c,
+    )
+    Jr = (
+        r_uc * vc - r_vc * uc,
+        m12 * vr * im33,
+        m12 * ur * im33,
+        -ddr,
+        r_uc * c - r_vc * s,
+        r_uc * s + r_vc * c,
+    )
+    return u * c - v * s, u * s + v * c, ud, vd, rd, Ju, Jv, Jr
+
+
+class ProcessModel:
+    """Discrete EKF model ``x+ = phi(x, tau, h)`` with its Jacobian F and noise Q."""
+
+    def __init__(
+        self,
+        hull: HullParams,
+        layout: StateLayout,
+        q_position: float = 1e-4,
+        q_heading: float = 1e-6,
+        q_nu=(1e-4, 1e-4, 1e-5),
+        disturbance_sigma=(0.02, 0.01, 0.005),
+        disturbance_tau=(10.0, 10.0, 10.0),
+        bias_sigma: float = 0.2,
+        bias_tau: float = 600.0,
+        q_current: float = 1e-6,
+    ):
+        self.hull = hull
+        self.layout = layout
+        self.k = hull_coeffs(hull)
+        n = layout.n
+        self.n = n
+        self._qc = (q_position, q_position, q_heading, *q_nu)
+        self._dsig = tuple(float(s) for s in disturbance_sigma)
+        self._dtau = tuple(float(t) for t in disturbance_tau)
+        self._bsig = float(bias_sigma)
+        self._btau = float(bias_tau)
+        self._qcur = float(q_current)
+        self._eye = np.eye(n)
+        self._cache_h = None
+        self._gm = ()  # e^{-h/tau} of the GM states (d then b)
+        self._qdiag = np.zeros(n)
+        # flat indices of the F entries that depend on the state (hull rows)
+        d, c = layout.d, layout.c
+        cols = [PSI, U, V, R] + ([c, c + 1] if c >= 0 else [])
+        idx = [X * n + PSI, X * n + U, X * n + V, Y * n + PSI, Y * n + U, Y * n + V]
+        for row in (U, V, R):
+            idx += [row * n + col for col in cols]
+        self._idx = np.array(idx, dtype=np.intp)
+        self._has_c = c >= 0
+        self._const_idx = [PSI * n + R]
+        if d >= 0:
+            self._const_idx += [U * n + d, V * n + d + 1, R * n + d + 2]
+        self._const_idx = np.array(self._const_idx, dtype=np.intp)
+        # IMU Jacobian [r; a_x; a_y]: constant entries preset, state-dependent ones by index
+        Hi = np.zeros((3, n))
+        Hi[0, R] = 1.0
+        if d >= 0:
+            Hi[1, d] = Hi[2, d + 1] = 1.0
+        self._H_imu = Hi
+        imu_idx = [n + PSI, n + U, n + V, n + R, 2 * n + PSI, 2 * n + U, 2 * n + V, 2 * n + R]
+        if c >= 0:
+            imu_idx += [n + c, n + c + 1, 2 * n + c, 2 * n + c + 1]
+        self._imu_idx = np.array(imu_idx, dtype=np.intp)
+        self._tol = 1e-12
+
+    # ------------------------------------------------------------ constants per step h
+    def _prepare(self, h: float) -> None:
+        lay = self.layout
+        n = self.n
+        F0 = np.eye(n)
+        q = np.zeros(n)
+        q[:6] = np.array(self._qc) * h
+        gm = []
+        if lay.d >= 0:
+            for i in range(3):
+                a = math.exp(-h / self._dtau[i])
+                F0[lay.d + i, lay.d + i] = a
+                q[lay.d + i] = self._dsig[i] ** 2 * (1.0 - a * a)
+                gm.append(a)
+        if lay.b >= 0:
+            a = math.exp(-h / self._btau)
+            for i in range(2):
+                F0[lay.b + i, lay.b + i] = a
+                q[lay.b + i] = self._bsig**2 * (1.0 - a * a)
+            gm.append(a)
+        if lay.c >= 0:
+            q[lay.c] = q[lay.c + 1] = self._qcur * h
+        F0.flat[self._const_idx] = h
+        self._F0 = F0
+        self._qdiag = q
+        self._Q = np.diag(q)
+        self._gm = tuple(gm)
+        self._cache_h = h
+
+    def _ensure(self, h: float) -> None:
+        # event stamps make h = 0.02 come out as 0.020000000000000018 and so on: reuse
+        # the constants when h agrees to 1e-12 relative (far below any effect on them)
+        ch = self._cache_h
+        if ch is None or abs(h - ch) > self._tol * ch:
+            self._prepare(h)
+
+    def discrete_q(self, h: float) -> np.ndarray:
+        """Diagonal of the discrete process noise Q(h) (exact for the GM states)."""
+        self._ensure(h)
+        return self._qdiag
+
+    def step(self, x: np.ndarray, tau, h: float):
+        """One Euler step: returns (x+, F, Q) for state ``x`` and held force ``tau``.
+
+        ``tau`` = (tau_u, tau_v, tau_r) in N, N, N m (eq 4). ``F`` is the exact Jacobian
+        of the returned x+ with respect to x; ``Q`` the (diagonal) discrete process
+        noise matrix Q(h), shared between calls: do not modify it.
+        """
+        self._ensure(h)
+        lay = self.layout
+        xs = x.tolist()
+        psi, u, v, r = xs[2], xs[3], xs[4], xs[5]
+        if lay.c >= 0:
+            ce, cn = xs[lay.c], xs[lay.c + 1]
+        else:
+            ce = cn = 0.0
+        xd, yd, ud, vd, rd, Ju, Jv, Jr = rates(psi, u, v, r, tau[0], tau[1], tau[2], ce, cn, self.k)
+        if lay.d >= 0:
+            j = lay.d
+            ud += xs[j]
+            vd += xs[j + 1]
+            rd += xs[j + 2]
+        new = list(xs)
+        new[0] += h * xd
+        new[1] += h * yd
+        new[2] += h * r
+        new[3] += h * ud
+        new[4] += h * vd
+        new[5] += h * rd
+        gm = self._gm
+        k = 0
+        if lay.d >= 0:
+            j = lay.d
+            new[j] *= gm[0]
+            new[j + 1] *= gm[1]
+            new[j + 2] *= gm[2]
+            k = 3
+        if lay.b >= 0:
+            j = lay.b
+            new[j] *= gm[k]
+            new[j + 1] *= gm[k]
+        c = math.cos(psi)
+        s = math.sin(psi)
+        F = self._F0.copy()
+        if self._has_c:
+            vals = [
+                -h * yd,
+                h * c,
+                -h * s,
+                h * xd,
+                h * s,
+                h * c,
+                h * Ju[0],
+                1.0 + h * Ju[1],
+                h * Ju[2],
+                h * Ju[3],
+                h * Ju[4],
+                h * Ju[5],
+                h * Jv[0],
+                h * Jv[1],
+                1.0 + h * Jv[2],
+                h * Jv[3],
+                h * Jv[4],
+                h * Jv[5],
+                h * Jr[0],
+                h * Jr[1],
+                h * Jr[2],
+                1.0 + h * Jr[3],
+                h * Jr[4],
+                h * Jr[5],
+            ]
+        else:
+            vals = [
+                -h * yd,
+                h * c,
+                -h * s,
+                h * xd,
+                h * s,
+                h * c,
+                h * Ju[0],
+                1.0 + h * Ju[1],
+                h * Ju[2],
+                h * Ju[3],
+                h * Jv[0],
+                h * Jv[1],
+                1.0 + h * Jv[2],
+                h * Jv[3],
+                h * Jr[0],
+                h * Jr[1],
+                h * Jr[2],
+                1.0 + h * Jr[3],
+            ]
+        F.flat[self._idx] = vals
+        return np.array(new), F, self._Q
+
+    def body_accel(self, x: np.ndarray, tau):
+        """Specific force of the IMU in the body (FLU) plane and its Jacobian rows.
+
+        The accelerometer measures the inertial acceleration of the hull (gravity
+        removed by the level-boat assumption of 3 DOF); for a body frame rotating at r
+        with nu over ground, a = nu' + omega x nu: a_x = u' - r v, a_y = v' + r u.
+        Returns ``(ax, ay, H)`` with H the 3 x n Jacobian of [r, a_x, a_y] (gyro row
+        first, as ``filter.HullEkf.update_imu`` stacks them).
+        """
+        lay = self.layout
+        xs = x.tolist()
+        psi, u, v, r = xs[2], xs[3], xs[4], xs[5]
+        if lay.c >= 0:
+            ce, cn = xs[lay.c], xs[lay.c + 1]
+        else:
+            ce = cn = 0.0
+        _, _, ud, vd, _, Ju, Jv, _ = rates(psi, u, v, r, tau[0], tau[1], tau[2], ce, cn, self.k)
+        H = self._H_imu.copy()
+        vals = [Ju[0], Ju[1], Ju[2] - r, Ju[3] - v, Jv[0], Jv[1] + r, Jv[2], Jv[3] + u]
+        if lay.d >= 0:
+            ud += xs[lay.d]
+            vd += xs[lay.d + 1]
+        if lay.c >= 0:
+            vals += [Ju[4], Ju[5], Jv[4], Jv[5]]
+        H.flat[self._imu_idx] = vals
+        return ud - r * v, vd + r * u, H
