@@ -21,6 +21,10 @@ setup(
     description="Morvarid launcher, profiles, parameters, the morvarid command line, recorder, player and report.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": ["morvarid = morvarid_bringup.cli:main"],
+        "console_scripts": [
+            "morvarid = morvarid_bringup.cli:main",
+            "recorder_node = morvarid_bringup.recorder_node:main",
+            "player_node = morvarid_bringup.player_node:main",
+        ],
     },
 )

@@ -1,0 +1,311 @@
+"""``morvarid bag repair BAG``: recover a bag whose recorder was killed.
+
+A recorder stopped by SIGKILL (or a power cut) leaves its last ``.mcap`` without the
+summary and footer, and ``metadata.yaml`` missing or stale. What was written is still
+there: the recorder closes a chunk at least every second (``bag.BagWriter``), and a
+closed chunk is a self-contained, CRC-checked MCAP record. Repair:
+
+1. walks each ``.mcap`` record by record (opcode + length framing of the MCAP spec),
+   stopping at the first record that runs past the end of the file (the cut);
+2. takes the schemas, channels, messages of every complete chunk whose CRC holds, and
+   the metadata records (``morvarid`` labels, ``rosbag2``);
+3. rewrites that file as a finished MCAP with the ``mcap`` library (the original is
+   kept as ``<file>.mcap.orig`` unless ``--no-backup``);
+4. rebuilds ``metadata.yaml`` (rosbag2 version 9) from all files, like
+   ``ros2 bag reindex`` does.
+
+The record walk is the only hand-written part: ``mcap``'s StreamReader reads records
+but raises on a truncated tail without saying where the last good record ended, which
+is what repair needs. Records themselves are parsed with ``mcap.records``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from . import bag as bagmod
+
+MAGIC = b"\x89MCAP0\r\n"
+
+
+@dataclass
+class ScanResult:
+    """What a record walk of one ``.mcap`` found."""
+
+    path: Path
+    complete: bool = False
+    schemas: dict = field(default_factory=dict)  # id -> mcap.records.Schema
+    channels: dict = field(default_factory=dict)  # id -> mcap.records.Channel
+    messages: list = field(default_factory=list)  # mcap.records.Message in file order
+    metadata: dict = field(default_factory=dict)  # name -> dict (last one wins)
+    chunks_ok: int = 0
+    chunks_bad: int = 0
+    good_bytes: int = 0
+    size: int = 0
+
+    @property
+    def lost_bytes(self) -> int:
+        return max(0, self.size - self.good_bytes)
+
+
+def scan_mcap(path) -> ScanResult:
+    """Read every whole, CRC-valid record of ``path`` (which may be cut short)."""
+    from mcap.data_stream import ReadDataStream
+    from mcap.opcode import Opcode
+    from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
+    from mcap.stream_reader import breakup_chunk
+
+    path = Path(path)
+    res = ScanResult(path)
+    data = path.read_bytes()
+    res.size = len(data)
+    if data[:8] != MAGIC:
+        raise bagmod.BagError(f"{path}: not an MCAP file (bad magic)")
+    pos = 8
+    res.good_bytes = pos
+
+    def take(records) -> None:
+        for rec in records:
+            if isinstance(rec, Schema):
+                res.schemas[rec.id] = rec
+            elif isinstance(rec, Channel):
+                res.channels[rec.id] = rec
+            elif isinstance(rec, Message):
+                res.messages.append(rec)
+
+    while pos + 9 <= len(data):
+        opcode = data[pos]
+        length = int.from_bytes(data[pos + 1 : pos + 9], "little")
+        end = pos + 9 + length
+        if end > len(data):
+            break  # the cut: this record was never finished
+        body = data[pos + 9 : end]
+        stream = ReadDataStream(io.BytesIO(body))
+        try:
+            if opcode == Opcode.CHUNK:
+                chunk = Chunk.read(stream)
+                try:
+                    take(breakup_chunk(chunk, validate_crc=True))
+                    res.chunks_ok += 1
+                except Exception:
+                    res.chunks_bad += 1
+            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                take([(Schema if opcode == Opcode.SCHEMA else Channel).read(stream)])
+            elif opcode == Opcode.MESSAGE:
+                take([Message.read(stream, length)])
+            elif opcode == Opcode.METADATA:
+                md = Metadata.read(stream)
+                res.metadata[md.name] = dict(md.metadata)
+            elif opcode == Opcode.FOOTER:
+                Footer.read(stream)
+                res.complete = data[end : end + 8] == MAGIC
+                res.good_bytes = end + 8 if res.complete else end
+                break
+        except Exception:
+            break  # a record that does not parse: treat like the cut
+        pos = end
+        res.good_bytes = pos
+    return res
+
+
+def _file_index(name: str) -> int:
+    m = re.search(r"_(\d+)\.mcap$", name)
+    return int(m.group(1)) if m else 0
+
+
+def _qos_from_channel(meta: dict) -> list:
+    text = meta.get("offered_qos_profiles", "")
+    if not text:
+        return []
+    try:
+        q = yaml.safe_load(text) or []
+    except yaml.YAMLError:
+        return []
+    out = []
+    for item in q:
+        item = dict(item)
+        if any(isinstance(item.get(k), int) for k in bagmod._V8_NAMES):
+            item = bagmod._v8_qos(yaml.safe_dump([item]))[0]
+        out.append(item)
+    return out
+
+
+def rewrite(scan: ScanResult, dest: Path, custom_data: dict, info_for_record: dict) -> None:
+    """Write the recovered content of ``scan`` as a finished MCAP at ``dest``."""
+    from importlib.metadata import version
+
+    from mcap.writer import CompressionType, Writer
+
+    with open(dest, "wb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD)
+        w.start(profile="ros2", library=f"morvarid_bringup repair/mcap-{version('mcap')}")
+        schema_map = {}
+        for sid, s in sorted(scan.schemas.items()):
+            schema_map[sid] = w.register_schema(s.name, s.encoding, s.data)
+        chan_map = {}
+        for cid, c in sorted(scan.channels.items()):
+            chan_map[cid] = w.register_channel(
+                c.topic, c.message_encoding, schema_map.get(c.schema_id, 0), dict(c.metadata)
+            )
+        for m in scan.messages:
+            if m.channel_id in chan_map:
+                w.add_message(
+                    chan_map[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence
+                )
+        if custom_data:
+            w.add_metadata(bagmod.CUSTOM_RECORD, dict(custom_data))
+        w.add_metadata("rosbag2", {"serialized_metadata": bagmod.dump_yaml(info_for_record)})
+        w.finish()
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _summary_of_complete(path: Path) -> ScanResult:
+    """Schemas, channels, counts and metadata of a finished MCAP (no rewrite needed)."""
+    from mcap.reader import make_reader
+
+    res = ScanResult(path, complete=True)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        if summary is None:
+            return scan_mcap(path)
+        res.schemas = dict(summary.schemas)
+        res.channels = dict(summary.channels)
+        res.stats = summary.statistics  # type: ignore[attr-defined]
+        for md in reader.iter_metadata():
+            res.metadata[md.name] = dict(md.metadata)
+    res.size = res.good_bytes = path.stat().st_size
+    return res
+
+
+def repair(path, backup: bool = True, force: bool = False) -> dict:
+    """Repair the bag at ``path`` in place; returns a summary of what was done."""
+    p = bagmod.bag_dir(path)
+    mcaps = sorted(p.glob("*.mcap"), key=lambda m: (_file_index(m.name), m.name))
+    if not mcaps:
+        raise bagmod.BagError(f"{p}: no .mcap files")
+    problems = bagmod.bag_health(p)
+    summary = {"bag": str(p), "problems": problems, "files": [], "rewritten": []}
+    if not problems and not force:
+        summary["changed"] = False
+        return summary
+
+    old_custom = {}
+    if (p / bagmod.METADATA_FILE).exists():
+        try:
+            old_custom = dict(bagmod.read_metadata(p).get("custom_data") or {})
+        except bagmod.BagError:
+            old_custom = {}
+
+    scans = []
+    for m in mcaps:
+        scans.append(_summary_of_complete(m) if bagmod.mcap_is_complete(m) else scan_mcap(m))
+
+    custom = dict(old_custom)
+    for s in scans:
+        custom.update(bagmod._custom_from_mcap_records(s.metadata))
+
+    topics: dict[str, bagmod.TopicRecord] = {}
+    files: list[bagmod.FileRecord] = []
+    for s in scans:
+        rec = bagmod.FileRecord(s.path.name)
+        stats = getattr(s, "stats", None)
+        counts: dict[int, int] = {}
+        if stats is not None:
+            counts = dict(stats.channel_message_counts)
+            rec.count = int(stats.message_count)
+            rec.start_ns, rec.end_ns = int(stats.message_start_time), int(stats.message_end_time)
+        else:
+            times = [m.log_time for m in s.messages]
+            for m in s.messages:
+                counts[m.channel_id] = counts.get(m.channel_id, 0) + 1
+            rec.count = len(times)
+            if times:
+                rec.start_ns, rec.end_ns = min(times), max(times)
+        files.append(rec)
+        for cid, c in s.channels.items():
+            schema = s.schemas.get(c.schema_id)
+            msgtype = schema.name if schema is not None else ""
+            t = topics.get(c.topic)
+            if t is None:
+                type_hash = dict(c.metadata).get("topic_type_hash", "")
+                if not type_hash and msgtype and bagmod.ensure_type(msgtype):
+                    type_hash = bagmod.typestore().hash_rihs01(msgtype)
+                t = bagmod.TopicRecord(
+                    c.topic,
+                    msgtype,
+                    _qos_from_channel(dict(c.metadata)),
+                    type_hash,
+                    c.message_encoding or "cdr",
+                )
+                topics[c.topic] = t
+            t.count += counts.get(cid, 0)
+        summary["files"].append(
+            {
+                "file": s.path.name,
+                "complete": s.complete,
+                "messages": rec.count,
+                "chunks_ok": s.chunks_ok,
+                "chunks_bad": s.chunks_bad,
+                "bytes_dropped": s.lost_bytes,
+                "last_log_time_ns": rec.end_ns,
+            }
+        )
+
+    custom["morvarid.repaired"] = "true"
+    info = bagmod.build_metadata(topics.values(), files, custom)
+    for s in scans:
+        if s.complete:
+            continue
+        tmp = s.path.with_suffix(".mcap.tmp")
+        rewrite(s, tmp, custom, info)
+        if backup:
+            os.replace(s.path, s.path.with_suffix(".mcap.orig"))
+        os.replace(tmp, s.path)
+        summary["rewritten"].append(s.path.name)
+    bagmod.write_metadata_file(p, info)
+    summary["changed"] = True
+    summary["message_count"] = info["message_count"]
+    return summary
+
+
+def main(argv=None) -> int:
+    """``morvarid bag repair BAG``: make a cut-short bag readable again."""
+    ap = argparse.ArgumentParser(prog="morvarid bag repair", description=main.__doc__)
+    ap.add_argument("bag", help="bag directory")
+    ap.add_argument("--no-backup", action="store_true", help="do not keep <file>.mcap.orig")
+    ap.add_argument("--force", action="store_true", help="rebuild metadata.yaml even if whole")
+    args = ap.parse_args(argv)
+    try:
+        s = repair(args.bag, backup=not args.no_backup, force=args.force)
+    except (bagmod.BagError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if not s["changed"]:
+        print(f"{s['bag']}: nothing to repair (metadata and every .mcap are whole)")
+        return 0
+    for prob in s["problems"]:
+        print(f"found: {prob}")
+    for f in s["files"]:
+        state = "whole" if f["complete"] else "cut short"
+        extra = ""
+        if not f["complete"]:
+            extra = (
+                f", {f['chunks_ok']} chunks recovered, {f['chunks_bad']} corrupt chunks "
+                f"dropped, {f['bytes_dropped']} trailing bytes dropped"
+            )
+        print(f"{f['file']}: {state}, {f['messages']} messages{extra}")
+    print(
+        f"{s['bag']}: repaired; metadata.yaml rebuilt with {s['message_count']} messages"
+        + (f"; rewrote {', '.join(s['rewritten'])}" if s["rewritten"] else "")
+    )
+    return 0
