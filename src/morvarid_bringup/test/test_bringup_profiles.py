@@ -8,6 +8,7 @@ import yaml
 from morvarid_bringup.profiles import (
     ProfileError,
     apply_overrides,
+    bind_arguments,
     load_profile,
     node_parameters,
     parse_profile,
@@ -124,6 +125,7 @@ def test_shipped_profiles_load_and_resolve(tmp_path):
     assert {"sim", "boat"} <= set(names)
     for name in names:
         prof = load_profile(name)
+        prof = bind_arguments(prof, {a: str(tmp_path / a) for a in prof.arguments})
         for spec in prof.nodes.values():
             node_parameters(spec, prof, tmp_path)  # every parameter file exists and parses
 
