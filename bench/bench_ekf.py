@@ -13,9 +13,21 @@ timing of our filter is also printed with its default gates. Printed:
   full ``Estimator`` (event handling, history snapshots for out-of-order input,
   statistics) and for filterpy;
 - the largest difference of the state (heading wrapped) and of P between the two;
-- the speed ratio filterpy / ours (target >= 2).
+- the speed ratio filterpy / ours (target >= 2);
+- where the time goes: the part both runs share (the event loop, the thruster lag,
+  ``ProcessModel.step`` and the IMU's accelerometer model, timed alone on the same
+  events by ``run_shared``) and the rest, each filter's own algebra, with its ratio.
 
-Usage: bench/bench_ekf.py [--duration 120] [--repeat 5] [--current]
+Fairness: filterpy is driven through its own ``predict``/``update`` (Joseph form, as
+ours); it gets the same model functions ours uses, in their fastest form (a constant
+heading H, a cached IMU R, the thruster lag state read in place), and nothing of ours
+is skipped (ours also gates, symmetrises P and Cholesky-checks it after every update).
+
+Timing: CPU time of this process (``time.process_time``), not wall time: on this
+shared 2-core box other processes' load then does not count as ours; repeats are
+interleaved and the best of each is kept.
+
+Usage: bench/bench_ekf.py [--duration 120] [--repeat 7] [--current]
 """
 
 from __future__ import annotations
@@ -37,7 +49,6 @@ from morvarid_ekf.estimator import (
 from morvarid_ekf.filter import HullEkf, wrap
 from morvarid_ekf.synthetic import simulate_survey
 from morvarid_model.environment import EnvironmentParams
-from morvarid_model.thrusters import Thrusters
 
 from morvarid_ekf.config import EkfConfig
 
@@ -58,7 +69,7 @@ def run_ours(cfg: EkfConfig, run, record: bool):
     ekf.initialize(t0, x0, P0)
     xs, Ps = [], []
     n_upd = 0
-    start = time.perf_counter()
+    start = time.process_time()
     for ev in run.events:
         ekf.predict(ev.t)
         tp = type(ev)
@@ -77,17 +88,48 @@ def run_ours(cfg: EkfConfig, run, record: bool):
         if record:
             xs.append(ekf.x.copy())
             Ps.append(ekf.P.copy())
-    elapsed = time.perf_counter() - start
+    elapsed = time.process_time() - start
     return elapsed, n_upd, xs, Ps, ekf
 
 
 def run_estimator(cfg: EkfConfig, run):
     est = Estimator(cfg)
     n_upd = sum(1 for ev in run.events if type(ev) is not ThrustCommand)
-    start = time.perf_counter()
+    start = time.process_time()
     for ev in run.events:
         est.process(ev)
-    return time.perf_counter() - start, n_upd, est
+    return time.process_time() - start, n_upd, est
+
+
+def run_shared(cfg: EkfConfig, run):
+    """The work both filters share, with no filter algebra at all: the event loop, the
+    thruster lag, ``ProcessModel.step`` (x+, F, Q) per sub-step and, per IMU sample, the
+    accelerometer model and its H (``body_accel``). The state is only propagated (the
+    model's cost does not depend on where it is evaluated)."""
+    holder = HullEkf(cfg)
+    t, x, _ = _initial(holder, run)
+    model, th = holder.model, holder.thrusters
+    cmd = (0.0, 0.0)
+    max_dt = cfg.max_predict_dt
+    n_upd = 0
+    start = time.process_time()
+    for ev in run.events:
+        dt = ev.t - t
+        if dt > 0.0:
+            steps = max(1, math.ceil(dt / max_dt - 1e-9))
+            h = dt / steps
+            for _ in range(steps):
+                th.step(cmd[0], cmd[1], h)
+                x, F, Q = model.step(x, holder._tau(th.mean_port, th.mean_stbd), h)
+            t = ev.t
+        tp = type(ev)
+        if tp is ThrustCommand:
+            cmd = (ev.port, ev.stbd)
+            continue
+        if tp is ImuSample:
+            model.body_accel(x, holder._tau(th.t_port, th.t_stbd))
+        n_upd += 1
+    return time.process_time() - start, n_upd
 
 
 class _ModelEkf(ExtendedKalmanFilter):
@@ -107,8 +149,7 @@ def run_filterpy(cfg: EkfConfig, run, record: bool):
     kf = _ModelEkf(dim_x=n, dim_z=1)
     kf.x = x0.reshape(-1, 1).copy()
     kf.P = P0.copy()
-    th = Thrusters(holder.thruster_params)
-    th.reset()
+    th = holder.thrusters  # the lag state the IMU model (tau_now) reads, as in ours
     cmd = (0.0, 0.0)
     t = t0
     max_dt = cfg.max_predict_dt
@@ -131,10 +172,18 @@ def run_filterpy(cfg: EkfConfig, run, record: bool):
     def imu_h():
         return holder.h_imu(True)
 
+    H_head = np.zeros((1, n))  # constant, like ours
+    H_head[0, 2] = 1.0
+
+    def h_head():
+        return holder.x[2:3].copy(), H_head
+
+    imu_R = {}  # R of the IMU per reported variances (ours adds them to S as floats)
+
     gnss_R = holder.gnss_white_cov
     xs, Ps = [], []
     n_upd = 0
-    start = time.perf_counter()
+    start = time.process_time()
     for ev in run.events:
         dt = ev.t - t
         if dt > 0.0:
@@ -149,23 +198,19 @@ def run_filterpy(cfg: EkfConfig, run, record: bool):
                 kf.Q = Q
                 kf.predict()
             t = ev.t
-        holder.thrusters.t_port, holder.thrusters.t_stbd = th.t_port, th.t_stbd
         tp = type(ev)
         if tp is ThrustCommand:
             cmd = (ev.port, ev.stbd)
             continue
         if tp is ImuSample:
             z = np.array([[ev.yaw_rate], [ev.ax], [ev.ay]])
-            R = np.diag([ev.var_rate, ev.var_accel, ev.var_accel])
+            key = (ev.var_rate, ev.var_accel)
+            R = imu_R.get(key)
+            if R is None:
+                R = imu_R[key] = np.diag([ev.var_rate, ev.var_accel, ev.var_accel])
             kf.update(z, jac, hx_of, R=R, args=(imu_h,))
         elif tp is Heading:
             z = np.array([[ev.yaw]])
-
-            def h_head():
-                H = np.zeros((1, n))
-                H[0, 2] = 1.0
-                return holder.x[[2]].copy(), H
-
             kf.update(
                 z, jac, hx_of, R=np.array([[ev.var]]), args=(h_head,), residual=heading_residual
             )
@@ -179,13 +224,13 @@ def run_filterpy(cfg: EkfConfig, run, record: bool):
         if record:
             xs.append(kf.x.reshape(-1).copy())
             Ps.append(kf.P.copy())
-    return time.perf_counter() - start, n_upd, xs, Ps
+    return time.process_time() - start, n_upd, xs, Ps
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=120.0, help="simulated survey, s")
-    ap.add_argument("--repeat", type=int, default=5, help="timing repeats (best is kept)")
+    ap.add_argument("--repeat", type=int, default=7, help="timing repeats (best is kept)")
     ap.add_argument("--current", action="store_true", help="water-current states on")
     args = ap.parse_args()
 
@@ -218,13 +263,16 @@ def main() -> int:
         "ours": lambda: run_ours(base, run, record=False),
         "est": lambda: run_estimator(base, run),
         "fp": lambda: run_filterpy(open_gates, run, record=False),
+        "shared": lambda: run_shared(open_gates, run),
     }
     best = {k: math.inf for k in fns}
     for _ in range(args.repeat):
         for k, fn in fns.items():
             el, n, *_ = fn()
             best[k] = min(best[k], el / n * 1e6)
-    us_ours_open, us_ours, us_est, us_fp = (best[k] for k in ("ours_open", "ours", "est", "fp"))
+    us_ours_open, us_ours, us_est, us_fp, us_sh = (
+        best[k] for k in ("ours_open", "ours", "est", "fp", "shared")
+    )
     print(f"ours  HullEkf  predict+update: {us_ours_open:7.1f} us  (gates open, as compared)")
     print(f"ours  HullEkf  predict+update: {us_ours:7.1f} us  (default gates)")
     print(f"ours  Estimator per message  : {us_est:7.1f} us  (events, history, statistics)")
@@ -233,6 +281,12 @@ def main() -> int:
     print(
         f"speed ratio filterpy / ours  : {ratio:7.2f}x  (target >= 2: "
         f"{'met' if ratio >= 2.0 else 'NOT met'})"
+    )
+    own_ours, own_fp = us_ours_open - us_sh, us_fp - us_sh
+    print(f"  shared by both: event loop, thruster lag, model.step, IMU model: {us_sh:5.1f} us")
+    print(
+        f"  the rest, each filter's own algebra: ours {own_ours:.1f} us, filterpy "
+        f"{own_fp:.1f} us ({own_fp / own_ours:.2f}x)"
     )
     print(f"P repairs in our run: {ekf.pd_repairs} of {ekf.pd_checks} checks")
     return 0

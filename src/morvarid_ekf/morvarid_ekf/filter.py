@@ -15,7 +15,8 @@ measurement model per sensor:
 Predict (eq 8): x^- = phi(x^+, tau, h) in Euler sub-steps h <= ``max_predict_dt`` with
 tau from the thrust commands through the thruster lag (``morvarid_model.thrusters``,
 the same model as the simulator) and eq 4; P^- = F P F^T + Q with F the exact Jacobian
-of the discrete step.
+of the discrete step, evaluated as (F C)(F C)^T + Q with C the Cholesky factor of P that
+the last update's check produced (when there is one; see ``predict``).
 
 Update (eq 9) in Joseph form, K = P H^T S^-1, S = H P H^T + R,
 P+ = (I - K H) P (I - K H)^T + K R K^T, which stays valid for any gain (it is what
@@ -25,11 +26,41 @@ matrix products. Before the update the innovation's squared Mahalanobis distance
 nu^T S^-1 nu is compared with the sensor's chi-square gate; a rejected measurement
 leaves x and P untouched.
 
-P is exactly symmetric after every update (by construction) and every prediction
-(symmetrised), and checked by a Cholesky factorisation (LAPACK dpotrf) after every
+P is exactly symmetric after every update and every prediction (by construction, or
+symmetrised where it is not), and checked by a Cholesky factorisation (LAPACK dpotrf) after every
 update; if that fails P is repaired by clipping its eigenvalues to ``pd_min_eig`` and
 the repair is counted in ``pd_repairs``. In normal operation the count stays 0 (tests
 check it).
+
+How it is made fast (``bench/bench_ekf.py`` compares it with filterpy's EKF on the same
+model and data, identical to 1e-9). At 6..13 states every numpy call costs more than
+its arithmetic (about 0.3..1 us each), so the work is arranged to need few of them:
+
+- the update works with L = H P (m x n) instead of P H^T, because with P symmetric the
+  rows of P are its columns: for the compass and the gyro (H selects a state) L is a
+  row of P, a view, no product at all; for the fix it is the sum of two row blocks
+  (position and bias rows); for the GNSS velocity the 2 x 3 non-zero block of H times
+  the psi, u, v rows of P; only the IMU with accelerations uses its dense 3 x n H;
+- S = L H^T + R (m <= 3) is formed, inverted (adjugate) and gated with Python floats
+  from the few entries of L it needs, not with numpy on 1x1..3x3 arrays;
+- the Joseph form is P + N + N^T with N = K G^T, G = K S / 2 - P H^T (see
+  ``HullEkf.update``), on the transposes K^T, G^T (m x n): three m x n products, one
+  n x n product and two n x n additions; S^-1 and S / 2 go to the products through one
+  preallocated buffer;
+- the Cholesky factor C (P = C C^T) that the positive-definiteness check after each
+  update computes anyway is kept, and the next prediction propagates it:
+  F P F^T = (F C)(F C)^T, two products, the second an array times its own transpose,
+  which numpy's ``dot`` computes with BLAS syrk and mirrors, so the result is exactly
+  symmetric and PSD by construction: no symmetrisation (two n x n operations) needed;
+- products use ``ndarray.dot``, the least per-call overhead of numpy's products (the
+  ``@`` operator and ``numpy.dot`` cost more per call); LAPACK's dpotrf is called with
+  positional arguments (f2py's keyword parsing costs as much as the factorisation);
+- F has only its state-dependent entries written (``model.ProcessModel.step``).
+
+Where the time goes is printed by the bench: about a quarter of a predict + update is
+the event loop, the thruster lag and the hull model that filterpy's run calls alike; of
+the rest, each numpy call on these sizes costs 0.3..0.7 us and the IMU event (a predict
+and a 3-row update, 70 % of the updates) needs about 25 of them.
 
 The filter itself is synchronous: it must be fed in time order. Asynchronous
 sensors, out-of-order messages, initialisation, time-outs and re-initialisation live
@@ -65,59 +96,76 @@ class UpdateResult(NamedTuple):
     dof: int
 
 
-def _inv_nis(S: np.ndarray, nu: list[float]) -> tuple[np.ndarray, float]:
-    """(S^-1, nu^T S^-1 nu) for an innovation covariance S and innovation ``nu``.
+def _gain_terms(S: list[list[float]], nu: list[float]) -> tuple[list[float], float]:
+    """S^-1 and S / 2, flat (row-major, one after the other), and nu^T S^-1 nu.
 
-    Closed form (adjugate) for 1x1, 2x2 and 3x3, exact to rounding and a fraction of
+    Only the upper triangle of S is read, so S is taken as exactly symmetric (L H^T is
+    symmetric only to rounding) and S^-1 comes out symmetric too. Closed form (adjugate)
+    for 1x1, 2x2 and 3x3 in Python floats, exact to rounding and a fraction of
     ``numpy.linalg.inv``'s per-call overhead; larger S (the stacked option) use numpy.
+    The gate is decided on these floats before any array is made.
     """
     m = len(nu)
     if m == 1:
-        si = 1.0 / S[0, 0]
-        return np.array([[si]]), nu[0] * nu[0] * si
+        s = S[0][0]
+        si = 1.0 / s
+        return [si, 0.5 * s], nu[0] * nu[0] * si
     if m == 2:
-        (a, b), (c, d) = S.tolist()
-        det = a * d - b * c
+        (a, b), (_, d) = S
+        idet = 1.0 / (a * d - b * b)
+        i00, i01, i11 = d * idet, -b * idet, a * idet
         p, q = nu
-        nis = (d * p * p - (b + c) * p * q + a * q * q) / det
-        return np.array([[d / det, -b / det], [-c / det, a / det]]), nis
+        nis = p * (i00 * p + i01 * q) + q * (i01 * p + i11 * q)
+        hb = 0.5 * b
+        return [i00, i01, i01, i11, 0.5 * a, hb, hb, 0.5 * d], nis
     if m == 3:
-        (a, b, c), (d, e, f), (g, h, i) = S.tolist()
-        A = e * i - f * h
-        B = f * g - d * i
-        C = d * h - e * g
-        det = a * A + b * B + c * C
-        Si = [
-            [A / det, (c * h - b * i) / det, (b * f - c * e) / det],
-            [B / det, (a * i - c * g) / det, (c * d - a * f) / det],
-            [C / det, (b * g - a * h) / det, (a * e - b * d) / det],
-        ]
+        (a, b, c), (_, e, f), (_, _, i) = S
+        c00 = e * i - f * f
+        c01 = f * c - b * i
+        c02 = b * f - e * c
+        idet = 1.0 / (a * c00 + b * c01 + c * c02)
+        i00, i01, i02 = c00 * idet, c01 * idet, c02 * idet
+        i11, i12, i22 = (a * i - c * c) * idet, (b * c - a * f) * idet, (a * e - b * b) * idet
         p, q, r = nu
         nis = (
-            p * (Si[0][0] * p + Si[0][1] * q + Si[0][2] * r)
-            + q * (Si[1][0] * p + Si[1][1] * q + Si[1][2] * r)
-            + r * (Si[2][0] * p + Si[2][1] * q + Si[2][2] * r)
+            p * (i00 * p + i01 * q + i02 * r)
+            + q * (i01 * p + i11 * q + i12 * r)
+            + r * (i02 * p + i12 * q + i22 * r)
         )
-        return np.array(Si), nis
-    Si = np.linalg.inv(S)
+        hb, hc, hf = 0.5 * b, 0.5 * c, 0.5 * f
+        # fmt: off
+        return [i00, i01, i02, i01, i11, i12, i02, i12, i22,  # S^-1
+                0.5 * a, hb, hc, hb, 0.5 * e, hf, hc, hf, 0.5 * i], nis  # S / 2
+        # fmt: on
+    Sa = np.triu(np.array(S))
+    Sa = Sa + np.triu(Sa, 1).T
+    Si = np.linalg.inv(Sa)
     v = np.array(nu)
-    return Si, float(v @ Si @ v)
+    return Si.ravel().tolist() + (0.5 * Sa).ravel().tolist(), float(v @ Si @ v)
 
 
-try:  # LAPACK's Cholesky without numpy.linalg's per-call checks (about 4x less overhead)
+def _cov2(cov) -> list[list[float]]:
+    """A reported 2x2 covariance (array or nested sequence) as nested float lists."""
+    return np.asarray(cov, dtype=float).reshape(2, 2).tolist()
+
+
+try:  # LAPACK's Cholesky without numpy.linalg's per-call checks (about 5x less overhead)
     from scipy.linalg.lapack import dpotrf as _dpotrf
 
-    def _is_pd(P: np.ndarray) -> bool:
-        return _dpotrf(P, lower=1, clean=0, overwrite_a=0)[1] == 0
+    def _cholesky(P: np.ndarray) -> np.ndarray | None:
+        """Lower Cholesky factor of P (other triangle zeroed), None if P is not PD."""
+        # (a, lower, clean) positional: f2py's keyword parsing costs as much as the
+        # 11x11 factorisation; the input is copied (overwrite_a defaults to 0)
+        c, info = _dpotrf(P, 1, 1)
+        return c if info == 0 else None
 
 except ImportError:  # pragma: no cover - scipy is present wherever filterpy is
 
-    def _is_pd(P: np.ndarray) -> bool:
+    def _cholesky(P: np.ndarray) -> np.ndarray | None:
         try:
-            np.linalg.cholesky(P)
-            return True
+            return np.linalg.cholesky(P)
         except np.linalg.LinAlgError:
-            return False
+            return None
 
 
 class HullEkf:
@@ -157,19 +205,19 @@ class HullEkf:
         self._xt = self.hull.thruster_x
         n = lay.n
         self.n = n
-        self._I = np.eye(n)
         # measurement Jacobians of constant structure (never modified after this)
         self._H_pos = np.zeros((2, n))
         self._H_pos[0, X] = self._H_pos[1, Y] = 1.0
         if lay.b >= 0:
             self._H_pos[0, lay.b] = self._H_pos[1, lay.b + 1] = 1.0
-        self._H_psi = np.zeros((1, n))
-        self._H_psi[0, PSI] = 1.0
         self._H_rate = np.zeros((1, n))
         self._H_rate[0, 5] = 1.0
-        self._R_imu: dict[tuple[float, float], np.ndarray] = {}
-        self._diag = np.arange(n) * (n + 1)
+        self._H_vel = np.zeros((2, n))  # template of h_gnss_velocity's H
+        self._vel_idx = [PSI, U, V, n + PSI, n + U, n + V]
         self._consider = cfg.gnss_bias_mode == "consider"
+        self._max_dt = cfg.max_predict_dt
+        # per measurement dimension m: (flat, S^-1 view, S/2 view), see _update_rows
+        self._gain_bufs: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._bias_var = cfg.gnss_bias_sigma**2
         self.x = np.zeros(n)
         self.P = np.eye(n)
@@ -177,6 +225,8 @@ class HullEkf:
         self.cmd = (0.0, 0.0)
         self.pd_repairs = 0
         self.pd_checks = 0
+        self._chol: np.ndarray | None = None  # lower Cholesky factor of ...
+        self._chol_of: np.ndarray | None = None  # ... this P (see _set_checked_P)
 
     # ------------------------------------------------------------------ state
     @property
@@ -255,9 +305,15 @@ class HullEkf:
             if dt < 0.0:
                 raise ValueError(f"predict to {t} before the filter time {self.t}")
             return
-        steps = max(1, math.ceil(dt / self.cfg.max_predict_dt - 1e-9))
-        h = dt / steps
+        if dt <= self._max_dt:  # the usual case (the IMU at >= 1 / max_predict_dt)
+            steps, h = 1, dt
+        else:
+            steps = math.ceil(dt / self.cfg.max_predict_dt - 1e-9)
+            h = dt / steps
         x, P = self.x, self.P
+        # the Cholesky factor of P from the last update's check, if P is still that one
+        c = self._chol if self._chol_of is P else None
+        plain = False
         th = self.thrusters
         cp, cs = self.cmd
         step = self.model.step
@@ -265,12 +321,25 @@ class HullEkf:
         for _ in range(steps):
             th.step(cp, cs, h)
             x, F, Q = step(x, tau(th.mean_port, th.mean_stbd), h)
-            P = F @ P @ F.T + Q
-        psi = x[PSI]
+            if c is not None:
+                # P = C C^T: F P F^T = (F C)(F C)^T, and numpy's dot of an array with
+                # its own transpose is BLAS syrk with the triangle mirrored: exactly
+                # symmetric (and PSD) by construction, no symmetrisation needed
+                G = F.dot(c)
+                P = G.dot(G.T)
+                c = None
+            else:
+                P = F.dot(P).dot(F.T)  # a new array: self.P (held by callers) is not touched
+                plain = True
+            P += Q
+        psi = x.item(PSI)
         if not -math.pi <= psi < math.pi:
             x[PSI] = wrap(psi)
         self.x = x
-        self.P = (P + P.T) * 0.5  # F P F^T + Q is symmetric only to rounding: make it exact
+        if plain:  # F P F^T + Q is symmetric only to rounding: make it exact
+            P = P + P.T
+            P *= 0.5
+        self.P = P
         self.t = t
 
     # ------------------------------------------------------------------ update
@@ -292,33 +361,77 @@ class HullEkf:
         point (N + N^T is bitwise symmetric), so no symmetrisation step is needed.
         Positive definiteness is checked by a Cholesky factorisation after every
         accepted update and repaired if it fails (counted).
+
+        The per-sensor ``update_*`` methods do the same with the sparsity of their H
+        (see the module docstring); this form takes any dense H (the stacked option).
         """
-        nu = z - hx
+        nu = (np.asarray(z, dtype=float) - hx).tolist()
         for i in angle_rows:
             nu[i] = wrap(nu[i])
-        P = self.P
-        PHt = P @ H.T
-        S = H @ PHt + R
-        Si, nis = _inv_nis(S, nu.tolist())
+        L = H.dot(self.P)
+        S = (L.dot(H.T) + R).tolist()
+        return self._update_rows(L, S, nu, gate)
+
+    def _update_rows(
+        self, L: np.ndarray, S: list[list[float]], nu: list[float], gate: float
+    ) -> UpdateResult:
+        """The gated Joseph update from L = H P (m x n), S and nu (lists; S's upper
+        triangle is used).
+
+        Works with the transposes K^T = S^-1 L and G^T = S K^T / 2 - L (S and P are
+        symmetric), so every product is of C-contiguous rows; L may be a view of P.
+        S^-1 and S / 2 go into one preallocated buffer per m (one list-to-array copy,
+        views fixed at construction) instead of two fresh arrays.
+        """
+        m = len(nu)
+        vals, nis = _gain_terms(S, nu)
         if not (nis <= gate):  # also rejects NaN
-            return UpdateResult(False, nis, nu, nu.shape[0])
-        K = PHt @ Si
+            return UpdateResult(False, nis, np.array(nu), m)
+        bufs = self._gain_bufs.get(m)
+        if bufs is None:
+            flat = np.empty(2 * m * m)
+            bufs = self._gain_bufs[m] = (
+                flat,
+                flat[: m * m].reshape(m, m),
+                flat[m * m :].reshape(m, m),
+            )
+        flat, Si, Sh = bufs
+        flat[:] = vals
+        Kt = Si.dot(L)
         if self._consider:
             b = self.layout.b
-            K[b : b + 2, :] = 0.0
-        x = self.x + K @ nu
-        psi = x[PSI]
+            Kt[:, b : b + 2] = 0.0
+        nu_a = np.array(nu)
+        x = nu_a.dot(Kt)  # K nu
+        x += self.x
+        Gt = Sh.dot(Kt)
+        Gt -= L
+        N = Kt.T.dot(Gt)
+        psi = x.item(PSI)
         if not -math.pi <= psi < math.pi:
             x[PSI] = wrap(psi)
         self.x = x
-        G = 0.5 * (K @ S) - PHt
-        N = K @ G.T
-        P = P + (N + N.T)
+        P = N + N.T  # bitwise symmetric ...
+        P += self.P  # ... and so is P + it (a new array: the old P is not touched)
+        self._set_checked_P(P)
+        return UpdateResult(True, nis, nu_a, m)
+
+    def _set_checked_P(self, P: np.ndarray) -> bool:
+        """Store P after its Cholesky check (repaired if it fails); True if it was PD.
+
+        The factor is kept with the P it belongs to: the next ``predict`` propagates it
+        (see there) instead of P, as long as ``self.P`` is still that very array (the
+        filter never modifies P in place; a new P, from ``initialize``, ``restore`` or an
+        assignment, simply is not the one the factor belongs to).
+        """
         self.P = P
         self.pd_checks += 1
-        if not _is_pd(P):
+        c = _cholesky(P)
+        self._chol, self._chol_of = c, P
+        if c is None:
             self._repair()
-        return UpdateResult(True, nis, nu, nu.shape[0])
+            return False
+        return True
 
     def _repair(self) -> None:
         """Clip P's eigenvalues to ``pd_min_eig`` (counted in ``pd_repairs``)."""
@@ -330,12 +443,7 @@ class HullEkf:
 
     def check_pd(self) -> bool:
         """Check P now (symmetrise, Cholesky); repair it if needed. True if it was PD."""
-        self.P = 0.5 * (self.P + self.P.T)
-        self.pd_checks += 1
-        if _is_pd(self.P):
-            return True
-        self._repair()
-        return False
+        return self._set_checked_P(0.5 * (self.P + self.P.T))
 
     # ------------------------------------------------------------------ sensors
     def gnss_white_cov(self, cov: np.ndarray | None) -> np.ndarray:
@@ -349,21 +457,25 @@ class HullEkf:
         is): the bias then counts as white noise, which is what makes that mode
         overconfident.
         """
+        return np.array(self._gnss_white(cov))
+
+    def _gnss_white(self, cov: np.ndarray | None) -> list[list[float]]:
+        """``gnss_white_cov`` as nested lists (what the update uses)."""
         cfg = self.cfg
         white_mode = self.layout.b < 0
         if cov is None:
             var = cfg.gnss_white_sigma**2 + (self._bias_var if white_mode else 0.0)
-            return np.array([[var, 0.0], [0.0, var]])
-        R = np.array(cov, dtype=float).reshape(2, 2)
+            return [[var, 0.0], [0.0, var]]
+        R = _cov2(cov)
         if white_mode:
             return R
-        R = R.copy()
         f = cfg.gnss_min_white_fraction
         for i in range(2):
-            R[i, i] = max(R[i, i] - self._bias_var, f * R[i, i])
+            R[i][i] = max(R[i][i] - self._bias_var, f * R[i][i])
         return R
 
     def h_gnss_position(self) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted fix and its (constant) H: x + b_e, y + b_n (without bias: x, y)."""
         x = self.x
         b = self.layout.b
         if b >= 0:
@@ -371,42 +483,71 @@ class HullEkf:
         return x[0:2].copy(), self._H_pos
 
     def update_gnss_position(self, e: float, n: float, cov=None) -> UpdateResult:
-        """GNSS fix in map ENU (m); ``cov`` the receiver's 2x2 total covariance or None."""
-        hx, H = self.h_gnss_position()
-        return self.update(np.array([e, n]), hx, H, self.gnss_white_cov(cov), self.cfg.gate_gnss)
+        """GNSS fix in map ENU (m); ``cov`` the receiver's 2x2 total covariance or None.
+
+        H = [e_x + e_b_e; e_y + e_b_n]: L = H P is the x, y rows of P plus its bias rows,
+        and S = L H^T the matching columns of L.
+        """
+        R = self._gnss_white(cov)
+        xs = self.x.tolist()
+        P = self.P
+        b = self.layout.b
+        if b >= 0:
+            L = P[X : Y + 1] + P[b : b + 2]
+            l0, l1 = L.tolist()
+            s00, s01, s11 = l0[X] + l0[b], l0[Y] + l0[b + 1], l1[Y] + l1[b + 1]
+            nu = [e - (xs[X] + xs[b]), n - (xs[Y] + xs[b + 1])]
+        else:
+            L = P[X : Y + 1]
+            (s00, s01), (_, s11) = P[X : Y + 1, X : Y + 1].tolist()
+            nu = [e - xs[X], n - xs[Y]]
+        S = [[s00 + R[0][0], s01 + R[0][1]], [s01 + R[1][0], s11 + R[1][1]]]
+        return self._update_rows(L, S, nu, self.cfg.gate_gnss)
 
     def h_gnss_velocity(self) -> tuple[np.ndarray, np.ndarray]:
-        x = self.x
-        psi, u, v = x[PSI], x[U], x[V]
+        """Predicted ENU velocity over ground R(psi) [u, v] and its H (a new array)."""
+        psi, u, v = self.x[PSI : V + 1].tolist()
         c, s = math.cos(psi), math.sin(psi)
-        H = np.zeros((2, self.n))
-        H[0, PSI], H[0, U], H[0, V] = -u * s - v * c, c, -s
-        H[1, PSI], H[1, U], H[1, V] = u * c - v * s, s, c
+        H = self._H_vel.copy()
+        H.put(self._vel_idx, [-u * s - v * c, c, -s, u * c - v * s, s, c])
         return np.array([u * c - v * s, u * s + v * c]), H
 
     def update_gnss_velocity(self, ve: float, vn: float, cov=None) -> UpdateResult:
-        """GNSS velocity over ground, ENU m/s; ``cov`` 2x2 or None for the config."""
+        """GNSS velocity over ground, ENU m/s; ``cov`` 2x2 or None for the config.
+
+        H is non-zero only in the psi, u, v columns (the 2 x 3 block ``Hs``): L = H P
+        is ``Hs`` times the psi, u, v rows of P, S = L H^T its psi, u, v columns times
+        ``Hs``^T.
+        """
         if cov is None:
             var = self.cfg.gnss_vel_sigma**2
-            cov = np.array([[var, 0.0], [0.0, var]])
-        hx, H = self.h_gnss_velocity()
-        R = np.asarray(cov, dtype=float).reshape(2, 2)
-        return self.update(np.array([ve, vn]), hx, H, R, self.cfg.gate_gnss_vel)
+            R = [[var, 0.0], [0.0, var]]
+        else:
+            R = _cov2(cov)
+        psi, u, v = self.x[PSI : V + 1].tolist()
+        c, s = math.cos(psi), math.sin(psi)
+        a0, a1, a2 = -u * s - v * c, c, -s  # d(v_e)/d(psi, u, v)
+        b0, b1, b2 = u * c - v * s, s, c  # d(v_n)/d(psi, u, v)
+        L = np.array(((a0, a1, a2), (b0, b1, b2))).dot(self.P[PSI : V + 1])
+        (p0, p1, p2), (q0, q1, q2) = L[:, PSI : V + 1].tolist()
+        s00 = p0 * a0 + p1 * a1 + p2 * a2 + R[0][0]
+        s01 = p0 * b0 + p1 * b1 + p2 * b2 + R[0][1]
+        s11 = q0 * b0 + q1 * b1 + q2 * b2 + R[1][1]
+        S = [[s00, s01], [s01, s11]]
+        nu = [ve - (u * c - v * s), vn - (u * s + v * c)]
+        return self._update_rows(L, S, nu, self.cfg.gate_gnss_vel)
 
     def update_heading(self, yaw: float, var: float | None = None) -> UpdateResult:
         """Compass yaw (rad, ENU, 0 = East, CCW+); innovation wrapped."""
         if var is None:
             var = self.cfg.compass_sigma**2
-        return self.update(
-            np.array([yaw]),
-            self.x[PSI : PSI + 1].copy(),
-            self._H_psi,
-            np.array([[var]]),
-            self.cfg.gate_compass,
-            angle_rows=(0,),
-        )
+        # H = e_psi: L = H P is the psi row of P (a view), S = P[psi, psi] + var
+        S = [[self.P.item(PSI, PSI) + var]]
+        nu = [wrap(yaw - self.x.item(PSI))]
+        return self._update_rows(self.P[PSI : PSI + 1], S, nu, self.cfg.gate_compass)
 
     def h_imu(self, with_accel: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted [r] or [r, a_x, a_y] and its H (the gyro row first)."""
         if not with_accel:
             return self.x[5:6].copy(), self._H_rate
         ax, ay, H = self.model.body_accel(self.x, self.tau_now())
@@ -420,27 +561,32 @@ class HullEkf:
         var_rate: float | None = None,
         var_accel: float | None = None,
     ) -> UpdateResult:
-        """IMU yaw rate (rad/s, FLU z) and, optionally, horizontal specific force (m/s^2)."""
+        """IMU yaw rate (rad/s, FLU z) and, optionally, horizontal specific force (m/s^2).
+
+        Gyro only: H = e_r, a one-state update. With the accelerations H is
+        ``model.ProcessModel.body_accel``'s dense 3 x n (hull, disturbance and current
+        columns), so L = H P is one product; R is diagonal and added to S as floats.
+        """
         cfg = self.cfg
         if var_rate is None:
             var_rate = cfg.gyro_sigma**2
-        with_accel = cfg.use_accelerometer and ax is not None and ay is not None
-        hx, H = self.h_imu(with_accel)
-        if with_accel:
-            if var_accel is None:
-                var_accel = cfg.accel_sigma**2
-            z = np.array([yaw_rate, ax, ay])
-            key = (var_rate, var_accel)
-            R = self._R_imu.get(key)
-            if R is None:  # sensors report the same variances message after message
-                if len(self._R_imu) > 16:
-                    self._R_imu.clear()
-                R = self._R_imu[key] = np.diag([var_rate, var_accel, var_accel])
-        else:
-            z = np.array([yaw_rate])
-            R = np.array([[var_rate]])
-        gate = cfg.gate_imu if with_accel else cfg.gate_compass
-        return self.update(z, hx, H, R, gate)
+        x, P = self.x, self.P
+        r_hat = x.item(5)
+        if not (cfg.use_accelerometer and ax is not None and ay is not None):
+            # H = e_r: L is the r row of P (a view), S = P[r, r] + var_rate
+            S = [[P.item(5, 5) + var_rate]]
+            return self._update_rows(P[5:6], S, [yaw_rate - r_hat], cfg.gate_compass)
+        if var_accel is None:
+            var_accel = cfg.accel_sigma**2
+        th = self.thrusters
+        ax_hat, ay_hat, H = self.model.body_accel(x, self._tau(th.t_port, th.t_stbd))
+        L = H.dot(P)
+        S = L.dot(H.T).tolist()
+        S[0][0] += var_rate
+        S[1][1] += var_accel
+        S[2][2] += var_accel
+        nu = [yaw_rate - r_hat, ax - ax_hat, ay - ay_hat]
+        return self._update_rows(L, S, nu, cfg.gate_imu)
 
     def update_stacked(
         self,
@@ -490,7 +636,8 @@ class HullEkf:
         self._forget((PSI,), math.pi**2)
 
     def _forget(self, idx, var: float) -> None:
-        P = self.P
+        P = self.P.copy()  # a new P (never in place: see _set_checked_P)
+        self.P = P
         for i in idx:
             P[i, :] = 0.0
             P[:, i] = 0.0

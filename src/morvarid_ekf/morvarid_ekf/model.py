@@ -31,6 +31,20 @@ filter the per-call overhead of numpy on tiny arrays costs more than the arithme
 (the same choice as ``morvarid_model.hull_sim``), and the EKF runs it at 50 Hz plus
 every re-filtered step. ``test_ekf_model.py`` checks it against
 ``morvarid_model.dynamics.f`` and ``jacobian`` to rounding.
+
+Cost per call matters here (``bench/bench_ekf.py``: this model, which filterpy's run
+there calls alike, is about a fifth of a predict + update of ``filter.HullEkf``), hence:
+
+- without the current states (the default) ``still_water_rates`` is used: ``rates``
+  with c = 0 written out, so the current partials and the heading column of the nu rows
+  (identically zero in still water) are neither computed nor written into F;
+- F is a copy of the constant part ``_F0`` (identity, the h of psi' = r and of the
+  disturbance columns, e^{-h/tau}) with only the state-dependent entries written into
+  it, by ``ndarray.put`` on precomputed flat indices (half the overhead of
+  ``F.flat[idx] = ...``; one put instead of a Python loop of item assignments);
+- the constants of a step length h are cached, and the cache check is one chained
+  comparison against a +-1e-12 relative window (event stamps make h = 0.02 come out as
+  0.020000000000000018 and the like).
 """
 
 from __future__ import annotations
@@ -149,6 +163,48 @@ def rates(psi, u, v, r, tu, tv, tr, ce, cn, k):
     return u * c - v * s, u * s + v * c, ud, vd, rd, Ju, Jv, Jr
 
 
+def still_water_rates(psi, u, v, r, tu, tv, tr, k):
+    """``rates`` without a current (c_e = c_n = 0), flat, without the vanishing terms.
+
+    Returns ``(c, s, xd, yd, ud, vd, rd, uu, uv, ur, vu, vv, vr, ru, rv, rr)`` with
+    c, s = cos, sin(psi) and ``uv`` = d(u')/dv and so on. In still water nu' does not
+    depend on psi, so those partials are zero and left out. The expressions are those of
+    ``rates`` with u_c = v_c = 0, so the values are the same bit for bit (a test checks
+    it); this form saves a third of the arithmetic and the tuple building of ``rates``
+    on the default, current-free filter.
+    """
+    im11, im22, im33, m22, m11, m12, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3 = k
+    c = math.cos(psi)
+    s = math.sin(psi)
+    au = u if u >= 0.0 else -u
+    av = v if v >= 0.0 else -v
+    ar = r if r >= 0.0 else -r
+    ud = (m22 * v * r - u * (du + au * du2 + u * u * du3) + tu) * im11
+    vd = (-m11 * u * r - v * (dv + av * dv2 + v * v * dv3) + tv) * im22
+    rd = (m12 * u * v - r * (dr + ar * dr2 + r * r * dr3) + tr) * im33
+    ddu = (du + 2.0 * du2 * au + 3.0 * du3 * u * u) * im11
+    ddv = (dv + 2.0 * dv2 * av + 3.0 * dv3 * v * v) * im22
+    ddr = (dr + 2.0 * dr2 * ar + 3.0 * dr3 * r * r) * im33
+    return (
+        c,
+        s,
+        u * c - v * s,
+        u * s + v * c,
+        ud,
+        vd,
+        rd,
+        -ddu,
+        m22 * r * im11,
+        m22 * v * im11,
+        -m11 * r * im22,
+        -ddv,
+        -m11 * u * im22,
+        m12 * v * im33,
+        m12 * u * im33,
+        -ddr,
+    )
+
+
 class ProcessModel:
     """Discrete EKF model ``x+ = phi(x, tau, h)`` with its Jacobian F and noise Q."""
 
@@ -176,18 +232,20 @@ class ProcessModel:
         self._bsig = float(bias_sigma)
         self._btau = float(bias_tau)
         self._qcur = float(q_current)
-        self._eye = np.eye(n)
-        self._cache_h = None
-        self._gm = ()  # e^{-h/tau} of the GM states (d then b)
+        self._has_c = layout.c >= 0
         self._qdiag = np.zeros(n)
-        # flat indices of the F entries that depend on the state (hull rows)
+        self._gm: tuple[float, ...] = ()  # e^{-h/tau} of the GM states (d then b)
+        # window of h the cached constants are valid for (empty until the first step)
+        self._h_lo, self._h_hi = math.inf, -math.inf
+        self._tol = 1e-12
+        # flat indices of the F entries that depend on the state (hull rows); in still
+        # water the nu rows do not depend on psi (see ``still_water_rates``)
         d, c = layout.d, layout.c
-        cols = [PSI, U, V, R] + ([c, c + 1] if c >= 0 else [])
         idx = [X * n + PSI, X * n + U, X * n + V, Y * n + PSI, Y * n + U, Y * n + V]
+        cols = [PSI, U, V, R, c, c + 1] if self._has_c else [U, V, R]
         for row in (U, V, R):
             idx += [row * n + col for col in cols]
         self._idx = np.array(idx, dtype=np.intp)
-        self._has_c = c >= 0
         self._const_idx = [PSI * n + R]
         if d >= 0:
             self._const_idx += [U * n + d, V * n + d + 1, R * n + d + 2]
@@ -198,11 +256,12 @@ class ProcessModel:
         if d >= 0:
             Hi[1, d] = Hi[2, d + 1] = 1.0
         self._H_imu = Hi
-        imu_idx = [n + PSI, n + U, n + V, n + R, 2 * n + PSI, 2 * n + U, 2 * n + V, 2 * n + R]
-        if c >= 0:
-            imu_idx += [n + c, n + c + 1, 2 * n + c, 2 * n + c + 1]
+        if self._has_c:
+            imu_idx = [n + PSI, n + U, n + V, n + R, 2 * n + PSI, 2 * n + U, 2 * n + V]
+            imu_idx += [2 * n + R, n + c, n + c + 1, 2 * n + c, 2 * n + c + 1]
+        else:
+            imu_idx = [n + U, n + V, n + R, 2 * n + U, 2 * n + V, 2 * n + R]
         self._imu_idx = np.array(imu_idx, dtype=np.intp)
-        self._tol = 1e-12
 
     # ------------------------------------------------------------ constants per step h
     def _prepare(self, h: float) -> None:
@@ -231,42 +290,60 @@ class ProcessModel:
         self._qdiag = q
         self._Q = np.diag(q)
         self._gm = tuple(gm)
-        self._cache_h = h
-
-    def _ensure(self, h: float) -> None:
         # event stamps make h = 0.02 come out as 0.020000000000000018 and so on: reuse
         # the constants when h agrees to 1e-12 relative (far below any effect on them)
-        ch = self._cache_h
-        if ch is None or abs(h - ch) > self._tol * ch:
-            self._prepare(h)
+        self._h_lo = h - self._tol * h
+        self._h_hi = h + self._tol * h
 
     def discrete_q(self, h: float) -> np.ndarray:
         """Diagonal of the discrete process noise Q(h) (exact for the GM states)."""
-        self._ensure(h)
+        if not self._h_lo <= h <= self._h_hi:
+            self._prepare(h)
         return self._qdiag
 
     def step(self, x: np.ndarray, tau, h: float):
         """One Euler step: returns (x+, F, Q) for state ``x`` and held force ``tau``.
 
         ``tau`` = (tau_u, tau_v, tau_r) in N, N, N m (eq 4). ``F`` is the exact Jacobian
-        of the returned x+ with respect to x; ``Q`` the (diagonal) discrete process
-        noise matrix Q(h), shared between calls: do not modify it.
+        of the returned x+ with respect to x (a new array); ``Q`` the (diagonal)
+        discrete process noise matrix Q(h), shared between calls: do not modify it.
         """
-        self._ensure(h)
+        if not self._h_lo <= h <= self._h_hi:
+            self._prepare(h)
         lay = self.layout
-        xs = x.tolist()
-        psi, u, v, r = xs[2], xs[3], xs[4], xs[5]
-        if lay.c >= 0:
-            ce, cn = xs[lay.c], xs[lay.c + 1]
+        new = x.tolist()  # a fresh list: becomes x+
+        psi, u, v, r = new[2], new[3], new[4], new[5]
+        if self._has_c:
+            ce, cn = new[lay.c], new[lay.c + 1]
+            xd, yd, ud, vd, rd, Ju, Jv, Jr = rates(
+                psi, u, v, r, tau[0], tau[1], tau[2], ce, cn, self.k
+            )
+            c = math.cos(psi)
+            s = math.sin(psi)
+            hJ = [h * j for j in Ju + Jv + Jr]
+            hJ[1] += 1.0
+            hJ[8] += 1.0
+            hJ[15] += 1.0
         else:
-            ce = cn = 0.0
-        xd, yd, ud, vd, rd, Ju, Jv, Jr = rates(psi, u, v, r, tau[0], tau[1], tau[2], ce, cn, self.k)
-        if lay.d >= 0:
-            j = lay.d
-            ud += xs[j]
-            vd += xs[j + 1]
-            rd += xs[j + 2]
-        new = list(xs)
+            c, s, xd, yd, ud, vd, rd, uu, uv, ur, vu, vv, vr, ru, rv, rr = still_water_rates(
+                psi, u, v, r, tau[0], tau[1], tau[2], self.k
+            )
+            hJ = [
+                1.0 + h * uu,
+                h * uv,
+                h * ur,
+                h * vu,
+                1.0 + h * vv,
+                h * vr,
+                h * ru,
+                h * rv,
+                1.0 + h * rr,
+            ]
+        d = lay.d
+        if d >= 0:
+            ud += new[d]
+            vd += new[d + 1]
+            rd += new[d + 2]
         new[0] += h * xd
         new[1] += h * yd
         new[2] += h * r
@@ -275,68 +352,19 @@ class ProcessModel:
         new[5] += h * rd
         gm = self._gm
         k = 0
-        if lay.d >= 0:
-            j = lay.d
-            new[j] *= gm[0]
-            new[j + 1] *= gm[1]
-            new[j + 2] *= gm[2]
+        if d >= 0:
+            new[d] *= gm[0]
+            new[d + 1] *= gm[1]
+            new[d + 2] *= gm[2]
             k = 3
-        if lay.b >= 0:
-            j = lay.b
-            new[j] *= gm[k]
-            new[j + 1] *= gm[k]
-        c = math.cos(psi)
-        s = math.sin(psi)
+        b = lay.b
+        if b >= 0:
+            new[b] *= gm[k]
+            new[b + 1] *= gm[k]
+        hc = h * c
+        hs = h * s
         F = self._F0.copy()
-        if self._has_c:
-            vals = [
-                -h * yd,
-                h * c,
-                -h * s,
-                h * xd,
-                h * s,
-                h * c,
-                h * Ju[0],
-                1.0 + h * Ju[1],
-                h * Ju[2],
-                h * Ju[3],
-                h * Ju[4],
-                h * Ju[5],
-                h * Jv[0],
-                h * Jv[1],
-                1.0 + h * Jv[2],
-                h * Jv[3],
-                h * Jv[4],
-                h * Jv[5],
-                h * Jr[0],
-                h * Jr[1],
-                h * Jr[2],
-                1.0 + h * Jr[3],
-                h * Jr[4],
-                h * Jr[5],
-            ]
-        else:
-            vals = [
-                -h * yd,
-                h * c,
-                -h * s,
-                h * xd,
-                h * s,
-                h * c,
-                h * Ju[0],
-                1.0 + h * Ju[1],
-                h * Ju[2],
-                h * Ju[3],
-                h * Jv[0],
-                h * Jv[1],
-                1.0 + h * Jv[2],
-                h * Jv[3],
-                h * Jr[0],
-                h * Jr[1],
-                h * Jr[2],
-                1.0 + h * Jr[3],
-            ]
-        F.flat[self._idx] = vals
+        F.put(self._idx, [-h * yd, hc, -hs, h * xd, hs, hc, *hJ])
         return np.array(new), F, self._Q
 
     def body_accel(self, x: np.ndarray, tau):
@@ -346,22 +374,24 @@ class ProcessModel:
         removed by the level-boat assumption of 3 DOF); for a body frame rotating at r
         with nu over ground, a = nu' + omega x nu: a_x = u' - r v, a_y = v' + r u.
         Returns ``(ax, ay, H)`` with H the 3 x n Jacobian of [r, a_x, a_y] (gyro row
-        first, as ``filter.HullEkf.update_imu`` stacks them).
+        first, as ``filter.HullEkf.update_imu`` stacks them; a new array).
         """
         lay = self.layout
         xs = x.tolist()
         psi, u, v, r = xs[2], xs[3], xs[4], xs[5]
-        if lay.c >= 0:
+        if self._has_c:
             ce, cn = xs[lay.c], xs[lay.c + 1]
+            _, _, ud, vd, _, Ju, Jv, _ = rates(psi, u, v, r, tau[0], tau[1], tau[2], ce, cn, self.k)
+            vals = [Ju[0], Ju[1], Ju[2] - r, Ju[3] - v, Jv[0], Jv[1] + r, Jv[2], Jv[3] + u]
+            vals += [Ju[4], Ju[5], Jv[4], Jv[5]]
         else:
-            ce = cn = 0.0
-        _, _, ud, vd, _, Ju, Jv, _ = rates(psi, u, v, r, tau[0], tau[1], tau[2], ce, cn, self.k)
-        H = self._H_imu.copy()
-        vals = [Ju[0], Ju[1], Ju[2] - r, Ju[3] - v, Jv[0], Jv[1] + r, Jv[2], Jv[3] + u]
+            _, _, _, _, ud, vd, _, uu, uv, ur, vu, vv, vr, _, _, _ = still_water_rates(
+                psi, u, v, r, tau[0], tau[1], tau[2], self.k
+            )
+            vals = [uu, uv - r, ur - v, vu + r, vv, vr + u]
         if lay.d >= 0:
             ud += xs[lay.d]
             vd += xs[lay.d + 1]
-        if lay.c >= 0:
-            vals += [Ju[4], Ju[5], Jv[4], Jv[5]]
-        H.flat[self._imu_idx] = vals
+        H = self._H_imu.copy()
+        H.put(self._imu_idx, vals)
         return ud - r * v, vd + r * u, H

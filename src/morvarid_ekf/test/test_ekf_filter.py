@@ -322,3 +322,176 @@ def test_ekf_paper_stacked_update_does_not_depend_on_t(run):
     np.testing.assert_allclose(a.P, b.P, atol=1e-9)
     e = a.x[:6] - run.truth[-1]
     assert math.hypot(e[0], e[1]) < 1.5 and abs(e[3]) < 0.1
+
+
+# ---------------------------------------------------------------- sparse update paths
+def _random_filter(cfg: EkfConfig, seed: int, scale: float = 1.0) -> HullEkf:
+    """A filter at a random (but plausible) state with a random, well-conditioned P."""
+    rng = np.random.default_rng(seed)
+    ekf = HullEkf(cfg)
+    n = ekf.n
+    x = np.zeros(n)
+    x[:6] = [
+        rng.uniform(-50, 50),
+        rng.uniform(-50, 50),
+        rng.uniform(-math.pi, math.pi),
+        rng.uniform(0.3, 2.0),
+        rng.uniform(-0.2, 0.2),
+        rng.uniform(-0.1, 0.1),
+    ]
+    x[6:] = rng.normal(0, 0.05, n - 6)
+    A = rng.normal(0, 0.1, (n, n))
+    P = A @ A.T + np.diag(rng.uniform(0.01, 0.5, n))
+    ekf.initialize(0.0, x, scale * P)
+    ekf.thrusters.reset(60.0, 80.0)
+    return ekf
+
+
+def _textbook(ekf: HullEkf, z, hx, H, R, angle: bool = False):
+    """The textbook Joseph-form EKF update with the dense H of the public h_* models."""
+    P, x = ekf.P, ekf.x
+    nu = np.asarray(z, dtype=float) - hx
+    if angle:
+        nu[0] = math.remainder(nu[0], 2 * math.pi)
+    S = H @ P @ H.T + R
+    K = P @ H.T @ np.linalg.inv(S)
+    if ekf.cfg.gnss_bias_mode == "consider":
+        b = ekf.layout.b
+        K[b : b + 2] = 0.0
+    A = np.eye(ekf.n) - K @ H
+    return x + K @ nu, A @ P @ A.T + K @ R @ K.T, float(nu @ np.linalg.solve(S, nu))
+
+
+_OPEN = {"gate_gnss": 1e12, "gate_gnss_vel": 1e12, "gate_compass": 1e12, "gate_imu": 1e12}
+SPARSE_CONFIGS = {
+    "default": EkfConfig(**_OPEN),
+    "white": EkfConfig(gnss_bias_mode="white", **_OPEN),
+    "consider": EkfConfig(gnss_bias_mode="consider", **_OPEN),
+    "current": EkfConfig(water_current=True, **_OPEN),
+    "no_accel": EkfConfig(use_accelerometer=False, disturbance_states=False, **_OPEN),
+}
+
+
+def _sensor_cases(ekf: HullEkf):
+    """(textbook arguments z, hx, H, R, angle; update method name; its arguments)."""
+    cov = np.array([[0.6, 0.05], [0.05, 0.5]])
+    hx, H = ekf.h_gnss_position()
+    z = hx + [0.4, -0.3]
+    yield (z, hx, H, ekf.gnss_white_cov(cov), False), "update_gnss_position", (*z, cov)
+    hx, H = ekf.h_gnss_velocity()
+    z = hx + [0.05, 0.02]
+    vcov = np.array([[0.01, 0.001], [0.001, 0.012]])
+    yield (z, hx, H, vcov, False), "update_gnss_velocity", (*z, vcov)
+    H = np.zeros((1, ekf.n))
+    H[0, 2] = 1.0
+    yaw = math.remainder(ekf.x[2] + 3.0, 2 * math.pi)  # across the +-pi cut for most draws
+    yield ([yaw], ekf.x[2:3], H, np.array([[1e-3]]), True), "update_heading", (yaw, 1e-3)
+    if ekf.cfg.use_accelerometer:
+        hx, H = ekf.h_imu(True)
+        z = hx + [0.003, 0.05, -0.04]
+        R = np.diag([4e-6, 1e-3, 1e-3])
+        yield (z, hx, H, R, False), "update_imu", (*z, 4e-6, 1e-3)
+    else:
+        hx, H = ekf.h_imu(False)
+        z = hx + [0.003]
+        yield (z, hx, H, np.array([[4e-6]]), False), "update_imu", (z[0], 0.1, 0.1, 4e-6)
+
+
+@pytest.mark.parametrize("name", list(SPARSE_CONFIGS))
+def test_ekf_sparse_updates_equal_the_textbook_dense_update(name):
+    """Each sensor's sparse update (rows of P, floats for S) is the dense Joseph update."""
+    cfg = SPARSE_CONFIGS[name]
+    for seed in range(5):
+        for (z, hx, H, R, angle), method, args in _sensor_cases(_random_filter(cfg, seed)):
+            f = _random_filter(cfg, seed)
+            x0 = f.x.copy()
+            x_ref, P_ref, nis_ref = _textbook(f, z, hx, H, R, angle)
+            res = getattr(f, method)(*args)
+            assert res.accepted, method
+            assert res.nis == pytest.approx(nis_ref, rel=1e-9), method
+            x_ref[2] = math.remainder(x_ref[2], 2 * math.pi)
+            np.testing.assert_allclose(f.x, x_ref, rtol=0, atol=1e-11, err_msg=method)
+            np.testing.assert_allclose(f.P, P_ref, rtol=0, atol=1e-12, err_msg=method)
+            assert np.array_equal(f.P, f.P.T), method
+            if cfg.gnss_bias_mode == "consider":
+                b = f.layout.b
+                np.testing.assert_array_equal(f.x[b : b + 2], x0[b : b + 2])
+
+
+def test_ekf_rejected_sparse_update_leaves_the_filter_untouched():
+    for cfg in (EkfConfig(), EkfConfig(gnss_bias_mode="white")):
+        ekf = _random_filter(cfg, 3, scale=1e-4)  # confident: 1 m, 1 rad are outliers
+        x, P = ekf.x.copy(), ekf.P.copy()
+        assert not ekf.update_gnss_position(ekf.x[0] + 100.0, ekf.x[1]).accepted
+        assert not ekf.update_gnss_velocity(50.0, 0.0).accepted
+        assert not ekf.update_heading(ekf.x[2] + 1.0, 1e-4).accepted
+        assert not ekf.update_imu(5.0, 0.0, 0.0).accepted
+        assert not ekf.update_imu(5.0).accepted
+        np.testing.assert_array_equal(ekf.x, x)
+        np.testing.assert_array_equal(ekf.P, P)
+        assert ekf.pd_checks == 0
+
+
+def test_ekf_still_water_rates_are_rates_without_current():
+    """The current-free fast path of the model is ``rates`` at c = 0, bit for bit."""
+    from morvarid_ekf.model import hull_coeffs, rates, still_water_rates
+    from morvarid_model.params import MORVARID
+
+    rng = np.random.default_rng(8)
+    k = hull_coeffs(MORVARID)
+    for _ in range(200):
+        psi, u, v, r = (
+            rng.uniform(-3, 3),
+            rng.uniform(-1, 2),
+            rng.normal(0, 0.3),
+            rng.normal(0, 0.2),
+        )
+        tau = rng.uniform(-150, 150, 3).tolist()
+        xd, yd, ud, vd, rd, Ju, Jv, Jr = rates(psi, u, v, r, *tau, 0.0, 0.0, k)
+        c, s, *fast = still_water_rates(psi, u, v, r, *tau, k)
+        assert (c, s) == (math.cos(psi), math.sin(psi))
+        assert fast == [xd, yd, ud, vd, rd, *Ju[1:4], *Jv[1:4], *Jr[1:4]]
+        assert Ju[0] == Jv[0] == Jr[0] == 0.0  # no heading dependence in still water
+
+
+def _twin(ekf: HullEkf) -> HullEkf:
+    """A filter in the same state as ``ekf`` but without its Cholesky factor."""
+    twin = HullEkf(ekf.cfg)
+    twin.restore(ekf.snapshot())
+    return twin
+
+
+def test_ekf_predict_from_the_cholesky_factor_is_exact_and_symmetric():
+    """After an update the prediction propagates the check's factor, (F C)(F C)^T + Q:
+    the same P- as F P F^T + Q to rounding, exactly symmetric; a P set from outside or
+    changed by a re-initialisation is never propagated through a stale factor."""
+    ekf = _random_filter(EkfConfig(), 2, scale=0.1)
+    ekf.set_command(60.0, 90.0)
+    assert ekf.update_gnss_position(ekf.x[0] + 0.2, ekf.x[1] - 0.1).accepted
+    assert ekf._chol is not None and ekf._chol_of is ekf.P
+    twin = _twin(ekf)  # no factor: the plain F P F^T + Q, symmetrised
+    assert twin._chol_of is not twin.P
+    for f in (ekf, twin):
+        f.predict(0.02)
+        assert np.array_equal(f.P, f.P.T)
+    np.testing.assert_allclose(ekf.P, twin.P, rtol=1e-13, atol=1e-16)
+    np.testing.assert_allclose(ekf.x, twin.x, rtol=0, atol=0)
+    # a multi-step prediction after an update: first step from the factor, then plain
+    assert ekf.update_heading(ekf.x[2] + 0.01).accepted
+    twin = _twin(ekf)
+    ekf.predict(0.2)
+    twin.predict(0.2)
+    assert np.array_equal(ekf.P, ekf.P.T)
+    np.testing.assert_allclose(ekf.P, twin.P, rtol=1e-12, atol=1e-16)
+    # P changed behind the factor's back: the factor must not be used
+    for change in ("assign", "reset"):
+        assert ekf.update_heading(ekf.x[2] + 0.01).accepted
+        if change == "assign":
+            ekf.P = ekf.P * 2.0
+        else:
+            ekf.reset_position(ekf.x[0], ekf.x[1])
+        twin = _twin(ekf)
+        t = ekf.t + 0.02
+        ekf.predict(t)
+        twin.predict(t)
+        np.testing.assert_array_equal(ekf.P, twin.P)
