@@ -124,7 +124,10 @@ class Thrusters:
         (T* + (T0 - T*) tc/dt (1 - e^{-dt/tc})), which the hull simulator applies as the
         step's constant force.
         """
-        if dt != self._cache_dt:
+        # dt from time differences jitters in its last bits (the EKF's steps): reuse the
+        # coefficients within a relative 1e-12, far below any effect on the thrust
+        cached = self._cache_dt
+        if cached is None or abs(dt - cached) > 1e-12 * abs(cached):
             self._coeffs(dt)
         tp, ts = self.target(cmd_port, cmd_stbd)
         a, b = self._a, self._b
