@@ -39,6 +39,13 @@ echo "setup: installing locked dependencies"
 echo "setup: installing workspace packages (editable)"
 args=()
 for p in $packages; do args+=(-e "$p"); done
-"$venv/bin/python" -m pip install --quiet --no-deps --no-build-isolation "${args[@]}"
+# setuptools warns at length about every editable install: keep that in a log, show it
+# only if the install fails
+log="$venv/morvarid-editable-install.log"
+if ! "$venv/bin/python" -m pip install --quiet --no-deps --no-build-isolation "${args[@]}" >"$log" 2>&1; then
+  cat "$log" >&2
+  echo "setup: installing the workspace packages failed (log: $log)" >&2
+  exit 1
+fi
 echo "$stamp_src" > "$stamp"
 echo "setup: done ($venv)"
