@@ -25,7 +25,7 @@ from geometry_msgs.msg import WrenchStamped
 from morvarid_bringup.testing import processes_of_run
 from morvarid_common.paths import share_dir
 from morvarid_control.mode_arbiter_node import LATCHED
-from morvarid_control.shore_client import ShoreClient
+from morvarid_control.shore_client import MessageCollector, ShoreClient
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Float64, String
 
@@ -81,42 +81,6 @@ def connect(port: int, run, timeout: float = 90.0) -> ShoreClient:
     raise AssertionError(f"shore link never came up:\n{run.output()[-3000:]}")
 
 
-class Reader:
-    """Collect every message of a shore client in a thread."""
-
-    def __init__(self, client: ShoreClient):
-        self.client = client
-        self.msgs: list[dict] = []
-        self._stop = threading.Event()
-        self._th = threading.Thread(target=self._run, daemon=True)
-        self._th.start()
-
-    def _run(self):
-        while not self._stop.is_set():
-            try:
-                self.msgs.append(self.client.recv(timeout=0.5))
-            except TimeoutError:
-                continue
-            except Exception:
-                break
-
-    def telemetry(self) -> list[dict]:
-        return [m for m in list(self.msgs) if m.get("type") == "telemetry"]
-
-    def wait(self, pred, timeout: float) -> dict | None:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            for m in list(self.msgs):
-                if pred(m):
-                    return m
-            time.sleep(0.05)
-        return None
-
-    def stop(self):
-        self._stop.set()
-        self._th.join(5.0)
-
-
 def _corners(width: float, height: float) -> list[list[float]]:
     out = []
     for e, n in ((0.0, 0.0), (width, 0.0), (width, height), (0.0, height)):
@@ -148,7 +112,7 @@ def test_mission_sent_by_morvarid_shore_is_planned_and_surveyed(launch, tmp_path
     )
     run = launch(str(path), "--set", "sim_hull.speedup=5.0")
     watcher = connect(port, run)
-    reader = Reader(watcher)
+    reader = MessageCollector(watcher)
     try:
         # the office client: `morvarid shore HOST:PORT --mission FILE --once`
         cli = subprocess.run(
@@ -189,7 +153,7 @@ def test_rc_gui_loss_and_guidance_kill_in_the_simulated_graph(launch, tmp_path, 
     path, _ = control_profile(tmp_path, port, guidance_on_exit="ignore")
     run = launch(str(path))
     client = connect(port, run)
-    reader = Reader(client)
+    reader = MessageCollector(client)
     ctx = rclpy.context.Context()
     rclpy.init(context=ctx, domain_id=ros_domain)
     node = rclpy.create_node("control_probe", context=ctx)

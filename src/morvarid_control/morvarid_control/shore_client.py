@@ -20,6 +20,7 @@ import argparse
 import json
 import socket
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -105,6 +106,47 @@ class ShoreClient:
                 return m
             self.backlog.append(m)
             del self.backlog[:-1000]
+
+
+class MessageCollector:
+    """Collect every message a ShoreClient receives, in a background thread.
+
+    For programs (and tests) that send commands while telemetry keeps arriving:
+    ``wait(pred, timeout)`` returns the first collected message ``pred`` accepts.
+    """
+
+    def __init__(self, client: ShoreClient, poll: float = 0.2):
+        self.client = client
+        self.msgs: list[dict] = []
+        self._poll = poll
+        self._stop = threading.Event()
+        self._th = threading.Thread(target=self._run, daemon=True)
+        self._th.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self.msgs.append(self.client.recv(timeout=self._poll))
+            except TimeoutError:
+                continue
+            except (OSError, ConnectionError, P.ProtocolError):
+                break
+
+    def wait(self, pred, timeout: float = 10.0) -> dict | None:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for m in list(self.msgs):
+                if pred(m):
+                    return m
+            time.sleep(0.01)
+        return None
+
+    def telemetry(self) -> list[dict]:
+        return [m for m in list(self.msgs) if m.get("type") == "telemetry"]
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._th.join(5.0)
 
 
 def _parse_address(text: str) -> tuple[str, int]:

@@ -13,7 +13,7 @@ import pytest
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from morvarid_common.testing import NodeTestContext
-from morvarid_control.shore_client import ShoreClient
+from morvarid_control.shore_client import MessageCollector, ShoreClient
 from morvarid_control.shore_link_node import LATCHED, ShoreLinkNode, rss_bytes
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import NavSatFix, Range
@@ -40,42 +40,6 @@ def spinning(ctx):
     finally:
         stop.set()
         th.join(5.0)
-
-
-class Collector:
-    """Reads every message of an authenticated client in a thread."""
-
-    def __init__(self, client: ShoreClient):
-        self.client = client
-        self.msgs: list[dict] = []
-        self._stop = threading.Event()
-        self._th = threading.Thread(target=self._run, daemon=True)
-        self._th.start()
-
-    def _run(self):
-        while not self._stop.is_set():
-            try:
-                self.msgs.append(self.client.recv(timeout=0.2))
-            except TimeoutError:
-                continue
-            except (OSError, ConnectionError, P.ProtocolError):
-                break
-
-    def wait_for(self, pred, timeout=10.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            for m in list(self.msgs):
-                if pred(m):
-                    return m
-            time.sleep(0.01)
-        return None
-
-    def telemetry(self):
-        return [m for m in list(self.msgs) if m.get("type") == "telemetry"]
-
-    def stop(self):
-        self._stop.set()
-        self._th.join(5.0)
 
 
 class Graph:
@@ -155,20 +119,20 @@ def test_authenticated_client_commands_are_relayed_and_acked(monkeypatch):
         ctx.add(node, g.node)
         with spinning(ctx), ShoreClient("127.0.0.1", node.port) as c:
             c.authenticate(SECRET.encode())
-            col = Collector(c)
+            col = MessageCollector(c)
             try:
                 s = c.session
                 c.send(s.command("gui_thrust", port=30.0, stbd=-10.0, id="g1"))
-                assert col.wait_for(lambda m: m.get("id") == "g1")["ok"]
+                assert col.wait(lambda m: m.get("id") == "g1")["ok"]
                 end = time.monotonic() + 5
                 while not g.gui and time.monotonic() < end:
                     time.sleep(0.01)
                 assert g.gui[-1] == (30.0, -10.0)
                 c.send(s.command("set_mode", mode="hold", id="s1"))
-                ack = col.wait_for(lambda m: m.get("id") == "s1")
+                ack = col.wait(lambda m: m.get("id") == "s1")
                 assert ack["ok"] and ack["mode"] == "hold" and ack["reason"] == "fake"
                 c.send(s.command("set_mode", mode="return", id="s2"))
-                ack = col.wait_for(lambda m: m.get("id") == "s2")
+                ack = col.wait(lambda m: m.get("id") == "s2")
                 assert not ack["ok"]  # the arbiter's refusal is relayed
                 corners = [
                     [36.8564, 53.369],
@@ -186,17 +150,17 @@ def test_authenticated_client_commands_are_relayed_and_acked(monkeypatch):
                         id="m1",
                     )
                 )
-                ack = col.wait_for(lambda m: m.get("id") == "m1")
+                ack = col.wait(lambda m: m.get("id") == "m1")
                 assert ack["ok"] and ack["lines"] == 3 and ack["reason"] == "planned"
                 assert g.missions[-1]["corners"] == corners
                 assert g.missions[-1]["frame"] == "geodetic"
-                assert col.wait_for(lambda m: m.get("event") == "mission_status")
+                assert col.wait(lambda m: m.get("event") == "mission_status")
                 # telemetry with the paper's fields, and the path once planned
                 g.pub_plan.publish(String(data=json.dumps(PLAN)))
                 g.pub_mode.publish(String(data="auto"))
-                path = col.wait_for(lambda m: m.get("type") == "path")
+                path = col.wait(lambda m: m.get("type") == "path")
                 assert path["n_points"] == 151 and len(path["lines"]) == 1
-                tel = col.wait_for(
+                tel = col.wait(
                     lambda m: (
                         m.get("type") == "telemetry"
                         and m["mode"] == "auto"
@@ -285,10 +249,10 @@ def test_hostile_flood_and_200_clients_leave_the_node_serving_at_10hz(monkeypatc
         ctx.add(node, g.node)
         with spinning(ctx), ShoreClient("127.0.0.1", node.port) as good:
             good.authenticate(SECRET.encode())
-            col = Collector(good)
+            col = MessageCollector(good)
             hostile: list[socket.socket] = []
             try:
-                assert col.wait_for(lambda m: m.get("type") == "telemetry")
+                assert col.wait(lambda m: m.get("type") == "telemetry")
                 rss0 = rss_bytes()
                 st0 = node.server.stats()
                 # 10,000 malformed or hostile lines over 5 connections
@@ -320,7 +284,7 @@ def test_hostile_flood_and_200_clients_leave_the_node_serving_at_10hz(monkeypatc
                 assert node.server.alive
                 # the authenticated client still commands and is still served
                 good.send(good.session.command("ping", id="after"))
-                assert col.wait_for(lambda m: m.get("id") == "after", 10.0)["ok"]
+                assert col.wait(lambda m: m.get("id") == "after", 10.0)["ok"]
                 n_before = len(col.telemetry())
                 end = time.monotonic() + 20
                 while len(col.telemetry()) < n_before + 15 and time.monotonic() < end:
