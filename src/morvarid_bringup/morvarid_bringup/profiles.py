@@ -58,7 +58,8 @@ class OptionSpec:
     """A profile's own command-line option (``--speedup 10``) and the parameters it sets.
 
     ``set`` lists ``node.param`` targets. With ``split`` the value is split on that
-    separator and the parts go to the targets in order (``--current 0.1,-0.2``).
+    separator and the parts go to the targets in order (``--current 0.1,-0.2``);
+    without, the value goes to every target.
     ``type`` is float, int or str; ``choices`` limits the values.
     """
 
@@ -70,7 +71,8 @@ class OptionSpec:
     choices: list[str] = field(default_factory=list)
 
     def to_sets(self, value: str) -> list[str]:
-        parts = value.split(self.split) if self.split else [value]
+        # without a separator the one value goes to every target (--seed sets both seeds)
+        parts = value.split(self.split) if self.split else [value] * len(self.set)
         if len(parts) != len(self.set):
             raise ProfileError(
                 f"--{self.name} {value!r}: expected {len(self.set)} value(s) separated by "

@@ -155,6 +155,7 @@ def test_profile_options_and_arguments(tmp_path):
             "help": "E,N m/s",
         },
         "guidance": {"set": ["b.algorithm"], "choices": ["los", "ilos"]},
+        "seed": {"set": ["a.noise_seed", "b.seed"], "type": "int"},
     }
     path = tmp_path / "p.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -180,6 +181,8 @@ def test_profile_options_and_arguments(tmp_path):
         "current_north": -0.2,
     }
     assert prof.nodes["b"].set == {"algorithm": "ilos", "x": 1}
+    seeded = _cli_profile(tmp_path, ["launch", str(path), str(bag), "--seed", "7"])
+    assert seeded.nodes["a"].set["noise_seed"] == 7 and seeded.nodes["b"].set["seed"] == 7
     with pytest.raises(ProfileError, match="expected 2 value"):
         _cli_profile(tmp_path, ["launch", str(path), str(bag), "--current", "0.1"])
     with pytest.raises(ProfileError, match="choose from"):
