@@ -3,6 +3,7 @@
 mode_arbiter:
   ros__parameters:
     rate: 20.0
+    publish_on_command: true   # also publish at once on each command of the driving source (timer: news only)
     hull: morvarid
     manual_timeout: 0.5
     rc_timeout: 1.5            # ArduPilot Rover FS_TIMEOUT

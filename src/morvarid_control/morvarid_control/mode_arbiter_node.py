@@ -10,21 +10,38 @@ Subscribes: ``cmd/manual``, ``cmd/rc``, ``cmd/gui`` (geometry_msgs/WrenchStamped
 (std_msgs/String JSON ``{"id": .., "request": start|pause|resume|abort|set_mode|
 link_lost|clear_failsafe|status, "mode": ..}``).
 
-Publishes: ``control/cmd_wrench`` (WrenchStamped at ``rate``, the mixer's input),
+Publishes: ``control/cmd_wrench`` (WrenchStamped, the mixer's input; see below),
 ``control_mode`` (std_msgs/String, transient local: manual|rc|gui|auto|hold|return|
 stop), ``control/status`` (std_msgs/String JSON, transient local: mode, reason,
 failsafes, armed...), ``control/response`` (std_msgs/String JSON ``{"id", "request",
 "ok", "reason", "mode"}``) and ``diagnostics``. Every mode switch is logged with its
 reason. Time is the node clock only (receive time of each message), so sim time works.
+
+When ``control/cmd_wrench`` goes out (node parameter ``publish_on_command``):
+
+- true (default): the arbiter steps and publishes at once when a command (wrench or
+  thrust pair) arrives from the source that is driving (the mode is that source), so
+  the guidance's command reaches the mixer in the same callback. The ``rate`` Hz timer
+  still steps (time-outs, failsafes, hold and return), and publishes when the mode
+  switched, the output changed, or nothing was published since its previous tick (so
+  the mixer hears at least every two periods and a command stream is not sent twice;
+  "since the previous tick" rather than a time gap because on sim time every node's
+  timer fires on the same clock message, just before the command its tick caused
+  upstream). A source that is not driving yet takes over at the next timer step, as
+  before.
+- false: the timer steps and publishes every tick (the timer-driven arbiter).
+
+Requests are acted on and published at once either way.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from morvarid_common.config import declare_config
+from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp
@@ -47,6 +64,21 @@ LATCHED = QoSProfile(
 )
 
 
+@dataclass(frozen=True)
+class ArbiterNodeConfig:
+    """Parameters of the node alone (the arbiter's are ``arbiter.ArbiterConfig``)."""
+
+    publish_on_command: bool = param(
+        True,
+        "step and publish at once on each command of the driving source; the timer then "
+        "publishes only news or when nothing went out since its previous tick (false: "
+        "every tick)",
+    )
+
+    def validate(self) -> None:
+        pass
+
+
 def _yaw(q) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
@@ -56,9 +88,15 @@ class ModeArbiterNode(Node):
         super().__init__("mode_arbiter", **kwargs)
         self.cfg = declare_config(self, ArbiterConfig)
         self.point_cfg = declare_config(self, PointControlConfig, prefix="hold.")
+        self.node_cfg = declare_config(self, ArbiterNodeConfig)
         self.arbiter = Arbiter(self.cfg, self.point_cfg)
         self.bad_json = 0
         self._last_status = None
+        self._last_cmd: tuple[float, float] | None = None
+        self._pub_since_tick = False
+        self.published = 0
+        self.published_on_command = 0
+        self.ticks_quiet = 0
         self.pub_cmd = self.create_publisher(WrenchStamped, "control/cmd_wrench", 10)
         self.pub_mode = self.create_publisher(String, "control_mode", LATCHED)
         self.pub_status = self.create_publisher(String, "control/status", LATCHED)
@@ -76,11 +114,12 @@ class ModeArbiterNode(Node):
         self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, qos_profile_sensor_data)
         self.create_subscription(BatteryState, "battery", self._on_battery, qos_profile_sensor_data)
         self.create_subscription(String, "control/request", self._on_request, 20)
-        self.timer = self.create_timer(1.0 / self.cfg.rate, self._step)
+        self.timer = self.create_timer(1.0 / self.cfg.rate, self._on_timer)
         self.diag = DiagnosticsTimer(self, self._diagnostics)
         self._publish_mode(self.arbiter.mode)
+        on_cmd = " and on the driving source's commands" if self.node_cfg.publish_on_command else ""
         self.get_logger().info(
-            f"mode arbiter at {self.cfg.rate:g} Hz: priority manual > rc > gui > auto; "
+            f"mode arbiter at {self.cfg.rate:g} Hz{on_cmd}: priority manual > rc > gui > auto; "
             f"auto {'armed' if self.arbiter.auto_armed else 'waits for start'}; "
             f"gui loss -> {self.cfg.gui_loss_action}, no source -> {self.cfg.no_source_action}, "
             f"EKF -> {self.cfg.ekf_action}, battery low -> {self.cfg.battery_low_action}"
@@ -91,10 +130,17 @@ class ModeArbiterNode(Node):
 
     # ------------------------------------------------------------------ inputs
     def _on_wrench(self, source: str, msg: WrenchStamped) -> None:
-        self.arbiter.command(source, self._now(), msg.wrench.force.x, msg.wrench.torque.z)
+        ok = self.arbiter.command(source, self._now(), msg.wrench.force.x, msg.wrench.torque.z)
+        self._on_command(source, ok)
 
     def _on_thrust(self, source: str, msg: Vector3Stamped) -> None:
-        self.arbiter.thrust(source, self._now(), msg.vector.x, msg.vector.y)
+        ok = self.arbiter.thrust(source, self._now(), msg.vector.x, msg.vector.y)
+        self._on_command(source, ok)
+
+    def _on_command(self, source: str, ok: bool) -> None:
+        if ok and self.node_cfg.publish_on_command and self.arbiter.mode == source:
+            self.published_on_command += 1
+            self._step()
 
     def _on_odom(self, msg: Odometry) -> None:
         p = msg.pose.pose
@@ -152,15 +198,26 @@ class ModeArbiterNode(Node):
         self.pub_resp.publish(String(data=json.dumps(out)))
 
     # ------------------------------------------------------------------ step
-    def _step(self) -> None:
+    def _on_timer(self) -> None:
+        self._step(tick=self.node_cfg.publish_on_command and self._pub_since_tick)
+        self._pub_since_tick = False
+
+    def _step(self, tick: bool = False) -> None:
+        """Step the arbiter now and publish its command (a quiet ``tick`` only news)."""
         t = self._now()
         out = self.arbiter.step(t)
-        msg = WrenchStamped()
-        fill_stamp(msg.header.stamp, t)
-        msg.header.frame_id = "base_link"
-        msg.wrench.force.x = float(out.tau_u)
-        msg.wrench.torque.z = float(out.tau_r)
-        self.pub_cmd.publish(msg)
+        cmd = (float(out.tau_u), float(out.tau_r))
+        if tick and not out.switched and cmd == self._last_cmd:
+            self.ticks_quiet += 1
+        else:
+            msg = WrenchStamped()
+            fill_stamp(msg.header.stamp, t)
+            msg.header.frame_id = "base_link"
+            msg.wrench.force.x, msg.wrench.torque.z = cmd
+            self.pub_cmd.publish(msg)
+            self._last_cmd = cmd
+            self._pub_since_tick = True
+            self.published += 1
         if out.switched:
             sw = self.arbiter.switches[-1]
             text = f"mode {sw.previous} -> {sw.mode}: {sw.reason}"
@@ -206,6 +263,9 @@ class ModeArbiterNode(Node):
             "bad_requests": c.bad_requests + self.bad_json,
             "refused_requests": c.refused_requests,
             "time_jumps": c.time_jumps,
+            "published": self.published,
+            "published_on_command": self.published_on_command,
+            "ticks_quiet": self.ticks_quiet,
         }
         for src, age in st["source_age"].items():
             values[f"{src}_age"] = "never" if age is None else age

@@ -9,7 +9,17 @@ earlier than the filter time).
 
 Publishes ``odometry/filtered`` (nav_msgs/Odometry: pose in ``map_frame``, twist in
 ``base_frame``, the filter's full x/y/yaw and u/v/r covariance blocks) at ``rate`` Hz,
-predicted to the node clock's time without committing the prediction;
+predicted to the node clock's time without committing the prediction, and, with
+``publish_on_gnss`` (node parameter, default true), also right after each GNSS fix the
+filter takes (accepted, re-initialised on, or initialised from): that message is the
+state just after the update, stamped with the filter time, which is the fix's own stamp
+when it came in order (later by the re-filtered events when it came out of order), so
+the control chain acts on a fix at once instead of up to a timer period later, and a
+command can be traced to its fix by the stamp. A timer publication due less than half a
+period after such a GNSS-driven one is skipped (nothing new to say; the stream stays
+below about ``rate`` + the fix rate). Stamps of the odometry stream are therefore not
+strictly increasing when a timer message, predicted to its own "now", went out between
+a fix's stamp and its processing (a few ms);
 ``ekf/water_current`` (TwistWithCovarianceStamped, linear x/y = current east/north)
 when ``water_current`` is on; ``diagnostics`` (filter status, per-sensor innovation
 statistics, rejections and time since the last message). Service ``ekf/reset``
@@ -23,10 +33,11 @@ of the clock is refused and counted.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped
-from morvarid_common.config import declare_config
+from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp, stamp_to_sec
@@ -46,9 +57,37 @@ from .conversions import (
     twist_covariance,
     yaw_from_quaternion,
 )
-from .estimator import SENSORS, Estimator, GnssFix, GnssVelocity, Heading, ImuSample, ThrustCommand
+from .estimator import (
+    ACCEPTED,
+    INITIALIZED,
+    REINIT,
+    SENSORS,
+    Estimator,
+    GnssFix,
+    GnssVelocity,
+    Heading,
+    ImuSample,
+    ThrustCommand,
+)
 from .model import PSI, U, V, X, Y
 from .model import R as YAW_RATE
+
+# outcomes of a fix after which the estimate changed (published with publish_on_gnss)
+_FIX_TAKEN = (ACCEPTED, REINIT, INITIALIZED)
+
+
+@dataclass(frozen=True)
+class EkfNodeConfig:
+    """Parameters of the node alone (the filter's are ``config.EkfConfig``)."""
+
+    publish_on_gnss: bool = param(
+        True,
+        "also publish odometry/filtered right after each GNSS fix the filter takes "
+        "(stamped with the filter time); the rate timer keeps the steady stream",
+    )
+
+    def validate(self) -> None:
+        pass
 
 
 class EkfNode(Node):
@@ -57,6 +96,7 @@ class EkfNode(Node):
     def __init__(self, **kwargs):
         super().__init__("ekf", **kwargs)
         self.cfg = declare_config(self, EkfConfig)
+        self.node_cfg = declare_config(self, EkfNodeConfig)
         cfg = self.cfg
         self.est = Estimator(cfg)
         self._datum = (cfg.datum_lat, cfg.datum_lon, cfg.datum_alt)
@@ -67,6 +107,9 @@ class EkfNode(Node):
         self.no_fix = 0
         self.bad_thrust = 0
         self.published = 0
+        self.published_on_gnss = 0
+        self.timer_skipped = 0
+        self._last_gnss_pub: float | None = None  # node-clock time of the last fix-driven one
         sensor = qos_profile_sensor_data
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, sensor)
@@ -82,7 +125,7 @@ class EkfNode(Node):
                 TwistWithCovarianceStamped, "ekf/water_current", reliable
             )
         self.create_service(Trigger, "ekf/reset", self._on_reset)
-        self.create_timer(1.0 / cfg.rate, self._publish)
+        self.create_timer(1.0 / cfg.rate, self._on_timer)
         self.diagnostics = DiagnosticsTimer(self, self._status, period=cfg.diagnostics_period)
 
     # ------------------------------------------------------------------ time
@@ -123,7 +166,13 @@ class EkfNode(Node):
             and c[4] > 0.0
         ):
             cov = np.array([[c[0], c[1]], [c[3], c[4]]])
-        self.est.process(GnssFix(t, e, n, cov))
+        outcome = self.est.process(GnssFix(t, e, n, cov))
+        if self.node_cfg.publish_on_gnss and outcome in _FIX_TAKEN:
+            # the state just after the update (state_at does not predict backwards: at
+            # the fix time in order, at the filter time after a re-filter)
+            self._publish(t)
+            self.published_on_gnss += 1
+            self._last_gnss_pub = self._now()
 
     def _on_vel(self, msg: TwistWithCovarianceStamped) -> None:
         t = self._stamp(msg.header)
@@ -199,11 +248,20 @@ class EkfNode(Node):
         return response
 
     # ------------------------------------------------------------------ outputs
-    def _publish(self) -> None:
+    def _on_timer(self) -> None:
+        now = self._now()
+        last = self._last_gnss_pub
+        if last is not None and 0.0 <= now - last < 0.5 / self.cfg.rate:
+            self.timer_skipped += 1  # a fix-driven message has just gone out
+            return
+        self._publish(now)
+
+    def _publish(self, t_state: float) -> None:
+        """Publish the estimate at ``t_state`` (predicted when later than the filter)."""
         est = self.est
         if not est.initialized:
             return
-        x, P, t = est.state_at(self._now())
+        x, P, t = est.state_at(t_state)
         msg = Odometry()
         fill_stamp(msg.header.stamp, t)
         msg.header.frame_id = self.cfg.map_frame
@@ -252,6 +310,8 @@ class EkfNode(Node):
             "resets": est.resets,
             "thrust_stale": est.thrust_stale(now),
             "published": self.published,
+            "published_on_gnss": self.published_on_gnss,
+            "timer_skipped": self.timer_skipped,
         }
         if est.initialized:
             P = est.P

@@ -11,3 +11,4 @@ mixer:
     watchdog_timeout: 0.5  # s without a command before zero thrust and ERROR
     rate: 20.0  # Hz, output rate (node)
     cmd_topic: "guidance/cmd_wrench"  # wrench command topic
+    publish_on_command: true  # publish at once on each command, the timer only when the output changed or no command came since its previous tick (false: every timer tick only)

@@ -8,13 +8,32 @@ base_link FLU over ground) and ``mission/plan`` (std_msgs/String morvarid.plan/1
 transient local). A new plan restarts the guidance from the boat's position; a plan
 that does not parse is refused, counted and logged, and the current one kept.
 
-Publishes at ``rate`` Hz on the node clock: ``guidance/cmd_wrench``
-(geometry_msgs/WrenchStamped in base_link: force.x = tau_u N, torque.z = tau_r N m;
-zero while idle, and zero with a diagnostics ERROR when odometry is older than
-``odom_timeout``), ``guidance/cross_track_error`` (std_msgs/Float64, m, + to port of
-the path direction), ``guidance/desired_heading`` (std_msgs/Float64, rad ENU),
-``guidance/progress`` (std_msgs/String JSON: line, lines, fraction, segment, state,
-cte, remaining_m, speed) and ``diagnostics``.
+Publishes ``guidance/cmd_wrench`` (geometry_msgs/WrenchStamped in base_link: force.x =
+tau_u N, torque.z = tau_r N m; zero while idle, and zero with a diagnostics ERROR when
+odometry is older than ``odom_timeout``), ``guidance/cross_track_error``
+(std_msgs/Float64, m, + to port of the path direction), ``guidance/desired_heading``
+(std_msgs/Float64, rad ENU), ``guidance/progress`` (std_msgs/String JSON: line, lines,
+fraction, segment, state, cte, remaining_m, speed) and ``diagnostics``.
+
+When it computes (node parameter ``trigger``):
+
+- ``odometry`` (default): on every ``odometry/filtered`` message, at once, so a GNSS fix
+  the EKF publishes on (its ``publish_on_gnss``) reaches the thrusters without waiting
+  for a timer. The computing rate is then the odometry rate, which the EKF bounds (its
+  ``rate`` plus its fixes; it skips a timer message due less than half a period after
+  a fix-driven one). There is deliberately no further rate limit here: Odometry does not
+  say which messages carry a fix, and a limit that cannot tell would sometimes drop
+  exactly the fix-driven one. The ``rate`` timer still runs on the node clock: it
+  sends the zero wrench while odometry is missing or stale, and cross_track_error,
+  desired_heading and progress (for people and the recorder) are published at most
+  about ``rate`` Hz (when 3/4 of a period has passed since the last ones).
+- ``timer``: at ``rate`` Hz on the node clock, on the latest odometry (the behaviour
+  before the event-driven chain); every output at every tick.
+
+Either way the law is updated at the node clock's time of the computation, and the
+wrench is stamped with the stamp of the odometry it was computed from (the state's
+time: a command can be traced to its input; the node clock's now when idle on no
+odometry, stale, or the odometry is unstamped).
 
 With ``exit_when_complete`` the node's ``done()`` turns true once the mission is
 complete and the boat has been held stopped for ``complete_hold_s``: ``run_node`` then
@@ -25,9 +44,10 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 
 from geometry_msgs.msg import WrenchStamped
-from morvarid_common.config import declare_config
+from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
 from nav_msgs.msg import Odometry
@@ -43,6 +63,22 @@ LATCHED = QoSProfile(
 )
 
 
+TRIGGERS = ("odometry", "timer")
+
+
+@dataclass(frozen=True)
+class GuidanceNodeConfig:
+    """Parameters of the node alone (the law's are ``guidance.GuidanceConfig``)."""
+
+    trigger: str = param(
+        "odometry", "compute on each odometry message (odometry) or at rate Hz (timer)"
+    )
+
+    def validate(self) -> None:
+        if self.trigger not in TRIGGERS:
+            raise ValueError(f"trigger must be one of {TRIGGERS}, got {self.trigger!r}")
+
+
 def _yaw(q) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
@@ -51,10 +87,15 @@ class GuidanceNode(Node):
     def __init__(self, **kwargs):
         super().__init__("guidance", **kwargs)
         self.cfg = declare_config(self, GuidanceConfig)
+        self.node_cfg = declare_config(self, GuidanceNodeConfig)
+        self.on_odometry = self.node_cfg.trigger == "odometry"
         self.guidance = Guidance(self.cfg)
         self.exit_code = 0
         self._state = None
         self._t_odom: float | None = None
+        self._odom_stamp = None  # builtin_interfaces/Time of the latest odometry
+        self._t_aux: float | None = None  # node time of the last cte/heading/progress
+        self.computed = 0
         self._pending: Plan | None = None
         self.plans = 0
         self.bad_plans = 0
@@ -69,7 +110,8 @@ class GuidanceNode(Node):
         self.create_subscription(String, "mission/plan", self._on_plan, LATCHED)
         self.create_timer(1.0 / self.cfg.rate, self._step)
         self.diagnostics = DiagnosticsTimer(self, self._status)
-        self.get_logger().info(f"guidance: {self.cfg.algorithm} at {self.cfg.rate:g} Hz")
+        when = "on each odometry message" if self.on_odometry else f"at {self.cfg.rate:g} Hz"
+        self.get_logger().info(f"guidance: {self.cfg.algorithm}, computing {when}")
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -94,8 +136,13 @@ class GuidanceNode(Node):
             return
         self._state = s
         self._t_odom = self._now()
+        stamp = msg.header.stamp
+        self._odom_stamp = stamp if (stamp.sec or stamp.nanosec) else None
         if self._pending is not None:
             self._start(self._pending)
+        if self.on_odometry:
+            self.stale = False
+            self._compute(self._t_odom)
 
     def _on_plan(self, msg: String) -> None:
         try:
@@ -119,23 +166,40 @@ class GuidanceNode(Node):
 
     # ------------------------------------------------------------------ step
     def _step(self) -> None:
+        """The rate timer: the zero wrench on stale odometry; the law in timer mode."""
         t = self._now()
         stale = self._t_odom is None or (t - self._t_odom) > self.cfg.odom_timeout
         self.stale = stale and self.guidance.plan is not None
         if stale:
             out = GuidanceOutput(state=self.guidance.state if self.guidance.plan else "idle")
-        else:
-            prev = self.guidance.state
-            out = self.guidance.update(t, self._state)
-            if out.state != prev:
-                self.get_logger().info(f"guidance state {prev} -> {out.state}")
+            self._publish(out, None, aux=False)
+        elif not self.on_odometry:
+            self._compute(t)
+
+    def _compute(self, t: float) -> None:
+        prev = self.guidance.state
+        out = self.guidance.update(t, self._state)
+        self.computed += 1
+        if out.state != prev:
+            self.get_logger().info(f"guidance state {prev} -> {out.state}")
+        aux = self.guidance.plan is not None
+        if aux and self.on_odometry:  # at most about rate Hz for these
+            aux = self._t_aux is None or not 0.0 <= t - self._t_aux < 0.75 / self.cfg.rate
+        if aux:
+            self._t_aux = t
+        self._publish(out, self._odom_stamp, aux)
+
+    def _publish(self, out: GuidanceOutput, stamp, aux: bool) -> None:
         w = WrenchStamped()
-        w.header.stamp = self.get_clock().now().to_msg()
+        if stamp is not None:
+            w.header.stamp = stamp
+        else:
+            w.header.stamp = self.get_clock().now().to_msg()
         w.header.frame_id = "base_link"
         w.wrench.force.x = float(out.tau_u)
         w.wrench.torque.z = float(out.tau_r)
         self.pub_wrench.publish(w)
-        if self.guidance.plan is not None and not stale:
+        if aux:
             self.pub_cte.publish(Float64(data=float(out.e)))
             self.pub_heading.publish(Float64(data=float(out.psi_d)))
             self.pub_progress.publish(String(data=json.dumps(out.progress)))
@@ -144,6 +208,8 @@ class GuidanceNode(Node):
         g = self.guidance
         values = {
             "algorithm": self.cfg.algorithm,
+            "trigger": self.node_cfg.trigger,
+            "computed": self.computed,
             "state": g.state,
             "plans": self.plans,
             "bad_plans": self.bad_plans,

@@ -4,10 +4,22 @@ Thin adapter around ``mixer.Mixer`` (parameters: ``mixer.MixerConfig`` plus
 ``cmd_topic``). Subscribes ``cmd_topic`` (default ``guidance/cmd_wrench``,
 geometry_msgs/WrenchStamped: force.x = tau_u, torque.z = tau_r); with the mode arbiter
 in the graph, point it at ``control/cmd_wrench``. Publishes ``thrusters/port/thrust``
-and ``thrusters/stbd/thrust`` (std_msgs/Float64, N) on every command and at ``rate`` Hz,
-and ``diagnostics``: ERROR while the watchdog holds the thrusters at zero (no command
-for ``watchdog_timeout`` s). Time is the node clock (receive time), so sim time works:
-the watchdog runs on simulated seconds.
+and ``thrusters/stbd/thrust`` (std_msgs/Float64, N) and ``diagnostics``: ERROR while
+the watchdog holds the thrusters at zero (no command for ``watchdog_timeout`` s). Time
+is the node clock (receive time), so sim time works: the watchdog runs on simulated
+seconds.
+
+When it publishes (node parameter ``publish_on_command``):
+
+- true (default): at once on every command (the thrust a fresh command asks for goes
+  out in the same callback), and from the ``rate`` Hz timer (the watchdog, the slew
+  ramp) only when the output changed or no command came since the previous tick: so
+  the thrusters hear from the mixer at least every two periods, and a command stream
+  does not get every value twice (each thrust message also costs the EKF, the
+  simulator and the recorder). "Since the previous tick" rather than a time gap,
+  because on sim time the timers of all nodes fire on the same clock message, right
+  before the command their own tick caused upstream.
+- false: only from the timer, every tick (a purely timer-driven mixer, for comparison).
 """
 
 from __future__ import annotations
@@ -29,6 +41,11 @@ from .mixer import Mixer, MixerConfig
 @dataclass(frozen=True)
 class MixerNodeConfig:
     cmd_topic: str = param("guidance/cmd_wrench", "wrench command topic")
+    publish_on_command: bool = param(
+        True,
+        "publish at once on each command, the timer only when the output changed or "
+        "no command came since its previous tick (false: every timer tick only)",
+    )
 
     def validate(self) -> None:
         if not self.cmd_topic:
@@ -45,6 +62,10 @@ class MixerNode(Node):
         self.node_cfg = declare_config(self, MixerNodeConfig)
         self.mixer = Mixer(self.cfg)
         self._was_tripped = False
+        self._last_out: tuple[float, float] | None = None
+        self._cmd_since_tick = False
+        self.published = 0
+        self.ticks_quiet = 0  # timer ticks with nothing new to send
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_port = self.create_publisher(Float64, "thrusters/port/thrust", reliable)
         self.pub_stbd = self.create_publisher(Float64, "thrusters/stbd/thrust", reliable)
@@ -65,12 +86,17 @@ class MixerNode(Node):
         if not self.mixer.command(msg.wrench.force.x, msg.wrench.torque.z, t):
             self.get_logger().warning("non-finite wrench command refused", throttle_duration_sec=5)
             return
-        self._publish(t)
+        if self.node_cfg.publish_on_command:
+            self._publish(t)
+            self._cmd_since_tick = True
 
     def _tick(self) -> None:
-        self._publish(self._now())
+        t = self._now()
+        self._publish(t, tick=self.node_cfg.publish_on_command and self._cmd_since_tick)
+        self._cmd_since_tick = False
 
-    def _publish(self, t: float) -> None:
+    def _publish(self, t: float, tick: bool = False) -> None:
+        """Update the mixer at ``t`` and publish (a quiet ``tick`` only a changed output)."""
         tp, ts = self.mixer.update(t)
         if self.mixer.tripped and not self._was_tripped:
             self.get_logger().error(
@@ -81,11 +107,19 @@ class MixerNode(Node):
         self._was_tripped = self.mixer.tripped
         if not (math.isfinite(tp) and math.isfinite(ts)):  # cannot happen; never send NaN
             tp = ts = 0.0
-        self.pub_port.publish(Float64(data=float(tp)))
-        self.pub_stbd.publish(Float64(data=float(ts)))
+        out = (float(tp), float(ts))
+        if tick and out == self._last_out:
+            self.ticks_quiet += 1
+            return
+        self._last_out = out
+        self.published += 1
+        self.pub_port.publish(Float64(data=out[0]))
+        self.pub_stbd.publish(Float64(data=out[1]))
 
     def _status(self) -> Status:
         level, message, values = self.mixer.status()
+        values["published"] = self.published
+        values["ticks_quiet"] = self.ticks_quiet
         return Status(_LEVELS[level], message, values)
 
 
