@@ -162,7 +162,7 @@ class Launcher:
             if p.get("cte") is not None:
                 parts.append(f"xte {float(p['cte']):+6.2f} m")
             if p.get("remaining_m") is not None and p.get("speed"):
-                left = float(p["remaining_m"]) / max(float(p["speed"]), 0.1)
+                left = float(p["remaining_m"]) / max(float(p["speed"]), 0.5)
                 parts.append(f"~{left:5.0f} s left")
             if p.get("state"):
                 parts.append(str(p["state"]))
