@@ -20,6 +20,7 @@
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
   <test_depend>morvarid_guidance</test_depend>
 
   <export>
