@@ -1,23 +1,38 @@
 """player_node: publish a bag's recorded topics with their timing and ``clock``.
 
-Thin adapter around ``replay.py`` (topic selection, ``Pacer``, ``Reparser``) and
+Thin adapter around ``replay.py`` (topic selection, ``Timeline``, ``Reparser``) and
 ``bag.BagReader``. The player is the clock source of a replay, so it paces itself on
 the steady clock (a ROS clock of type STEADY_TIME) and never runs on sim time itself
 (a ``use_sim_time:=true`` given to it, e.g. profile-wide, is turned off with a
-warning). Every ``tick`` it publishes, in log-time order, the messages whose log time
-has come, publishing ``clock`` = the message's log time before any message that is
-ahead of the last clock sent (so no subscriber ever sees data from its future);
-between messages the clock advances at the start of a tick, at least every
-``clock_period`` of bag time, never past the next message. A sim-time recorder logs a
-replayed message at its original log time, or later by at most about ``rate * tick``
-when its executor takes the next clock message first (the receive-time logging of any
-sim-time recorder has that granularity; header stamps are unchanged). Recorded bytes
-go out as they are (``publish(bytes)``); re-parsed topics are published as messages.
+warning). Every ``tick`` it advances its bag time by ``rate`` times the steady time
+since the last tick and publishes, in play-time order (``replay.Timeline``: header
+stamps, or log times with ``timing: log``), the messages whose play time has come,
+publishing ``clock`` = the message's play time before any message that is ahead of the
+last clock sent (so no subscriber ever sees data from its future); between messages
+the clock advances at the start of a tick, at least every ``clock_period`` of bag time,
+never past the next message. Recorded bytes go out as they are (``publish(bytes)``);
+re-parsed topics are published as messages, stamped with the play time of their
+sentence.
+
+Pacing on a consumer (``pace_topic``, e.g. ``odometry/filtered`` in the replay
+profile): once that topic has been heard, the bag time never leads its newest header
+stamp by more than ``max_lead`` s, so an EKF whose executor falls behind (a loaded
+machine, a high ``rate``) slows the replay down instead of losing sensor messages from
+its short best-effort queues; ``rate`` is then a maximum. If the topic falls silent for
+``pace_timeout`` s of steady time (the consumer died) pacing is dropped with a warning.
+A consumer that publishes only when its clock passes its next period (the EKF's timer)
+may itself wait for the clock the player holds back: after ``pace_stall`` s held
+without news the lead is extended by another ``max_lead`` (``stall_breaks``). ``held_s``
+in the diagnostics is the steady time spent held.
 
 Parameters: ``bag``, ``rate``, ``reparse``, ``topics``, ``start_delay``,
 ``publish_clock``, ``clock_period``, ``tick``, ``exit_when_done``, ``queue_depth``,
 ``driver_params``, ``wait_for_subscribers`` (start only once these topics have a
-subscriber, e.g. ``gnss/fix,imu/data,clock`` for the EKF), ``wait_timeout``.
+subscriber, e.g. ``gnss/fix,imu/data,clock`` for the EKF; ``imu/data@ekf``: a
+subscription of the node ``ekf``), ``wait_timeout``, ``match_settle``,
+``timing``, ``start``, ``duration``, ``start_at_estimate`` (the window, see
+``replay``), ``reorder_window``, ``pace_topic``, ``max_lead``, ``pace_stall``,
+``pace_timeout``.
 Publishes the selected topics under their recorded names, ``clock`` and
 ``diagnostics``. With ``exit_when_done`` the process exits 0 after the last message.
 """
@@ -52,16 +67,44 @@ class PlayerConfig:
     driver_params: str = param("", "drivers' ROS parameter YAML used by reparse")
     wait_for_subscribers: str = param(
         "",
-        "topics (comma separated, clock included; * = every played topic) that must "
-        "have a subscriber before playing starts",
+        "topics (comma separated, clock included; * = every played topic; topic@node: "
+        "a subscription of that node) that must have a subscriber before playing starts",
     )
     wait_timeout: float = param(30.0, "s (steady) to wait for those subscribers at most")
+    match_settle: float = param(
+        0.5, "s (steady) to wait once they are there (the other side of the DDS match)"
+    )
+    timing: str = param(
+        "header", "play time: header (stamps; headerless: log less recorder delay) or log"
+    )
+    start: float = param(0.0, "s after the bag's first message to start playing at")
+    duration: float = param(0.0, "s of the bag to play from the start (0: to the end)")
+    start_at_estimate: bool = param(
+        False, "start where the recorded odometry/filtered starts (the live EKF's start)"
+    )
+    reorder_window: float = param(30.0, "s of log time within which messages are re-ordered")
+    pace_topic: str = param(
+        "", "stamped topic whose newest stamp the clock may lead by max_lead at most"
+    )
+    max_lead: float = param(0.3, "s of bag time the clock may lead the pace_topic stamps")
+    pace_stall: float = param(
+        0.5, "s (steady) held without a pace_topic message before the lead is extended"
+    )
+    pace_timeout: float = param(5.0, "s (steady) of pace_topic silence after which pacing stops")
 
     def validate(self) -> None:
         if not self.bag:
             raise ValueError("parameter bag is required")
+        if self.timing not in replay.TIMINGS:
+            raise ValueError(f"timing must be one of {replay.TIMINGS}, got {self.timing!r}")
+        if self.start < 0 or self.duration < 0 or self.reorder_window <= 0:
+            raise ValueError("start and duration must be >= 0, reorder_window > 0")
+        if not self.max_lead > 0 or not self.pace_timeout > 0 or not self.pace_stall > 0:
+            raise ValueError("max_lead, pace_stall and pace_timeout must be > 0")
         if not self.rate > 0:
             raise ValueError("rate must be > 0")
+        if self.match_settle < 0:
+            raise ValueError("match_settle must be >= 0")
         if self.start_delay < 0 or not self.clock_period > 0 or not self.tick > 0:
             raise ValueError("start_delay must be >= 0, clock_period and tick > 0")
         if self.queue_depth <= 0:
@@ -129,13 +172,29 @@ class PlayerNode(Node):
         self._wait_pubs = self._wait_set()
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._t_created = self.steady.now().nanoseconds
-        self._iter = self.reader.messages(self.topics)
+        self.timeline = self._timeline()
+        self._iter = self.timeline.play(self.reader.messages(self.topics))
         self._next = None
-        self._pacer: replay.Pacer | None = None
-        self._t_play = 0
+        self._started = False
+        self._matched_at = None
+        self._bag_now = 0
+        self._t_last = 0
         self._last_clock = -1
         self._clock_period_ns = int(self.cfg.clock_period * 1e9)
-        self.counts = {"published": 0, "reparsed": 0, "late_max_ms": 0.0}
+        self.counts = {
+            "published": 0,
+            "reparsed": 0,
+            "late_max_ms": 0.0,
+            "held_s": 0.0,
+            "stall_breaks": 0,
+        }
+        self._pace_stamp = None  # newest header stamp heard on pace_topic (ns)
+        self._pace_heard = 0  # steady ns when it was heard
+        self._pace_extra = 0  # ns of lead added by stall breaks since that message
+        self._stall_mark = 0  # steady ns of that message or of the last stall break
+        self._pacing = bool(self.cfg.pace_topic)
+        if self._pacing:
+            self._pace_sub = self._make_pace_subscription()
         self._done = False
         self.exit_code = 0
         self._timer = self.create_timer(self.cfg.tick, self.step, clock=self.steady)
@@ -145,17 +204,77 @@ class PlayerNode(Node):
             + (" (re-parsing raw sentences)" if self.reparser else "")
         )
 
+    def _timeline(self) -> replay.Timeline:
+        """The play order of the selected topics, with the window of the parameters."""
+        r = self.reader
+        stamped = [name for name, p in self.topics.items() if replay.has_header(p.msgtype)]
+        # probes on a reader of their own (the player's reader keeps one iterator)
+        with bagmod.BagReader(self.cfg.bag) as probe:
+            for name in stamped:  # the byte-offset stamp against the decoder, first message
+                it = probe.messages([name])
+                first = next(it, None)
+                it.close()
+                if first is None:
+                    continue
+                st = probe.decode(name, first[2]).header.stamp
+                if replay.header_stamp_ns(first[2]) != st.sec * 1_000_000_000 + st.nanosec:
+                    raise ValueError(f"{name}: cannot read the header stamp of its messages")
+            first_estimate = replay.first_estimate(probe) if self.cfg.start_at_estimate else None
+        latched = [
+            n for n in self.topics if any(bagmod.topic_matches(n, t) for t in replay.LATCHED)
+        ]
+        start = r.start_ns + int(self.cfg.start * 1e9)
+        start_log = None
+        if self.cfg.start_at_estimate:
+            first = first_estimate
+            if first is None:
+                self.get_logger().warning("start_at_estimate: the bag has no odometry/filtered")
+            else:
+                start_log = first[1] - int(replay.ESTIMATE_START_MARGIN * 1e9)
+                start = max(start, first[0] - int(replay.ESTIMATE_START_MARGIN * 1e9))
+        stop = start + int(self.cfg.duration * 1e9) if self.cfg.duration > 0 else None
+        self._window = (start, stop)
+        return replay.Timeline(
+            stamped,
+            self.cfg.timing,
+            start_ns=r.start_ns + int(self.cfg.start * 1e9) if self.cfg.start > 0 else None,
+            stop_ns=stop,
+            latched=latched,
+            reorder_window_ns=int(self.cfg.reorder_window * 1e9),
+            start_log_ns=start_log,
+        )
+
+    def _make_pace_subscription(self):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        rel = bagmod.relative_name(self.cfg.pace_topic)
+        cls = message_class(bagmod.CONTRACT_TYPES.get(rel, "nav_msgs/msg/Odometry"))
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        return self.create_subscription(cls, self.cfg.pace_topic, self._on_pace, qos, raw=True)
+
+    def _on_pace(self, raw: bytes) -> None:
+        st = replay.header_stamp_ns(raw)
+        if st is not None and st > 0 and (self._pace_stamp is None or st > self._pace_stamp):
+            self._pace_stamp = st
+            self._pace_extra = 0
+        self._pace_heard = self._stall_mark = self.steady.now().nanoseconds
+
     def _wait_set(self) -> dict:
-        """Publishers that need a subscriber before playing (``wait_for_subscribers``)."""
+        """What must be subscribed before playing (``wait_for_subscribers``).
+
+        ``{key: (publisher, node or "")}``; an item ``topic@node`` needs a subscription
+        of that node (e.g. ``imu/data@ekf``: the recorder subscribing is not enough).
+        """
         names = _split_list(self.cfg.wait_for_subscribers)
         pubs = {}
-        for name in names:
+        for item in names:
+            name, _, node = item.partition("@")
             if name == "*":
-                pubs.update(self.pubs)
+                pubs.update({t: (p, node) for t, p in self.pubs.items()})
                 continue
             if bagmod.relative_name(name) == "clock":
                 if self.clock_pub is not None:
-                    pubs["clock"] = self.clock_pub
+                    pubs[item] = (self.clock_pub, node)
                 continue
             want = bagmod.relative_name(name)
             hit = [t for t in self.pubs if t == name or bagmod.topic_matches(t, want)]
@@ -163,7 +282,10 @@ class PlayerNode(Node):
             if not hit:
                 self.get_logger().warning(f"wait_for_subscribers: {name} is not played")
             for t in hit:
-                pubs[t] = self.pubs.get(t) or self.derived_pubs[t]
+                pubs[f"{t}@{node}" if node else t] = (
+                    self.pubs.get(t) or self.derived_pubs[t],
+                    node,
+                )
         return pubs
 
     @staticmethod
@@ -228,7 +350,7 @@ class PlayerNode(Node):
         if self._done:
             return
         now = self.steady.now().nanoseconds
-        if self._pacer is None:
+        if not self._started:
             waited = (now - self._t_created) * 1e-9
             if waited < self.cfg.start_delay:
                 return
@@ -240,41 +362,83 @@ class PlayerNode(Node):
                     f"playing although nothing subscribes to {', '.join(missing)} yet"
                 )
                 self._wait_pubs = {}
+            if self._matched_at is None:
+                self._matched_at = now
+            if (now - self._matched_at) * 1e-9 < self.cfg.match_settle:
+                return  # the subscribers' side of the match may still be under way
             self._next = next(self._iter, None)
             if self._next is None:
                 self._finish()
                 return
-            self._pacer = replay.Pacer(self._next[1], self.cfg.rate)
-            self._t_play = now
-            self._publish_clock(self._next[1])
-        elapsed = (now - self._t_play) * 1e-9
-        target = self._pacer.bag_ns(elapsed)
+            self._started = True
+            self._bag_now = self._next[0]
+            self._t_last = now
+            self._publish_clock(self._next[0])
+        step = int((now - self._t_last) * self.cfg.rate)
+        self._t_last = now
+        target = self._bag_now + step
+        limit = self._pace_limit(now)
+        if limit is not None and target > limit:
+            target = max(self._bag_now, limit)
+            self.counts["held_s"] = round(self.counts["held_s"] + step / self.cfg.rate * 1e-9, 3)
+        self._bag_now = target
         # the clock advances first (never past the next message), then the due messages
-        # go out, each preceded by clock = its log time when that is ahead of the clock
+        # go out, each preceded by clock = its play time when that is ahead of the clock
         if self._next is not None and target - self._last_clock >= self._clock_period_ns:
-            self._publish_clock(min(target, self._next[1]))
-        while self._next is not None and self._next[1] <= target:
-            topic, log_ns, raw = self._next
-            if log_ns > self._last_clock:
-                self._publish_clock(log_ns)
-            self._play(topic, log_ns, raw)
-            late = (target - log_ns) / (self.cfg.rate * 1e6)
+            self._publish_clock(min(target, self._next[0]))
+        while self._next is not None and self._next[0] <= target:
+            play_ns, topic, log_ns, raw = self._next
+            if play_ns > self._last_clock:
+                self._publish_clock(play_ns)
+            self._play(topic, play_ns, raw)
+            late = (target - play_ns) / (self.cfg.rate * 1e6)
             if late > self.counts["late_max_ms"]:
                 self.counts["late_max_ms"] = round(late, 2)
             self._next = next(self._iter, None)
         if self._next is None:
             self._finish()
 
-    def _unmatched(self) -> list[str]:
-        return [name for name, pub in self._wait_pubs.items() if pub.get_subscription_count() < 1]
+    def _pace_limit(self, now: int) -> int | None:
+        """The bag time the clock may not pass (pacing on ``pace_topic``), or None."""
+        if not self._pacing or self._pace_stamp is None:
+            return None
+        silent = (now - self._pace_heard) * 1e-9
+        if silent > self.cfg.pace_timeout:
+            self._pacing = False
+            self.get_logger().warning(
+                f"{self.cfg.pace_topic} silent for {self.cfg.pace_timeout:g} s: pacing stopped"
+            )
+            return None
+        lead = int(self.cfg.max_lead * 1e9)
+        limit = self._pace_stamp + lead + self._pace_extra
+        # a consumer that publishes only when its clock passes its next period (an EKF
+        # timer) can wait for a clock the player holds back: after pace_stall of silence
+        # at the limit, allow one more max_lead (a real stall keeps stretching slowly)
+        if self._bag_now >= limit and (now - self._stall_mark) * 1e-9 > self.cfg.pace_stall:
+            self._pace_extra += lead
+            self._stall_mark = now
+            self.counts["stall_breaks"] += 1
+            limit += lead
+        return limit
 
-    def _play(self, topic: str, log_ns: int, raw: bytes) -> None:
+    def _unmatched(self) -> list[str]:
+        out = []
+        for key, (pub, node) in self._wait_pubs.items():
+            if pub.get_subscription_count() < 1:
+                out.append(key)
+            elif node and not any(
+                i.node_name == node for i in self.get_subscriptions_info_by_topic(pub.topic_name)
+            ):
+                out.append(key)
+        return out
+
+    def _play(self, topic: str, play_ns: int, raw: bytes) -> None:
         p = self.topics[topic]
         self.pubs[topic].publish(raw)
         self.counts["published"] += 1
         if p.reparse and self.reparser is not None:
             text = self.reader.decode(topic, raw).data
-            for rel, msg in self.reparser.feed(p.reparse, text, log_ns * 1e-9):
+            for rel, msg in self.reparser.feed(p.reparse, text, play_ns * 1e-9):
                 pub = self.derived_pubs.get(rel)
                 if pub is not None:
                     pub.publish(msg)
@@ -291,6 +455,11 @@ class PlayerNode(Node):
         values = dict(self.counts)
         values["bag"] = self.cfg.bag
         values["clock_ns"] = self._last_clock
+        values["timing"] = self.cfg.timing
+        values["window_ns"] = f"{self._window[0]}..{self._window[1] or 'end'}"
+        values["reordered_late"] = self.timeline.late
+        values["skipped_before_start"] = self.timeline.skipped
+        values["pacing"] = self._pacing
         if self.reparser is not None:
             values["reparse_rejected"] = self.reparser.rejected()
             values["reparse_unrouted"] = self.reparser.unrouted

@@ -3,25 +3,67 @@
 The player (``player_node``) publishes the recorded sensor topics (and the thruster
 commands the EKF uses as its control input, and the latched plan) with their original
 timing, ``--rate`` times faster on request, and publishes ``clock``
-(rosgraph_msgs/Clock) with the bag's log time, so nodes started with
+(rosgraph_msgs/Clock) with the play time (below), so nodes started with
 ``use_sim_time:=true`` run on the recorded time line. Messages are published as the
 recorded CDR bytes (``publisher.publish(bytes)``): no deserialise/serialise round trip.
 
 With ``--reparse`` the derived sensor topics are not taken from the bag; the recorded
 raw sentences (``gnss/nmea``, ``compass/nmea``, ``imu/raw``, ``sonar/nmea``) are fed
 through the drivers' own pure pipeline (``morvarid_drivers.core.DriverCore`` with the
-device mappers and ``ros_convert``) at their log times, which is how a crew checks a
+device mappers and ``ros_convert``) at their play times, which is how a crew checks a
 driver change against a field bag.
 
-This module holds the pure parts (topic selection, pacing, re-parsing) and the CLI;
-``player_node.py`` is the thin rclpy adapter.
+Timing (``--timing``). ``header`` (the default): a message that carries a
+std_msgs/Header with a non-zero stamp is played at its header stamp, the time the
+driver (or the publishing node) gave it, which is the time the live EKF filtered it at;
+a message without one (the thruster commands, std_msgs/Float64; the raw sentences) is
+played at its log time less the recorder's current delay, estimated from the stamped
+messages logged just before it (``DelayEstimator``). ``received``: the log time, kept
+within ``MAX_LATENCY`` (0.9 s, inside the EKF's 1 s out-of-order window) after the
+stamp, which replays the live receive latency as the recorder saw it. ``log``: every
+message at its log time (the player's behaviour before). Why not log time for all:
+the log time is when the recorder's executor took the
+message, and on a loaded machine at a sim speed-up that lags the stamps by up to
+seconds (a 710 s run at x5 showed a median of 1 s and a maximum of 12 s on imu/data).
+Played on that time line the EKF gets its sensor data up to seconds out of order, past
+its 1 s out-of-order window, and rejects it: the replayed estimate then leaves the live
+one by metres (``Timeline`` re-orders within ``reorder_window``). The thruster
+commands have no stamp: the live EKF stamped them on receipt, which no bag records, so
+their play time is an estimate either way (shifting them by 50 ms moves the replayed
+estimate by about a centimetre in the turns).
+
+Pacing (``--pace-topic``, ``--max-lead``; the replay profile paces on
+``odometry/filtered``): the player's clock never leads the newest estimate by more than
+``max_lead`` s of bag time, so a loaded machine or a high ``--rate`` slows the replay
+down instead of overflowing the EKF's short best-effort sensor queues (depth 5).
+
+Window (``--start``, ``--duration``, ``--start-at-estimate``; the profile's
+``--start`` and ``--play-duration``): play only the messages whose play time is in
+[start, start + duration) s after the bag's first message; the
+latched topics (``mission/plan``, ``mission/path``, ``control_mode``) are always sent,
+at the window start. ``start_at_estimate`` leaves out the messages logged earlier than
+``ESTIMATE_START_MARGIN`` before the recorded estimate's first message
+(``odometry/filtered``), so the EKF of the replay starts on what the live one had
+received when it came up: the live EKF's process may start seconds after the
+recorder's, and an EKF started on earlier data initialises elsewhere and carries a
+different GNSS-bias and current estimate for minutes. The window is on log time, not on
+play time: in the seconds when a graph starts, drivers on a busy machine stamp a
+backlog of sentences with one stamp, and the live EKF got those late. A window that
+starts later does not reproduce the live estimate (the filter starts from another
+prior), it re-runs it.
+
+This module holds the pure parts (topic selection, time line, pacing, re-parsing) and
+the CLI; ``player_node.py`` is the thin rclpy adapter.
 """
 
 from __future__ import annotations
 
 import argparse
+import heapq
 import re
 import sys
+from collections import deque
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 from . import bag as bagmod
@@ -56,6 +98,16 @@ DERIVED = {
     "sonar": ("sonar/port/depth", "sonar/center/depth", "sonar/stbd/depth",
               "sonar/water_temperature"),
 }  # fmt: skip
+
+
+# Topics whose recorded offers are latched: always played, at the window start.
+LATCHED = ("mission/path", "mission/plan", "control_mode")
+ESTIMATE_TOPIC = "odometry/filtered"
+# Start of a replay at the live estimate: the messages logged from this long before the
+# first recorded estimate on (what the live EKF had received when it published it).
+ESTIMATE_START_MARGIN = 0.3
+TIMINGS = ("header", "received", "log")
+MAX_LATENCY = 0.9  # s: "received" timing keeps every message within this of its stamp
 
 
 @dataclass(frozen=True)
@@ -101,6 +153,169 @@ def select_topics(reader: bagmod.BagReader, topics=None, reparse: bool = False):
                 if any(bagmod.topic_matches(name, d) for d in DERIVED[dev]):
                     del chosen[name]
     return list(chosen.values()), missing
+
+
+def has_header(msgtype: str) -> bool:
+    """True when the message type's first field is a std_msgs/Header."""
+    try:
+        fields = bagmod.typestore().fielddefs[msgtype][1]
+    except KeyError:
+        return False
+    return bool(fields) and fields[0][0] == "header" and fields[0][1][1] == "std_msgs/msg/Header"
+
+
+def header_stamp_ns(raw: bytes) -> int | None:
+    """The header stamp (ns) of a serialised message whose first field is a Header.
+
+    CDR: a 4-byte encapsulation header (0x0000/0x0002 big endian, 0x0001/0x0003 little
+    endian), then ``stamp.sec`` (int32) and ``stamp.nanosec`` (uint32) at offsets 4 and
+    8 (both 4-aligned). None for a buffer too short or of another encapsulation; the
+    caller checks the first message of each topic against the typestore's decoder.
+    """
+    if len(raw) < 12 or raw[0] != 0 or raw[1] > 3:
+        return None
+    order = "little" if raw[1] & 1 else "big"
+    sec = int.from_bytes(raw[4:8], order, signed=True)
+    nsec = int.from_bytes(raw[8:12], order)
+    if nsec >= 1_000_000_000:
+        return None
+    return sec * 1_000_000_000 + nsec
+
+
+class DelayEstimator:
+    """The recorder's current delay (log time - header stamp), ns: a running median.
+
+    Fed with the stamped messages in log order; ``delay()`` is the median of the last
+    ``n`` delays, clipped to [0, ``max_ns``] (0 before any). A headerless message logged
+    at ``log_ns`` is taken as received at ``log_ns - delay()``.
+    """
+
+    def __init__(self, n: int = 25, max_ns: int = 30_000_000_000):
+        self.recent: deque = deque(maxlen=n)
+        self.max_ns = int(max_ns)
+
+    def add(self, log_ns: int, stamp_ns: int) -> None:
+        self.recent.append(int(log_ns) - int(stamp_ns))
+
+    def delay(self) -> int:
+        if not self.recent:
+            return 0
+        v = sorted(self.recent)[len(self.recent) // 2]
+        return min(max(v, 0), self.max_ns)
+
+
+class Timeline:
+    """Recorded messages ``(topic, log_ns, raw)`` (log order) -> play order.
+
+    ``play(items)`` yields ``(play_ns, topic, log_ns, raw)`` sorted by ``play_ns``
+    (see the module docstring: with ``timing="header"`` the header stamp for the
+    ``stamped`` topics and the log time less the recorder's delay for the rest; with
+    ``"received"`` the log time kept within ``max_latency_ns`` after the stamp, and the
+    recorder's delay beyond that taken off the headerless ones; with ``"log"`` the log
+    time for all), re-ordering within ``reorder_window_ns`` of log time. A message later
+    than that goes out at once with the last play time (counted in ``late``). Only
+    messages with a play time in [``start_ns``, ``stop_ns``) and a log time at or after
+    ``start_log_ns`` are yielded (``skipped`` counts the others); the ``latched`` topics
+    are always yielded, those left out by the start filters at the first play time.
+    """
+
+    def __init__(
+        self,
+        stamped: Iterable[str] = (),
+        timing: str = "header",
+        start_ns: int | None = None,
+        stop_ns: int | None = None,
+        latched: Iterable[str] = (),
+        reorder_window_ns: int = 30_000_000_000,
+        max_latency_ns: int = int(MAX_LATENCY * 1e9),
+        start_log_ns: int | None = None,
+    ):
+        if timing not in TIMINGS:
+            raise ValueError(f"timing must be one of {TIMINGS}, got {timing!r}")
+        self.stamped = set(stamped)
+        self.timing = timing
+        self.start_ns = start_ns
+        self.stop_ns = stop_ns
+        self.start_log_ns = start_log_ns
+        self.latched = set(latched)
+        self.window = int(reorder_window_ns)
+        self.max_latency = int(max_latency_ns)
+        self.delays = DelayEstimator()
+        self.late = 0
+        self.skipped = 0
+        self.unstamped = 0  # messages of stamped topics with a zero or unreadable stamp
+        self._last = None
+        self._held: list = []  # latched messages from before the start
+
+    def play_time(self, topic: str, log_ns: int, raw: bytes) -> int:
+        log_ns = int(log_ns)
+        if self.timing == "log":
+            return log_ns
+        if topic in self.stamped:
+            st = header_stamp_ns(raw)
+            if st is not None and st > 0:
+                self.delays.add(log_ns, st)
+                if self.timing == "header":
+                    return st
+                return min(max(log_ns, st), st + self.max_latency)
+            self.unstamped += 1
+        if self.timing == "header":
+            return log_ns - self.delays.delay()
+        return log_ns - max(self.delays.delay() - self.max_latency, 0)
+
+    def _before_start(self, t: int, log_ns: int) -> bool:
+        return (self.start_ns is not None and t < self.start_ns) or (
+            self.start_log_ns is not None and log_ns < self.start_log_ns
+        )
+
+    def _emit(self, item) -> Iterator[tuple]:
+        t, _, topic, log_ns, raw = item
+        if self._before_start(t, log_ns):
+            if topic in self.latched:
+                self._held.append((topic, log_ns, raw))
+            else:
+                self.skipped += 1
+            return
+        if self._last is not None and t < self._last:
+            self.late += 1
+            t = self._last
+        self._last = t
+        while self._held:  # the latched ones from before the start, at the first time
+            h_topic, h_log, h_raw = self._held.pop(0)
+            yield t, h_topic, h_log, h_raw
+        yield t, topic, log_ns, raw
+
+    def play(self, items: Iterable[tuple[str, int, bytes]]) -> Iterator[tuple]:
+        heap: list = []
+        for seq, (topic, log_ns, raw) in enumerate(items):
+            heapq.heappush(heap, (self.play_time(topic, log_ns, raw), seq, topic, log_ns, raw))
+            while heap and heap[0][0] <= log_ns - self.window:
+                item = heapq.heappop(heap)
+                if self.stop_ns is not None and item[0] >= self.stop_ns:
+                    return
+                yield from self._emit(item)
+        while heap:
+            item = heapq.heappop(heap)
+            if self.stop_ns is not None and item[0] >= self.stop_ns:
+                return
+            yield from self._emit(item)
+        for h_topic, h_log, h_raw in self._held:  # nothing after the start: still send them
+            yield (self._last if self._last is not None else h_log), h_topic, h_log, h_raw
+        self._held = []
+
+
+def first_estimate(reader: bagmod.BagReader) -> tuple[int, int] | None:
+    """(header stamp, log time) in ns of the bag's first ``odometry/filtered``, if any."""
+    topic = reader.find(ESTIMATE_TOPIC)
+    if topic is None:
+        return None
+    it = reader.messages([topic])
+    first = next(it, None)
+    it.close()
+    if first is None:
+        return None
+    st = header_stamp_ns(first[2])
+    return (st if st else first[1]), first[1]
 
 
 class Pacer:
@@ -242,6 +457,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--driver-params", metavar="YAML",
                     help="ROS parameter file of the drivers (gnss, compass, imu, sonar) for --reparse")  # fmt: skip
+    ap.add_argument("--timing", choices=TIMINGS, default="header",
+                    help="play at header stamps (headerless: log time less the recorder's delay), at log times kept within 0.9 s of the stamps, or at log times")  # fmt: skip
+    ap.add_argument("--start", type=float, default=0.0,
+                    help="s after the bag's first message to start playing at")  # fmt: skip
+    ap.add_argument("--duration", type=float, default=0.0,
+                    help="s of the bag to play from the start (0: to the end)")  # fmt: skip
+    ap.add_argument("--start-at-estimate", action="store_true",
+                    help="start where the recorded odometry/filtered starts (the live EKF's start)")  # fmt: skip
+    ap.add_argument("--pace-topic", default="",
+                    help="stamped topic (e.g. odometry/filtered) whose stamps the clock may not lead by more than --max-lead")  # fmt: skip
+    ap.add_argument("--max-lead", type=float, default=0.3,
+                    help="s of bag time the clock may lead the --pace-topic stamps")  # fmt: skip
     return ap
 
 
@@ -255,6 +482,9 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if not args.rate > 0:
         print("error: --rate must be > 0", file=sys.stderr)
+        return 2
+    if args.start < 0 or args.duration < 0 or not args.max_lead > 0:
+        print("error: --start and --duration must be >= 0, --max-lead > 0", file=sys.stderr)
         return 2
     try:
         bagmod.BagReader(args.bag).close()  # fail early with a clear message
@@ -275,6 +505,12 @@ def main(argv=None) -> int:
         Parameter("publish_clock", Parameter.Type.BOOL, not args.no_clock),
         Parameter("driver_params", Parameter.Type.STRING, args.driver_params or ""),
         Parameter("wait_for_subscribers", Parameter.Type.STRING, ",".join(args.wait_for)),
+        Parameter("timing", Parameter.Type.STRING, args.timing),
+        Parameter("start", Parameter.Type.DOUBLE, float(args.start)),
+        Parameter("duration", Parameter.Type.DOUBLE, float(args.duration)),
+        Parameter("start_at_estimate", Parameter.Type.BOOL, bool(args.start_at_estimate)),
+        Parameter("pace_topic", Parameter.Type.STRING, args.pace_topic),
+        Parameter("max_lead", Parameter.Type.DOUBLE, float(args.max_lead)),
     ]
     return run_node(
         lambda: PlayerNode(parameter_overrides=overrides), ["morvarid-replay", *ros_args]

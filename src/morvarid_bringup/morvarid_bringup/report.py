@@ -8,6 +8,18 @@ paper Table 3) from the boat's own estimate; with ground truth in the bag also t
 cross-track error and the EKF's position and heading errors (truth interpolated at the
 estimate's stamps). Times are the messages' header stamps (sim time in simulation).
 
+Sign conventions (``--frame``): ``port`` (default), + to port of each line's direction
+of travel (the guidance's ``cross_track_error``, docs/interfaces.md); ``fixed``, + toward
+the first line's port side on every line (North-positive for the Caspian mission's
+West->East first line), the frame the paper's Table 3 reads in (see
+``morvarid_guidance.line_stats``). A world-fixed cause (a current across the lines) has
+one sign on every line in the fixed frame; a body-fixed one (thruster misalignment, a
+compass error) flips between W->E and E->W lines there.
+
+``compare_estimates(a, b)`` (``--against``): the RMS difference of two runs' EKF
+estimates (position in m, heading in deg) over their common time span, B interpolated at
+A's stamps: how a replay reproduces the live estimate.
+
 No rclpy: this runs on a laptop with only the bag.
 """
 
@@ -298,6 +310,7 @@ class RunReport:
     corridor: float
     position_error: stats.ErrorSummary | None = None
     heading_error_deg: stats.ErrorSummary | None = None
+    frame: str = "port"
 
     def line_dicts(self, run_index: int | None = None) -> list[dict]:
         out = []
@@ -310,6 +323,7 @@ class RunReport:
             if run_index is not None:
                 d["run"] = run_index
             d.update(ln.as_dict())
+            d["frame"] = self.frame
             d["lead_in_m"] = self.lead_in
             out.append(d)
         return out
@@ -322,8 +336,15 @@ def analyse(
     corridor: float | None = None,
     heading_tol_deg: float = 45.0,
     max_gap: float = 0.5,
+    frame: str = "port",
 ) -> RunReport:
-    """Per-line statistics of ``run`` (turns and the first ``lead_in`` m left out)."""
+    """Per-line statistics of ``run`` (turns and the first ``lead_in`` m left out).
+
+    ``frame``: ``port`` (+ to port of each line's direction) or ``fixed`` (+ toward the
+    first line's port side on every line; see the module docstring).
+    """
+    if frame not in FRAMES:
+        raise ValueError(f"frame must be one of {FRAMES}, got {frame!r}")
     if corridor is None:
         spacing = (run.plan or {}).get("line_spacing")
         corridor = 0.5 * float(spacing) if spacing else 10.0
@@ -347,8 +368,10 @@ def analyse(
     for line in run.lines:
         if line.length <= lead_in + lead_out:
             continue
+        sign = fixed_sign(run.lines, line) if frame == "fixed" else 1.0
         mask = stats.select_on_line(est.xy, course, line, lead_in, lead_out, corridor, tol)
         _, e = stats.along_cross(est.xy[mask], line)
+        e = sign * e
         rep = LineReport(line.index, line.label, line.length, stats.line_stats(e), mask=mask)
         if mask.any():
             rep.t_start, rep.t_end = float(est.t[mask][0]), float(est.t[mask][-1])
@@ -356,6 +379,7 @@ def analyse(
         if truth is not None:
             tmask = stats.select_on_line(truth.xy, t_course, line, lead_in, lead_out, corridor, tol)
             _, et = stats.along_cross(truth.xy[tmask], line)
+            et = sign * et
             rep.truth = stats.line_stats(et)
             all_true.append(et)
             rep.position_error = stats.error_summary(pos_err[mask])
@@ -375,7 +399,22 @@ def analyse(
         corridor=corridor,
         position_error=stats.error_summary(pos_err) if pos_err is not None else None,
         heading_error_deg=stats.error_summary(head_err) if head_err is not None else None,
+        frame=frame,
     )
+
+
+FRAMES = ("port", "fixed")
+FRAME_TEXT = {
+    "port": "+ = port of line direction",
+    "fixed": "fixed frame, + = port side of line 1 on every line (North for a W->E line 1)",
+}
+
+
+def fixed_sign(lines, line) -> float:
+    """+1 when ``line``'s port side is the first line's port side, else -1."""
+    first = lines[0]
+    h0, h = first.heading, line.heading
+    return 1.0 if math.cos(h - h0) >= 0.0 else -1.0
 
 
 # ---------------------------------------------------------------------------------------
@@ -417,7 +456,7 @@ def format_report(rep: RunReport) -> str:
     rows.append(("all", "", rep.overall))
     lines += _stats_rows(
         "Signed cross-track error from the boat's estimate (odometry/filtered), m, "
-        "+ = port of line direction:",
+        f"{FRAME_TEXT[rep.frame]}:",
         rows,
     )
     if rep.overall_truth is not None:
@@ -474,6 +513,95 @@ def format_against(a: RunReport, b: RunReport) -> str:
     return "\n".join(out)
 
 
+def compare_estimates(a, b, max_gap: float = 0.5, windows=None, skip_s: float = 0.0) -> dict:
+    """RMS difference of two runs' EKF estimates (``odometry/filtered``).
+
+    ``a`` and ``b`` are bag paths or ``RunData``. B's position and heading are linearly
+    interpolated (heading unwrapped) at A's stamps over the common time span, never
+    across a gap in B longer than ``max_gap`` s; ``skip_s`` leaves out the first seconds
+    of that span (the two filters' initialisation transients: a live EKF initialises on
+    whatever it had received when its process came up, which a bag only approximately
+    tells). Returns ``n`` (compared samples),
+    ``t_start``/``t_end``/``span_s`` (common span, s), ``coverage`` (compared fraction
+    of A's samples in that span), ``position_rms_m``, ``position_max_m``,
+    ``heading_rms_deg``, ``heading_max_deg``, ``a_samples``/``b_samples``; with
+    ``windows`` (``{name: (t0, t1)}``, e.g. the survey lines' time spans) the same per
+    window under ``windows``. NaN (JSON null) when nothing overlaps.
+    """
+    ra = a if isinstance(a, RunData) else load_run(a)
+    rb = b if isinstance(b, RunData) else load_run(b)
+    ea, eb = ra.est, rb.est
+    if ea is None or eb is None or len(ea) < 2 or len(eb) < 2:
+        raise bagmod.BagError("compare_estimates: both bags need odometry/filtered messages")
+    t0, t1 = max(ea.t[0], eb.t[0]) + max(skip_s, 0.0), min(ea.t[-1], eb.t[-1])
+    inside = (ea.t >= t0) & (ea.t <= t1)
+    bx, ok = stats.interp_aligned(eb.t, eb.x, ea.t, max_gap)
+    by, _ = stats.interp_aligned(eb.t, eb.y, ea.t, max_gap)
+    bpsi, _ = stats.interp_angle(eb.t, eb.psi, ea.t, max_gap)
+    ok &= inside
+    dpos = np.hypot(ea.x - bx, ea.y - by)
+    dhdg = np.abs(np.degrees(stats.wrap_angle(ea.psi - bpsi)))
+
+    def summary(mask) -> dict:
+        m = mask & ok
+        n = int(m.sum())
+        nan = float("nan")
+        rms = (lambda v: float(np.sqrt(np.mean(v[m] ** 2)))) if n else (lambda v: nan)
+        peak = (lambda v: float(np.max(v[m]))) if n else (lambda v: nan)
+        return {
+            "n": n,
+            "position_rms_m": rms(dpos),
+            "position_max_m": peak(dpos),
+            "heading_rms_deg": rms(dhdg),
+            "heading_max_deg": peak(dhdg),
+        }
+
+    out = {
+        "a": ra.name,
+        "b": rb.name,
+        "t_start": float(t0),
+        "t_end": float(t1),
+        "span_s": float(max(t1 - t0, 0.0)),
+        "a_samples": len(ea),
+        "b_samples": len(eb),
+    }
+    out.update(summary(np.ones(len(ea), dtype=bool)))
+    out["coverage"] = out["n"] / int(inside.sum()) if inside.any() else float("nan")
+    if windows:
+        out["windows"] = {
+            str(k): summary((ea.t >= w0) & (ea.t <= w1)) for k, (w0, w1) in windows.items()
+        }
+    return out
+
+
+def line_windows(rep: RunReport) -> dict:
+    """``{line number: (t_start, t_end)}`` of a report's survey lines (estimate stamps)."""
+    return {
+        ln.index + 1: (ln.t_start, ln.t_end)
+        for ln in rep.lines
+        if math.isfinite(ln.t_start) and math.isfinite(ln.t_end)
+    }
+
+
+def format_comparison(c: dict) -> str:
+    """Text block of ``compare_estimates`` (per line when it has ``windows``)."""
+    out = [
+        f"EKF estimate of B against A ({c['b']} vs {c['a']}), B interpolated at A's stamps "
+        f"over the common span {c['t_start']:.2f}..{c['t_end']:.2f} s "
+        f"({c['n']} samples, coverage {c['coverage']:.3f}):",
+        f"{'':>4} {'n':>6} {'pos RMS':>8} {'pos max':>8} {'hdg RMS':>8} {'hdg max':>8} "
+        "(m, m, deg, deg)",
+    ]
+    rows = [(f"line {k}", v) for k, v in (c.get("windows") or {}).items()]
+    rows.append(("run", c))
+    for label, v in rows:
+        out.append(
+            f"{label:>4} {v['n']:>6} {_f(v['position_rms_m'], 8)} {_f(v['position_max_m'], 8)} "
+            f"{_f(v['heading_rms_deg'], 8, 3)} {_f(v['heading_max_deg'], 8, 3)}"
+        )
+    return "\n".join(out)
+
+
 def _json_safe(obj):
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
@@ -484,11 +612,21 @@ def _json_safe(obj):
     return obj
 
 
-def to_json(reports: list[RunReport]) -> str:
-    """One JSON object per survey line (with ``run`` when several bags are compared)."""
+def to_json(reports: list[RunReport], comparison: dict | None = None) -> str:
+    """One JSON object per survey line (with ``run`` when several bags are compared).
+
+    With a ``comparison`` (``compare_estimates`` of run 1 against run 0 with the lines'
+    windows) each of run 1's line objects carries its line's entry as
+    ``estimate_vs_run0`` (position and heading RMS difference of the EKF estimates).
+    """
     objs = []
     for i, rep in enumerate(reports):
-        objs += rep.line_dicts(i if len(reports) > 1 else None)
+        lines = rep.line_dicts(i if len(reports) > 1 else None)
+        if comparison is not None and i == 1:
+            per = comparison.get("windows") or {}
+            for d in lines:
+                d["estimate_vs_run0"] = per.get(str(d["number"]))
+        objs += lines
     return json.dumps(_json_safe(objs), indent=2)
 
 
@@ -505,25 +643,48 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--lead-out", type=float, default=0.0, help="m left out at each line end")
     ap.add_argument("--corridor", type=float, default=None, help="m either side of a line")
     ap.add_argument("--heading-tol", type=float, default=45.0, help="deg course tolerance")
+    ap.add_argument(
+        "--settle",
+        type=float,
+        default=0.0,
+        help="with --against: s of the common span left out of the estimate comparison "
+        "(the filters' initialisation)",
+    )
+    ap.add_argument(
+        "--frame",
+        choices=FRAMES,
+        default="port",
+        help="sign of the offsets: port (+ port of each line's direction) or fixed "
+        "(+ port side of line 1 on every line: North-positive for the Caspian mission, "
+        "the paper's Table 3)",
+    )
     return ap
 
 
 def main(argv=None) -> int:
     """``morvarid report BAG [--json] [--plots DIR] [--against OTHER] [--lead-in M]``."""
     args = build_parser().parse_args(argv)
-    if args.lead_in < 0 or args.lead_out < 0:
-        print("error: --lead-in and --lead-out must be >= 0", file=sys.stderr)
+    if args.lead_in < 0 or args.lead_out < 0 or args.settle < 0:
+        print("error: --lead-in, --lead-out and --settle must be >= 0", file=sys.stderr)
         return 2
     kw = dict(
         lead_in=args.lead_in,
         lead_out=args.lead_out,
         corridor=args.corridor,
         heading_tol_deg=args.heading_tol,
+        frame=args.frame,
     )
+    comparison = None
     try:
         reports = [analyse(load_run(args.bag), **kw)]
         if args.against:
             reports.append(analyse(load_run(args.against), **kw))
+            comparison = compare_estimates(
+                reports[0].run,
+                reports[1].run,
+                windows=line_windows(reports[0]),
+                skip_s=args.settle,
+            )
     except bagmod.BagError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -531,12 +692,14 @@ def main(argv=None) -> int:
         print("error: no survey lines found in the recorded plan/path", file=sys.stderr)
         return 1
     if args.json:
-        print(to_json(reports))
+        print(to_json(reports, comparison))
     else:
         print("\n\n".join(format_report(r) for r in reports))
         if len(reports) == 2:
             print()
             print(format_against(*reports))
+            print()
+            print(format_comparison(comparison))
     if args.plots:
         from . import plots
 

@@ -61,6 +61,7 @@ sim_hull:
     gnss_fix_quality: 1  # GGA fix quality when fixed (1 GPS, 2 DGPS, 4 RTK)
     compass_rate: 10.0  # HDT/HDG rate, Hz
     compass_noise_deg: 0.5  # compass heading noise, deg
+    compass_bias_deg: 0.0  # constant compass heading error (uncorrected deviation), deg, clockwise + (HDT, HDG)
     magnetic_variation_deg: 5.3  # magnetic variation, deg (+ East)
     imu_rate: 50.0  # $VNYMR rate, Hz
     imu_yaw_noise_deg: 0.5  # IMU yaw noise, deg

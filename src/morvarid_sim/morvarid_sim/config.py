@@ -138,6 +138,9 @@ class SimConfig:
     gnss_fix_quality: int = param(1, "GGA fix quality when fixed (1 GPS, 2 DGPS, 4 RTK)")
     compass_rate: float = param(10.0, "HDT/HDG rate, Hz")
     compass_noise_deg: float = param(0.5, "compass heading noise, deg")
+    compass_bias_deg: float = param(
+        0.0, "constant compass heading error (uncorrected deviation), deg, clockwise + (HDT, HDG)"
+    )
     magnetic_variation_deg: float = param(5.3, "magnetic variation, deg (+ East)")
     imu_rate: float = param(50.0, "$VNYMR rate, Hz")
     imu_yaw_noise_deg: float = param(0.5, "IMU yaw noise, deg")
@@ -206,6 +209,8 @@ class SimConfig:
         ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0")
+        if not (math.isfinite(self.compass_bias_deg) and abs(self.compass_bias_deg) <= 180.0):
+            raise ValueError(f"compass_bias_deg must be within +-180, got {self.compass_bias_deg}")
         if not self.gnss_bias_tau > 0:
             raise ValueError("gnss_bias_tau must be > 0")
         for name in ("corrupt_rate", "truncate_rate"):

@@ -265,7 +265,8 @@ class SimEngine:
     def _compass(self) -> list[str]:
         c = self.cfg
         w = self._noise["compass"].standard_normal()
-        heading = nm.enu_yaw_to_heading_deg(self.sim.state[2]) + c.compass_noise_deg * w
+        heading = nm.enu_yaw_to_heading_deg(self.sim.state[2]) + c.compass_bias_deg
+        heading += c.compass_noise_deg * w
         heading %= 360.0
         return [
             nm.hdt(heading),

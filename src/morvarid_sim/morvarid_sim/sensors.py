@@ -5,8 +5,10 @@
   ``gnss_bias_tau`` (docs/interfaces.md: 0.7 m + 0.2 m / 600 s, about 1 m RMS in all),
   discretised exactly: b_{k+1} = a b_k + sigma sqrt(1 - a^2) n_k, a = e^{-dt/tau}, with
   b_0 drawn from the stationary distribution. Velocity: white noise per axis.
-- Compass: white heading noise; the magnetic heading of HDG is the true heading minus
-  the (East positive) magnetic variation.
+- Compass: white heading noise and a constant error ``compass_bias_deg`` (clockwise +,
+  an uncorrected deviation such as a hull's or the motors' magnetic field gives; the
+  same in HDT and HDG); the magnetic heading of HDG is the compass heading minus the
+  (East positive) magnetic variation.
 - IMU: white noise on each channel (yaw, tilt, mag, accel, gyro) and a constant z gyro
   bias; the body kinematics of the sample come from the hull model (``imu_truth``).
 - Echo sounders: depth of the seabed under each transducer (its body offset rotated

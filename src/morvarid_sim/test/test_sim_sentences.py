@@ -329,3 +329,22 @@ def test_fault_parameter_parsing():
         SimConfig(hull="titanic").validate()
     with pytest.raises(ValueError):
         SimConfig(imu_rate=500.0).validate()
+
+
+def test_compass_bias_shifts_hdt_and_hdg_only():
+    """compass_bias_deg: a constant compass error (clockwise +); the IMU yaw stays true."""
+    quiet = dict(compass_noise_deg=0.0, imu_yaw_noise_deg=0.0, magnetic_variation_deg=5.0)
+    out = {}
+    for bias in (0.0, -12.5):
+        eng = SimEngine(SimConfig(compass_bias_deg=bias, yaw0=math.radians(30.0), **quiet))
+        for _ in range(10):
+            step = dict(eng.step(0.0, 0.0))
+        hdt, hdg = (pynmea2.parse(s) for s in step["compass"].decode().split("\r\n")[:2])
+        imu_yaw = float(step["imu"].decode()[7:].split(",")[0])
+        out[bias] = (float(hdt.heading), float(hdg.heading), imu_yaw)
+    assert out[0.0][0] == pytest.approx(60.0, abs=0.06)
+    assert out[-12.5][0] == pytest.approx(60.0 - 12.5, abs=0.06)
+    assert out[-12.5][1] == pytest.approx(60.0 - 12.5 - 5.0, abs=0.11)
+    assert out[-12.5][2] == pytest.approx(out[0.0][2], abs=1e-6) == pytest.approx(60.0, abs=1e-3)
+    with pytest.raises(ValueError):
+        SimConfig(compass_bias_deg=float("nan")).validate()
