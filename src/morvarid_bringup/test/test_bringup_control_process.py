@@ -24,6 +24,7 @@ import yaml
 from geometry_msgs.msg import WrenchStamped
 from morvarid_bringup.testing import processes_of_run
 from morvarid_common.paths import share_dir
+from morvarid_common.testing import NodeTestContext
 from morvarid_control.mode_arbiter_node import LATCHED
 from morvarid_control.shore_client import MessageCollector, ShoreClient
 from rclpy.executors import SingleThreadedExecutor
@@ -89,7 +90,7 @@ def _corners(width: float, height: float) -> list[list[float]]:
     return out
 
 
-def test_mission_sent_by_morvarid_shore_is_planned_and_surveyed(launch, tmp_path):
+def test_mission_sent_by_morvarid_shore_is_planned_and_surveyed(launch, tmp_path, ros_domain):
     port = _free_port()
     path, secret = control_profile(
         tmp_path, port, guidance_on_exit="shutdown", planner={"mission_file": ""}
@@ -111,6 +112,20 @@ def test_mission_sent_by_morvarid_shore_is_planned_and_surveyed(launch, tmp_path
         )
     )
     run = launch(str(path), "--set", "sim_hull.speedup=5.0")
+    # the office sends its mission once the boat's planner listens: a request published
+    # before the planner's subscription is matched is not delivered (mission/request is
+    # volatile), and the shore link's 10 s answer timeout is 2 s of wall time at 5x
+    assert run.wait_for_output("nodes are up after", timeout=120), run.output()[-3000:]
+    with NodeTestContext(domain_id=ros_domain) as ctx:
+        probe = rclpy.create_node("probe_planner", context=ctx.context)
+        ctx.add(probe)
+        assert ctx.spin_until(
+            lambda: any(
+                i.node_name == "planner"
+                for i in probe.get_subscriptions_info_by_topic("/mission/request")
+            ),
+            timeout=60,
+        ), "the planner never subscribed to mission/request"
     watcher = connect(port, run)
     reader = MessageCollector(watcher)
     try:
