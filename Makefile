@@ -2,7 +2,6 @@
 # test). Both run `make setup` first, which creates or reuses .venv.
 VENV ?= $(CURDIR)/.venv
 PY := $(VENV)/bin/python
-RUN_DIR ?= $(CURDIR)/runs/demo-sim
 
 .PHONY: setup test lint unit demo bench lock clean
 
@@ -17,7 +16,7 @@ test: setup lint
 	$(PY) -m pytest
 
 demo: setup
-	$(VENV)/bin/morvarid demo --run-dir $(RUN_DIR)
+	$(VENV)/bin/morvarid demo $(DEMO_ARGS)
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
