@@ -161,11 +161,15 @@ try:  # LAPACK's Cholesky without numpy.linalg's per-call checks (about 5x less 
 
 except ImportError:  # pragma: no cover - scipy is present wherever filterpy is
 
-    def _cholesky(P: np.ndarray) -> np.ndarray | None:
+    def _dpotrf(P: np.ndarray, lower: int, clean: int) -> tuple[np.ndarray, int]:
         try:
-            return np.linalg.cholesky(P)
+            return np.linalg.cholesky(P), 0
         except np.linalg.LinAlgError:
-            return None
+            return P, 1
+
+    def _cholesky(P: np.ndarray) -> np.ndarray | None:
+        c, info = _dpotrf(P, 1, 1)
+        return c if info == 0 else None
 
 
 class HullEkf:
@@ -413,7 +417,15 @@ class HullEkf:
         self.x = x
         P = N + N.T  # bitwise symmetric ...
         P += self.P  # ... and so is P + it (a new array: the old P is not touched)
-        self._set_checked_P(P)
+        # the Cholesky check of _set_checked_P, inline (this is the hot path)
+        self.P = P
+        self.pd_checks += 1
+        c, info = _dpotrf(P, 1, 1)
+        if info == 0:
+            self._chol, self._chol_of = c, P
+        else:
+            self._chol, self._chol_of = None, P
+            self._repair()
         return UpdateResult(True, nis, nu_a, m)
 
     def _set_checked_P(self, P: np.ndarray) -> bool:

@@ -78,6 +78,11 @@ class Thrusters:
         self._a = 0.0  # e^{-dt/tc}
         self._b = 0.0  # mean-over-step weight of (T0 - T*): tc/dt (1 - a)
         self.bad_commands = 0
+        # the last (commands, target) pair: the commands are held over many steps (the
+        # EKF and the simulator step at 50-100 Hz, commands change at 10-20 Hz). A NaN
+        # command never equals itself, so it is shaped (and counted) on every step.
+        self._last_cmd = (math.nan, math.nan)
+        self._last_target = (0.0, 0.0)
         self.reset()
 
     def reset(self, t_port: float = 0.0, t_stbd: float = 0.0) -> None:
@@ -129,7 +134,11 @@ class Thrusters:
         cached = self._cache_dt
         if cached is None or abs(dt - cached) > 1e-12 * abs(cached):
             self._coeffs(dt)
-        tp, ts = self.target(cmd_port, cmd_stbd)
+        if cmd_port == self._last_cmd[0] and cmd_stbd == self._last_cmd[1]:
+            tp, ts = self._last_target
+        else:
+            tp, ts = self._last_target = self.target(cmd_port, cmd_stbd)
+            self._last_cmd = (cmd_port, cmd_stbd)
         a, b = self._a, self._b
         dp, ds = self.t_port - tp, self.t_stbd - ts
         self.mean_port = tp + dp * b
