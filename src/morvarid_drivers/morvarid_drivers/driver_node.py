@@ -1,11 +1,15 @@
 """The thin rclpy adapter the four drivers share: ports, wake-up, raw topic, diagnostics.
 
 Each input (one serial port) has a ``serial_io.SerialReader`` thread and a
-``core.DriverCore``. The reader triggers a guard condition when a line may be complete,
-and the executor callback drains its queue, runs the pure pipeline and publishes; the
-executor never waits on a port. The 1 Hz diagnostics timer drains too (a safety net
-for data without line ends) before it publishes ``diagnostics`` (``core.link_status``
-per input) and logs the level changes. Receive stamps come from the node clock
+``core.DriverCore``. When a chunk that may complete a line arrives, the reader thread
+itself drains the queue, runs the pure pipeline and publishes (under the node's drain
+lock, so the inputs of one node and the timer never interleave): the data path needs
+no executor wake-up at all, and the executor never waits on a port. (It used to
+trigger a guard condition for an executor callback: one executor wake-up per
+sentence, the drivers' main cost, and rclpy's EventsExecutor has no guard
+conditions.) The 1 Hz diagnostics timer drains too (a safety net for data without
+line ends) before it publishes ``diagnostics`` (``core.link_status`` per input) and
+logs the level changes. Receive stamps come from the node clock
 (``use_sim_time`` works; while ROS time is still 0 - sim time before the first
 ``/clock`` - nothing is published and the sentences are counted as
 ``unpublished_before_clock``).
@@ -13,6 +17,7 @@ per input) and logs the level changes. Receive stamps come from the node clock
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer
@@ -48,7 +53,7 @@ class SerialDriverNode(Node):
         super().__init__(node_name, **kwargs)
         self.inputs: list[DriverInput] = []
         self._link_cfg: LinkConfig | None = None
-        self._guard = self.create_guard_condition(self._drain)
+        self._drain_lock = threading.Lock()
         self._closed = False
 
     def now_sec(self) -> float:
@@ -59,7 +64,7 @@ class SerialDriverNode(Node):
             url,
             cfg.baud,
             clock=self.now_sec,
-            wakeup=self._guard.trigger,
+            wakeup=self._drain_from_reader,
             read_timeout=cfg.read_timeout,
             backoff_initial=cfg.reconnect_initial,
             backoff_max=cfg.reconnect_max,
@@ -87,7 +92,21 @@ class SerialDriverNode(Node):
         extra["unpublished_before_clock"] = inp.unstamped
         return extra
 
+    def _drain_from_reader(self) -> None:
+        """Wake-up of a reader thread: drain and publish there (errors logged, the
+        thread goes on reading)."""
+        try:
+            self._drain()
+        except Exception as exc:
+            # the context shutting down under a publish (SIGINT) is the normal end
+            if not self._closed and self.context.ok():
+                self.get_logger().error(f"drain failed: {exc!r}")
+
     def _drain(self) -> None:
+        with self._drain_lock:
+            self._drain_locked()
+
+    def _drain_locked(self) -> None:
         if self._closed:
             return
         log = self.get_logger()
@@ -146,7 +165,8 @@ class SerialDriverNode(Node):
     def close(self) -> None:
         if self._closed:
             return
-        self._closed = True
+        with self._drain_lock:  # no reader thread is publishing from here on
+            self._closed = True
         for inp in self.inputs:
             inp.reader.close()
 

@@ -6,9 +6,9 @@ daemon thread and hands every chunk it reads, with its receive time from ``clock
 (the node clock in a driver, so sim time works), to the node through a thread-safe
 deque (``drain()``). Port events (opened, lost, cannot open) travel in the same deque
 as ``PortEvent`` items, so the node sees them in order with the data. ``wakeup()`` is
-called when a chunk holding a line terminator arrives (the node triggers a guard
-condition there), so the executor wakes once per line rather than once per byte on
-slow links.
+called, in the reader thread, when a chunk holding a line terminator arrives (the
+driver node drains and publishes right there), so the work happens once per line
+rather than once per byte on slow links.
 
 A port that cannot be opened, or fails while reading (a USB adapter unplugged, a pty
 whose master closed: EIO; a socket the other end closed), is closed and retried after
