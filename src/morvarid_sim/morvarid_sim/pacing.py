@@ -70,9 +70,15 @@ class Pacer:
             self._rate_wall, self._rate_steps = now, steps_done
         return self.achieved
 
-    def timer_period(self) -> float:
-        """A sensible wall period for the node's pacing timer."""
+    def timer_period(self, tick_sim: float = 0.02) -> float:
+        """A sensible wall period for the node's pacing timer.
+
+        One tick per ``tick_sim`` of sim time (at least one step): 20 ms is the sim
+        profile's clock period and the IMU's, the finest time any other node sees, so
+        running two 10 ms steps per tick at real time changes nothing downstream and
+        halves the timer wake-ups; never shorter than 5 ms nor longer than 20 ms wall.
+        """
         if self.speedup == 0:
             return 0.001
-        p = self.dt / self.speedup  # one step per tick when that is slow enough
+        p = max(self.dt, tick_sim) / self.speedup
         return min(p, 0.02) if p >= 0.005 else 0.005

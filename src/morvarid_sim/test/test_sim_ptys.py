@@ -114,7 +114,9 @@ def test_pacer_tracks_speedup_and_resets_when_behind():
     assert not fast.over_budget()
     clk.now += 0.03
     assert fast.over_budget()
-    assert Pacer(1.0, 0.01, clock=clk).timer_period() == 0.01
+    assert Pacer(1.0, 0.01, clock=clk).timer_period() == 0.02
+    assert Pacer(2.0, 0.01, clock=clk).timer_period() == 0.01
+    assert Pacer(4.0, 0.01, clock=clk).timer_period() == 0.005
     assert Pacer(100.0, 0.01, clock=clk).timer_period() == 0.005
 
 
