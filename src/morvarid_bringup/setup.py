@@ -26,5 +26,10 @@ setup(
             "recorder_node = morvarid_bringup.recorder_node:main",
             "player_node = morvarid_bringup.player_node:main",
         ],
+        # the node classes, for morvarid_container (morvarid_common.container)
+        "morvarid_components": [
+            "recorder_node = morvarid_bringup.recorder_node:RecorderNode",
+            "player_node = morvarid_bringup.player_node:PlayerNode",
+        ],
     },
 )

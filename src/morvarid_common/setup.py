@@ -21,6 +21,6 @@ setup(
     description="Shared ROS 2 adapter helpers for the Morvarid nodes: typed parameters, diagnostics, node runner.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": ["morvarid_container = morvarid_common.container:main"],
     },
 )

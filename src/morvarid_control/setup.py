@@ -25,5 +25,10 @@ setup(
             "mode_arbiter_node = morvarid_control.mode_arbiter_node:main",
             "shore_link_node = morvarid_control.shore_link_node:main",
         ],
+        # the node classes, for morvarid_container (morvarid_common.container)
+        "morvarid_components": [
+            "mode_arbiter_node = morvarid_control.mode_arbiter_node:ModeArbiterNode",
+            "shore_link_node = morvarid_control.shore_link_node:ShoreLinkNode",
+        ],
     },
 )

@@ -27,5 +27,12 @@ setup(
             "imu_node = morvarid_drivers.imu_node:main",
             "sonar_node = morvarid_drivers.sonar_node:main",
         ],
+        # the node classes, for morvarid_container (morvarid_common.container)
+        "morvarid_components": [
+            "gnss_node = morvarid_drivers.gnss_node:GnssNode",
+            "compass_node = morvarid_drivers.compass_node:CompassNode",
+            "imu_node = morvarid_drivers.imu_node:ImuNode",
+            "sonar_node = morvarid_drivers.sonar_node:SonarNode",
+        ],
     },
 )

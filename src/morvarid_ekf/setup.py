@@ -22,5 +22,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": ["ekf_node = morvarid_ekf.ekf_node:main"],
+        # the node classes, for morvarid_container (morvarid_common.container)
+        "morvarid_components": ["ekf_node = morvarid_ekf.ekf_node:EkfNode"],
     },
 )

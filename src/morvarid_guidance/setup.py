@@ -27,5 +27,11 @@ setup(
             "guidance_node = morvarid_guidance.guidance_node:main",
             "mixer_node = morvarid_guidance.mixer_node:main",
         ],
+        # the node classes, for morvarid_container (morvarid_common.container)
+        "morvarid_components": [
+            "planner_node = morvarid_guidance.planner_node:PlannerNode",
+            "guidance_node = morvarid_guidance.guidance_node:GuidanceNode",
+            "mixer_node = morvarid_guidance.mixer_node:MixerNode",
+        ],
     },
 )

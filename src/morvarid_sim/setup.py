@@ -22,5 +22,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": ["sim_hull_node = morvarid_sim.sim_hull_node:main"],
+        # the node classes, for morvarid_container (morvarid_common.container)
+        "morvarid_components": ["sim_hull_node = morvarid_sim.sim_hull_node:SimHullNode"],
     },
 )

@@ -325,6 +325,35 @@ def test_console_scripts_point_at_a_module_defining_the_function(pkg, monkeypatc
 
 
 @pytest.mark.parametrize("pkg", PACKAGES)
+def test_every_node_is_a_component_the_container_can_load(pkg, monkeypatch):
+    """Each ``*_node`` console script has its node class in the ``morvarid_components``
+    entry points (morvarid_common.container), from the same module, and the installed
+    metadata (the editable install here) says the same."""
+    from importlib.metadata import entry_points
+
+    kw = setup_kwargs(pkg, monkeypatch)
+    scripts = console_scripts(kw)
+    comps = {}
+    for item in kw.get("entry_points", {}).get("morvarid_components", []):
+        name, _, target = (s.strip() for s in item.partition("="))
+        comps[name] = target
+    nodes = {n for n in scripts if n.endswith("_node")}
+    assert set(comps) == nodes, f"{pkg}: components {sorted(comps)} != node scripts {sorted(nodes)}"
+    installed = {
+        ep.name: ep.value
+        for ep in entry_points(group="morvarid_components")
+        if ep.value.split(".")[0] == pkg
+    }
+    assert installed == comps, f"{pkg}: reinstall (make setup): installed {installed}"
+    for name, target in comps.items():
+        module, _, cls = target.partition(":")
+        assert module == scripts[name].partition(":")[0], f"{name}: {target} vs {scripts[name]}"
+        path = SRC / pkg / Path(*module.split(".")).with_suffix(".py")
+        classes = {n.name for n in ast.parse(path.read_text()).body if isinstance(n, ast.ClassDef)}
+        assert cls in classes, f"{name} = {target}: {path.name} defines no class {cls}"
+
+
+@pytest.mark.parametrize("pkg", PACKAGES)
 def test_setup_cfg_installs_scripts_under_lib_package(pkg):
     cfg = configparser.ConfigParser()
     cfg.read(SRC / pkg / "setup.cfg")

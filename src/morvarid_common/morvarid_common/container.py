@@ -1,0 +1,91 @@
+"""``morvarid_container``: several nodes in one process and one executor (composition).
+
+rclpy has no component container (rclcpp_components is C++), so this is the Python
+equivalent the launcher uses for a profile's ``container:`` groups. Why: every rclpy
+process carries a DDS participant, its middleware threads and an executor, and every
+message between two processes is serialised, copied through shared memory and taken
+again; in one process Fast DDS delivers within the participant. ``bench/bench_graph.py``
+measured the sim graph at about half the CPU when its twelve nodes share one process.
+The price is fault isolation: a node that raises ends the whole container (and the
+launcher then stops the run, naming the container), which is why the boat profile
+keeps one process per node.
+
+Nodes are found by name in the ``morvarid_components`` entry-point group, which every
+package declares in its setup.py beside its console scripts (``ekf_node =
+morvarid_ekf.ekf_node:EkfNode``), so this module imports none of them. Each node gets
+its own ROS arguments (``cli_args``: its name, remappings, parameter file), exactly the
+ones it would get as a process of its own.
+
+Usage (written by the launcher): ``morvarid_container SPEC.json`` with::
+
+    {"name": "graph", "exit_file": ".../containers/graph.exit.json",
+     "nodes": [{"name": "ekf", "package": "morvarid_ekf", "executable": "ekf_node",
+                "ros_args": ["--ros-args", "-r", "__node:=ekf", "--params-file", "..."]}]}
+
+When a node's ``done()`` turns true the container stops every node and exits with
+that node's ``exit_code``, after writing ``{"node": NAME, "code": N}`` to
+``exit_file``: the launcher applies that node's ``on_exit``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from importlib.metadata import entry_points
+from pathlib import Path
+
+GROUP = "morvarid_components"
+
+
+def find_component(package: str, executable: str):
+    """The node class registered as ``executable`` by ``package``."""
+    for ep in entry_points(group=GROUP):
+        if ep.name == executable and ep.value.split(".")[0] == package:
+            return ep.load()
+    raise ValueError(
+        f"no node {executable!r} of package {package} in the {GROUP!r} entry points "
+        "(is the package installed?)"
+    )
+
+
+def load_spec(path: str | Path) -> dict:
+    spec = json.loads(Path(path).read_text())
+    nodes = spec.get("nodes")
+    if not isinstance(nodes, list) or not nodes:
+        raise ValueError(f"{path}: 'nodes' must be a non-empty list")
+    for n in nodes:
+        missing = {"name", "package", "executable", "ros_args"} - set(n)
+        if missing:
+            raise ValueError(f"{path}: node entry {n!r} lacks {sorted(missing)}")
+    return spec
+
+
+def main(args=None) -> int:
+    from .runner import run_nodes
+
+    argv = sys.argv[1:] if args is None else list(args)
+    if len(argv) != 1:
+        print("usage: morvarid_container SPEC.json", file=sys.stderr)
+        return 2
+    try:
+        spec = load_spec(argv[0])
+        classes = [(n, find_component(n["package"], n["executable"])) for n in spec["nodes"]]
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        return 1
+    exit_file = spec.get("exit_file")
+
+    def factory(entry, cls):
+        return lambda: cls(cli_args=list(entry["ros_args"]))
+
+    def on_done(name: str, code: int) -> None:
+        print(f"[container {spec.get('name', '')}] node {name} finished (exit {code})", flush=True)
+        if exit_file:
+            Path(exit_file).write_text(json.dumps({"node": name, "code": code}))
+
+    factories = [(entry["name"], factory(entry, cls)) for entry, cls in classes]
+    return run_nodes(factories, args=[sys.argv[0]], on_done=on_done)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,112 @@
+"""The node runner and the container entry point: executor choice, SIGINT, failures.
+
+rclpy's EventsExecutor ``spin()`` never returns after SIGINT and then busy-loops at a
+full core (seen here, and in ../shared/design/node-graph.md); the runner never calls it:
+it spins with ``spin_once(timeout)`` and checks ``rclpy.ok()``. These tests run a real
+process with the runner's default executor and check that SIGINT and SIGTERM end it
+promptly, cleanly and without burning CPU on the way.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import psutil
+import pytest
+from morvarid_common.testing import allocate_domain_id
+
+from morvarid_common import container, runner
+
+NODE_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    from rclpy.node import Node
+    from morvarid_common.runner import executor_kind, run_nodes
+
+    class Ticker(Node):
+        def __init__(self, name):
+            super().__init__(name)
+            self.ticks = 0
+            self.create_timer(0.01, self._tick)
+
+        def _tick(self):
+            self.ticks += 1
+            if self.ticks == 20:
+                print("ticking with", executor_kind(self), flush=True)
+
+    sys.exit(run_nodes([("a", lambda: Ticker("a")), ("b", lambda: Ticker("b"))]))
+    """
+)
+
+
+def _start(tmp_path, env_extra=None):
+    script = tmp_path / "ticker.py"
+    script.write_text(NODE_SCRIPT)
+    lease = allocate_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), **(env_extra or {}))
+    proc = subprocess.Popen(
+        [sys.executable, str(script)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        env=env,
+        start_new_session=True,
+        text=True,
+    )
+    return proc, lease
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("kind", ["events", "single"])
+def test_a_signal_ends_a_runner_process_promptly_and_cleanly(tmp_path, sig, kind):
+    proc, lease = _start(tmp_path, {runner.EXECUTOR_ENV: kind})
+    try:
+        line = proc.stdout.readline()  # the timers tick: the executor runs both nodes
+        assert line.strip() == f"ticking with {kind}", line
+        t0 = time.monotonic()
+        os.kill(proc.pid, sig)
+        code = proc.wait(timeout=10)
+        took = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            cpu = psutil.Process(proc.pid).cpu_percent(interval=1.0)
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            pytest.fail(f"{kind}: still running 10 s after {sig.name} ({cpu:.0f} % CPU)")
+        lease.close()
+    assert code == 0, proc.stdout.read()
+    assert took < 3.0, f"{kind}: {took:.2f} s to stop after {sig.name}"
+
+
+def test_executor_kind_from_the_environment(monkeypatch):
+    monkeypatch.delenv(runner.EXECUTOR_ENV, raising=False)
+    assert runner.executor_kind() == "events"
+    monkeypatch.setenv(runner.EXECUTOR_ENV, "single")
+    assert runner.executor_kind() == "single"
+    monkeypatch.setenv(runner.EXECUTOR_ENV, "multi")
+    with pytest.raises(ValueError, match="expected one of events, single"):
+        runner.executor_kind()
+
+
+def test_container_refuses_bad_specs_with_a_reason(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"name": "x", "nodes": [{"name": "a"}]}))
+    assert container.main([str(bad)]) == 1
+    assert "lacks ['executable', 'package', 'ros_args']" in capsys.readouterr().err
+    unknown = tmp_path / "unknown.json"
+    unknown.write_text(
+        json.dumps(
+            {
+                "name": "x",
+                "nodes": [
+                    {"name": "a", "package": "morvarid_x", "executable": "no_node", "ros_args": []}
+                ],
+            }
+        )
+    )
+    assert container.main([str(unknown)]) == 1
+    assert "no node 'no_node' of package morvarid_x" in capsys.readouterr().err
+    assert container.main([]) == 2
