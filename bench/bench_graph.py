@@ -39,9 +39,12 @@ a. latency: ``gnss_node``, ``compass_node`` and ``imu_node`` on three ptys this 
    ms in 50): those timer-driven figures are lower bounds.
 b. cpu: ``morvarid launch`` of a profile for ``--cpu-seconds`` after start-up; psutil CPU
    time (user + system) of every node process / wall time, per node and total, in % of
-   one core. Profiles: sim (use_sim_time, clock at 50 Hz) with the timer-driven chain,
-   sim with the event-driven chain, bench/data/sim_realtime.yaml (no sim time, no clock,
-   event-driven), and the same with the EKF's steady rate at 10 Hz.
+   one core; the target (<= 25 %) is for the first row. Profiles: sim (use_sim_time,
+   clock at 50 Hz, every node in one ``morvarid_container`` process, EventsExecutor)
+   with the event-driven and the timer-driven chain; the same with ``--isolated`` (one
+   process per node: the per-node figures), and isolated with rclpy's
+   SingleThreadedExecutor in every node (the baseline, how the graph ran before);
+   bench/data/sim_realtime.yaml (no sim time, no clock) in a container and isolated.
 c. speedup: the same seeded simulated survey (bench/data/survey_2lines.yaml: two 60 m
    lines) through ``morvarid launch sim --speedup X`` for X in 1 (twice: the run-to-run
    spread at real time, which is not zero: the drivers stamp on receipt with a sim
@@ -83,6 +86,7 @@ import numpy as np
 import psutil
 import yaml
 from morvarid_common.paths import config_file
+from morvarid_common.runner import EXECUTOR_ENV
 from morvarid_common.testing import NodeProcesses, allocate_domain_id
 
 BIN = Path(sys.executable).parent
@@ -477,7 +481,9 @@ def part_latency(seconds: float) -> list[tuple]:
 class Launch:
     """``morvarid launch`` in its own session; ``stop()`` ends it and every node."""
 
-    def __init__(self, profile: str, domain_id: int, run_dir: Path, args: list[str]):
+    def __init__(
+        self, profile: str, domain_id: int, run_dir: Path, args: list[str], env: dict | None = None
+    ):
         self.run_dir = run_dir
         run_dir.mkdir(parents=True, exist_ok=True)
         self.out_path = run_dir.parent / f"{run_dir.name}.launch.out"
@@ -486,7 +492,11 @@ class Launch:
         cmd += ["--run-dir", str(run_dir), "--no-status", *args]
         self.t_start = time.monotonic()
         self.proc = subprocess.Popen(
-            cmd, stdout=self._out, stderr=subprocess.STDOUT, start_new_session=True
+            cmd,
+            stdout=self._out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+            env=None if env is None else {**os.environ, **env},
         )
         self.seen: dict[int, psutil.Process] = {}
 
@@ -511,7 +521,10 @@ class Launch:
             for c in psutil.Process(self.proc.pid).children(recursive=True):
                 with contextlib.suppress(psutil.Error):
                     self.seen[c.pid] = c
-                    name = next((a[8:] for a in c.cmdline() if a.startswith("__node:=")), c.name())
+                    cmd = c.cmdline()
+                    name = next((a[8:] for a in cmd if a.startswith("__node:=")), c.name())
+                    if any(a.endswith("morvarid_container") for a in cmd):
+                        name = f"container {Path(cmd[-1]).stem}"  # its spec file
                     out[name] = c
         return out
 
@@ -545,13 +558,20 @@ def cpu_times(procs: dict[str, psutil.Process]) -> dict[str, float]:
     return out
 
 
-def measure_cpu(profile: str, sets: list[str], seconds: float, settle: float = 10.0) -> dict:
+def measure_cpu(
+    profile: str,
+    sets: list[str],
+    seconds: float,
+    settle: float = 10.0,
+    flags: list[str] = (),
+    env: dict | None = None,
+) -> dict:
     lease = allocate_domain_id()
     run_dir = _tempdir("morvarid-bench-graph-cpu-") / "run"
-    args = ["--duration", str(seconds + settle + 60.0)]
+    args = ["--duration", str(seconds + settle + 60.0), *flags]
     for s in sets:
         args += ["--set", s]
-    launch = Launch(profile, lease.domain_id, run_dir, args)
+    launch = Launch(profile, lease.domain_id, run_dir, args, env=env)
     try:
         launch.wait_up()
         time.sleep(settle)  # start-up costs (imports, discovery) out of the window
@@ -575,15 +595,19 @@ def part_cpu(seconds: float) -> list[tuple]:
     timer_sets = [f"{n}.{k}={str(v).lower()}" for n, o in CHAINS["timer"].items()
                   for k, v in o.items()]  # fmt: skip
     realtime = str(DATA / "sim_realtime.yaml")
+    iso = ["--isolated"]  # one process per node: the per-node figures
+    single = {EXECUTOR_ENV: "single"}  # rclpy's SingleThreadedExecutor in every node
     configs = [
-        ("sim, timer-driven chain", "sim", timer_sets),
-        ("sim, event-driven chain", "sim", []),
-        ("sim_realtime (no sim time), event", realtime, []),
-        ("sim_realtime, event, EKF rate 10 Hz", realtime, ["ekf.rate=10.0"]),
+        ("sim (one container), event-driven", "sim", [], [], None),
+        ("sim (one container), timer-driven", "sim", timer_sets, [], None),
+        ("sim --isolated, event-driven", "sim", [], iso, None),
+        ("sim --isolated, SingleThreadedExecutor", "sim", [], iso, single),
+        ("sim_realtime (no sim time), container", realtime, [], [], None),
+        ("sim_realtime --isolated", realtime, [], iso, None),
     ]
     rows = []
-    for label, prof, sets in configs:
-        r = measure_cpu(prof, sets, seconds)
+    for label, prof, sets, flags, env in configs:
+        r = measure_cpu(prof, sets, seconds, flags=flags, env=env)
         per = r["per"]
         nodes = {n: v for n, v in per.items() if n != "(launcher)"}
         total = sum(nodes.values())
@@ -594,6 +618,12 @@ def part_cpu(seconds: float) -> list[tuple]:
         )
         print("    " + ", ".join(f"{n} {v:.1f}" for n, v in top))
         rows.append((label, total, top[:3]))
+    base = next(t for lab, t, _ in rows if "SingleThreaded" in lab)
+    print(
+        f"sim in one container: {rows[0][1]:.1f} % of one core (target <= 25: "
+        f"{'met' if rows[0][1] <= 25.0 else 'NOT met'}); {rows[0][1] / base:.2f}x the "
+        f"baseline (one process per node, SingleThreadedExecutor: {base:.1f} %)"
+    )
     return rows
 
 

@@ -6,6 +6,7 @@ name: sim_realtime
 description: 'bench variant of the sim profile at real time without sim time: no use_sim_time, so the
   simulated hull publishes no clock and no node wakes up for clock ticks; speedup fixed at 1'
 use_sim_time: false
+container: graph
 nodes:
   sim_hull:
     package: morvarid_sim

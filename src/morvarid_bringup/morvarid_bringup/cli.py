@@ -48,6 +48,11 @@ def add_launch_arguments(p: argparse.ArgumentParser) -> None:
         help="seconds to wait for every node to appear in the ROS graph (default 60)",
     )
     p.add_argument("--no-status", action="store_true", help="no live status line")
+    p.add_argument(
+        "--isolated",
+        action="store_true",
+        help="every node in a process of its own (ignore the profile's containers)",
+    )
 
 
 def profile_options(profile) -> argparse.ArgumentParser:
@@ -90,8 +95,17 @@ def load_launch_profile(args: argparse.Namespace, extra: list[str]):
     for name, opt in profile.options.items():
         value = getattr(opts, f"opt_{name}")
         if value is not None:
+            if opt.type == "str" and not opt.choices and Path(value).is_file():
+                value = str(Path(value).resolve())  # --mission FILE: relative to here
             sets += opt.to_sets(value)
-    return apply_overrides(profile, sets + args.sets, args.remaps, args.without, args.only)
+    return apply_overrides(
+        profile,
+        sets + args.sets,
+        args.remaps,
+        args.without,
+        args.only,
+        isolate=getattr(args, "isolated", False),
+    )
 
 
 def cmd_launch(args: argparse.Namespace, extra: list[str]) -> int:

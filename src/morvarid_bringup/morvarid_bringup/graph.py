@@ -27,7 +27,14 @@ class GraphWatcher:
             enable_rosout=False,
             start_parameter_services=False,
         )
-        self._exec = SingleThreadedExecutor(context=self._ctx)
+        from morvarid_common.runner import executor_kind
+
+        if executor_kind() == "events":  # as the nodes: a fraction of the CPU per message
+            from rclpy.experimental import EventsExecutor
+
+            self._exec = EventsExecutor(context=self._ctx)
+        else:
+            self._exec = SingleThreadedExecutor(context=self._ctx)
         self._exec.add_node(self._node)
         self.clock: float | None = None
         self.progress: dict | None = None

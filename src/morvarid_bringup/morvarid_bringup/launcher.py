@@ -1,4 +1,4 @@
-"""The headless launcher: one process per node, watched, stopped cleanly.
+"""The headless launcher: node processes (or containers of nodes), watched, stopped cleanly.
 
 ros2 launch is not in the PyPI ROS wheels, so this is our own (see
 ../shared/design/node-graph.md). What it does for ``morvarid launch PROFILE``:
@@ -7,15 +7,20 @@ ros2 launch is not in the PyPI ROS wheels, so this is our own (see
    applied), ``params/<node>.yaml`` (each node's merged parameters), ``logs/<node>.log``;
 2. starts every node as its own process in its own session/process group, with
    ROS_DOMAIN_ID, ``--ros-args -r __node:=NAME --params-file ...`` and its remappings,
-   and asks the kernel to SIGTERM it should the launcher die (PR_SET_PDEATHSIG);
+   and asks the kernel to SIGTERM it should the launcher die (PR_SET_PDEATHSIG); the
+   nodes of a profile's ``container`` share one ``morvarid_container`` process instead
+   (``morvarid_common.container``; spec in ``containers/<name>.json``, the same ROS
+   arguments per node, one log ``logs/<name>.log``);
 3. waits until every node is in the ROS graph, naming the missing ones on time-out;
 4. prints a one-line live status (nodes up, run time, mission progress when the
    guidance publishes it);
 5. on SIGINT/SIGTERM, on ``--duration``, when a node exits: stops every node (SIGINT
    to its group, then SIGTERM, then SIGKILL after time-outs) and exits. A node that
    dies unexpectedly makes the launcher exit non-zero within about 0.2 s, naming the
-   node, its exit code and the tail of its log. A node marked ``on_exit: shutdown``
-   that exits 0 ends the run successfully (the guidance at mission end).
+   node (or the container and its nodes), its exit code and the tail of its log. A
+   node marked ``on_exit: shutdown`` that exits 0 ends the run successfully (the
+   guidance at mission end; in a container, the container exits with the code of the
+   node that finished and names it in ``containers/<name>.exit.json``).
 """
 
 from __future__ import annotations
@@ -66,12 +71,20 @@ def find_executable(package: str, executable: str) -> str:
 
 @dataclass
 class Running:
+    """One process of the run: a node, or a container of ``nodes``."""
+
     name: str
     proc: subprocess.Popen
     log_path: Path
     on_exit: str
     wait: bool
     log_file: object
+    nodes: tuple[str, ...] = ()
+    exit_file: Path | None = None  # containers: which node finished, with what code
+
+    @property
+    def is_container(self) -> bool:
+        return self.exit_file is not None
 
 
 def tail(path: Path, lines: int = 15) -> str:
@@ -151,7 +164,7 @@ class Launcher:
     _status_shown = False
 
     def show_status(self, up: int, elapsed: float) -> None:
-        parts = [f"{up}/{len(self.running)} nodes up", f"wall {elapsed:6.1f} s"]
+        parts = [f"{up}/{len(self.profile.nodes)} nodes up", f"wall {elapsed:6.1f} s"]
         if self._clock is not None:
             parts.append(f"sim {self._clock:7.1f} s")
         p = self._progress
@@ -195,8 +208,37 @@ class Launcher:
                 cmd += ["-r", f"{src}:={dst}"]
             cmd += ["--params-file", str(pfile)]
             commands[name] = cmd
-        (self.run_dir / "commands.json").write_text(json.dumps(commands, indent=1))
-        return commands
+        # one command per process: a node's own, or a container's for its nodes
+        processes: dict[str, list[str]] = {}
+        for group, members in self.profile.groups().items():
+            if not self.profile.container_of(members[0]):
+                processes[group] = commands[group]
+                continue
+            cdir = self.run_dir / "containers"
+            cdir.mkdir(exist_ok=True)
+            spec = {
+                "name": group,
+                "exit_file": str(cdir / f"{group}.exit.json"),
+                "nodes": [
+                    {
+                        "name": n,
+                        "package": self.profile.nodes[n].package,
+                        "executable": self.profile.nodes[n].executable,
+                        "ros_args": commands[n][commands[n].index("--ros-args") :],
+                    }
+                    for n in members
+                ],
+            }
+            spec_path = cdir / f"{group}.json"
+            spec_path.write_text(json.dumps(spec, indent=1))
+            processes[group] = [
+                find_executable("morvarid_common", "morvarid_container"),
+                str(spec_path),
+            ]
+        (self.run_dir / "commands.json").write_text(
+            json.dumps({"processes": processes, "nodes": commands}, indent=1)
+        )
+        return processes
 
     def child_env(self) -> dict[str, str]:
         env = dict(os.environ)
@@ -210,8 +252,19 @@ class Launcher:
 
     def start(self, commands: dict[str, list[str]]) -> None:
         env = self.child_env()
+        groups = self.profile.groups()
         for name, cmd in commands.items():
-            spec = self.profile.nodes[name]
+            members = groups[name]
+            specs = [self.profile.nodes[n] for n in members]
+            container = bool(self.profile.container_of(members[0]))
+            if container:
+                policies = {s.on_exit for s in specs}
+                # the container's exit file says which node finished; without one (a
+                # crash) the strictest policy of its nodes applies
+                on_exit = "ignore" if policies == {"ignore"} else "fail"
+                exit_file = self.run_dir / "containers" / f"{name}.exit.json"
+            else:
+                on_exit, exit_file = specs[0].on_exit, None
             log_path = self.run_dir / "logs" / f"{name}.log"
             log = open(log_path, "wb")  # noqa: SIM115 - closed in stop_process
             proc = subprocess.Popen(
@@ -223,9 +276,24 @@ class Launcher:
                 preexec_fn=_child_setup,
                 cwd=self.run_dir,
             )
-            self.running[name] = Running(name, proc, log_path, spec.on_exit, spec.wait, log)
+            self.running[name] = Running(
+                name,
+                proc,
+                log_path,
+                on_exit,
+                any(s.wait for s in specs),
+                log,
+                tuple(members),
+                exit_file,
+            )
+        n_nodes = len(self.profile.nodes)
+        in_containers = sum(len(r.nodes) for r in self.running.values() if r.is_container)
+        how = ""
+        if in_containers:
+            conts = [r for r in self.running.values() if r.is_container]
+            how = " (" + ", ".join(f"{len(r.nodes)} in container {r.name}" for r in conts) + ")"
         self.say(
-            f"started {len(commands)} nodes on ROS_DOMAIN_ID {self.domain_id}, "
+            f"started {n_nodes} nodes{how} on ROS_DOMAIN_ID {self.domain_id}, "
             f"run dir {self.run_dir}"
         )
 
@@ -236,14 +304,35 @@ class Launcher:
                 return r
         return None
 
+    def _finished_node(self, r: Running) -> tuple[str, int] | None:
+        """The node whose end ended a container (its exit file), if it says so."""
+        if r.exit_file is None:
+            return None
+        try:
+            data = json.loads(r.exit_file.read_text())
+            return str(data["node"]), int(data["code"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+
     def _died(self, r: Running) -> int:
         code = r.proc.returncode
-        if r.on_exit == "shutdown" and code == 0:
+        what = f"node {r.name}"
+        if r.is_container:
+            what = f"container {r.name} (nodes {', '.join(r.nodes)})"
+            finished = self._finished_node(r)
+            if finished is not None:
+                node, ncode = finished
+                if ncode == code == 0 and self.profile.nodes[node].on_exit == "shutdown":
+                    return self.end(0, f"node {node} finished (exit 0): ending the run")
+                if self.profile.nodes[node].on_exit == "ignore" and code == ncode:
+                    return self.end(0, f"node {node} finished (exit {ncode}) in {what}")
+                what = f"{what}: node {node} ended it"
+        elif r.on_exit == "shutdown" and code == 0:
             return self.end(0, f"node {r.name} finished (exit 0): ending the run")
         how = f"killed by signal {-code}" if code < 0 else f"exit code {code}"
         self.end(
             EXIT_NODE_DIED,
-            f"ERROR: node {r.name} died unexpectedly ({how}); last lines of {r.log_path}:",
+            f"ERROR: {what} died unexpectedly ({how}); last lines of {r.log_path}:",
         )
         print(tail(r.log_path), file=self.out, flush=True)
         return EXIT_NODE_DIED
@@ -278,9 +367,11 @@ class Launcher:
         t0 = time.monotonic()
         watcher = GraphWatcher(self.domain_id, ns=self.profile.namespace)
         try:
-            expected = {n for n, r in self.running.items() if r.wait}
+            expected = {n for n, spec in self.profile.nodes.items() if spec.wait}
             all_up = False
             last_status = 0.0
+            last_names = 0.0
+            up: set[str] = set()
             while True:
                 if self._signal is not None:
                     name = signal.Signals(self._signal).name
@@ -293,7 +384,11 @@ class Launcher:
                 watcher.spin(0.1)
                 self._progress = watcher.progress or self._progress
                 self._clock = watcher.clock
-                up = expected & watcher.node_names()
+                # the graph query costs more than the /clock message that woke us: once
+                # every node is up, four times a second is enough
+                if not all_up or now - last_names >= 0.25:
+                    up = expected & watcher.node_names()
+                    last_names = now
                 if not all_up:
                     if up == expected:
                         all_up = True
@@ -305,9 +400,14 @@ class Launcher:
                             f"ERROR: node(s) never appeared in the ROS graph within "
                             f"{self.startup_timeout:.0f} s: {missing}",
                         )
-                        for n in sorted(expected - up):
+                        logs = {
+                            self.running[g].log_path: g
+                            for g, members in self.profile.groups().items()
+                            if set(members) & (expected - up)
+                        }
+                        for path, g in logs.items():
                             print(
-                                f"--- last lines of {n}:\n{tail(self.running[n].log_path)}",
+                                f"--- last lines of {g}:\n{tail(path)}",
                                 file=self.out,
                                 flush=True,
                             )

@@ -6,6 +6,7 @@ A profile is a YAML file in ``morvarid_bringup/profiles/``::
     description: simulated survey
     namespace: ""                 # optional, e.g. /morvarid
     use_sim_time: true            # given to every node as a parameter
+    container: graph              # optional: the nodes share one process of this name
     nodes:
       sim_hull:                   # the ROS node name
         package: morvarid_sim
@@ -15,6 +16,12 @@ A profile is a YAML file in ``morvarid_bringup/profiles/``::
         remappings: {thrusters/port/thrust: thrusters/port/cmd}
         on_exit: fail             # fail (default) | shutdown (exit 0 ends the run) | ignore
         wait: true                # must appear in the ROS graph (default true)
+        container: ""             # this node's process group: "" = a process of its own
+                                  # (default: the profile's ``container``)
+
+Nodes with the same ``container`` name run in one ``morvarid_container`` process
+(``morvarid_common.container``: one executor, Fast DDS delivery inside the process);
+``--isolated`` (``isolate``) gives every node its own process again.
 
 Substitutions in any string: ``$(run_dir)``, ``$(env NAME)``, ``$(env NAME default)``
 and ``$(share package)``. Command-line overrides (``--set node.param=value``,
@@ -51,6 +58,7 @@ class NodeSpec:
     on_exit: str = "fail"
     wait: bool = True
     args: list[str] = field(default_factory=list)
+    container: str | None = None  # None: the profile's ``container``; "": its own process
 
 
 @dataclass
@@ -104,6 +112,20 @@ class Profile:
     source: str = ""
     options: dict[str, OptionSpec] = field(default_factory=dict)
     arguments: list[str] = field(default_factory=list)
+    container: str = ""  # default process group of the nodes ("" = one process each)
+
+    def container_of(self, node: str) -> str:
+        """The container a node runs in ("" = a process of its own)."""
+        c = self.nodes[node].container
+        return self.container if c is None else c
+
+    def groups(self) -> dict[str, list[str]]:
+        """Process name -> its nodes, in profile order: a container's name or, for a
+        node in a process of its own, the node's name."""
+        out: dict[str, list[str]] = {}
+        for name in self.nodes:
+            out.setdefault(self.container_of(name) or name, []).append(name)
+        return out
 
     def to_dict(self) -> dict:
         return {
@@ -111,6 +133,7 @@ class Profile:
             "description": self.description,
             "namespace": self.namespace,
             "use_sim_time": self.use_sim_time,
+            "container": self.container,
             "nodes": {
                 n.name: {
                     "package": n.package,
@@ -121,6 +144,7 @@ class Profile:
                     "on_exit": n.on_exit,
                     "wait": n.wait,
                     "args": list(n.args),
+                    **({} if n.container is None else {"container": n.container}),
                 }
                 for n in self.nodes.values()
             },
@@ -176,6 +200,7 @@ def parse_profile(data: Any, source: str = "") -> Profile:
             on_exit=on_exit,
             wait=bool(spec.get("wait", True)),
             args=[str(x) for x in spec.get("args") or []],
+            container=None if spec.get("container") is None else str(spec["container"]),
         )
     options: dict[str, OptionSpec] = {}
     for oname, ospec in (data.get("options") or {}).items():
@@ -197,7 +222,15 @@ def parse_profile(data: Any, source: str = "") -> Profile:
             choices=[str(c) for c in ospec.get("choices") or []],
         )
     arguments = [str(a) for a in data.get("arguments") or []]
+    container = str(data.get("container", "") or "")
+    names = {c for c in [container] + [n.container or "" for n in nodes.values()] if c}
+    for c in names:
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", c):
+            raise ProfileError(f"{source}: container name {c!r}: letters, digits and _ only")
+        if c in nodes:
+            raise ProfileError(f"{source}: container {c!r} has the name of a node")
     return Profile(
+        container=container,
         arguments=arguments,
         options=options,
         name=str(data.get("name", Path(source).stem if source else "profile")),
@@ -261,14 +294,20 @@ def apply_overrides(
     remaps: list[str] = (),
     without: list[str] = (),
     only: list[str] = (),
+    isolate: bool = False,
 ) -> Profile:
     """A copy of ``profile`` with command-line overrides applied.
 
     ``sets``: ``node.param=value`` (value parsed as YAML, so 10 is an int, 1.5 a float,
     [1, 2] a list), or ``*.param=value`` for every node. ``remaps``: ``node:from:=to``.
     ``without``: node names to leave out; ``only``: keep just these nodes.
+    ``isolate``: every node in a process of its own (no containers).
     """
     prof = copy.deepcopy(profile)
+    if isolate:
+        prof.container = ""
+        for spec in prof.nodes.values():
+            spec.container = ""
     for name in list(without):
         if name not in prof.nodes:
             raise ProfileError(f"--without {name}: no such node in profile {prof.name}")

@@ -1,6 +1,9 @@
 name: sim
 description: simulated survey - simulated hull, the four real drivers on its ptys, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
 use_sim_time: true
+# all nodes in one process (morvarid_container): about half the CPU of one process per
+# node (bench/bench_graph.py); --isolated gives each its own process again
+container: graph
 nodes:
   sim_hull:
     package: morvarid_sim

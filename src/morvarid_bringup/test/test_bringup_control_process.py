@@ -166,7 +166,8 @@ def test_mission_sent_by_morvarid_shore_is_planned_and_surveyed(launch, tmp_path
 def test_rc_gui_loss_and_guidance_kill_in_the_simulated_graph(launch, tmp_path, ros_domain):
     port = _free_port()
     path, _ = control_profile(tmp_path, port, guidance_on_exit="ignore")
-    run = launch(str(path))
+    # one process per node: the test kills the guidance's process alone
+    run = launch(str(path), "--isolated")
     client = connect(port, run)
     reader = MessageCollector(client)
     ctx = rclpy.context.Context()

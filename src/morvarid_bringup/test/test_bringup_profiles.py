@@ -193,3 +193,39 @@ def test_profile_options_and_arguments(tmp_path):
         _cli_profile(tmp_path, ["launch", str(path), str(bag), "--current", "a,b"])
     with pytest.raises(ProfileError, match=r"NODE\.PARAM"):
         parse_profile({"nodes": BASE["nodes"], "options": {"x": {"set": ["zz.p"]}}})
+
+
+def test_containers_group_nodes_and_isolate_undoes_them():
+    import copy
+
+    data = copy.deepcopy(BASE)
+    data["nodes"]["c"] = {"package": "morvarid_guidance", "executable": "mixer_node"}
+    # the profile default puts every node in "graph"; b opts out, c names another
+    data["container"] = "graph"
+    data["nodes"]["b"]["container"] = ""
+    data["nodes"]["c"]["container"] = "other"
+    prof = parse_profile(data, "t.yaml")
+    assert prof.groups() == {"graph": ["a"], "b": ["b"], "other": ["c"]}
+    assert prof.container_of("a") == "graph" and prof.container_of("b") == ""
+    # a round trip through to_dict keeps the grouping
+    assert parse_profile(prof.to_dict(), "again.yaml").groups() == prof.groups()
+    iso = apply_overrides(prof, isolate=True)
+    assert iso.groups() == {"a": ["a"], "b": ["b"], "c": ["c"]}
+    assert prof.groups()["graph"] == ["a"]  # the original is untouched
+    # without any container key every node is a process of its own
+    assert parse_profile(BASE, "t.yaml").groups() == {"a": ["a"], "b": ["b"]}
+
+
+@pytest.mark.parametrize(
+    "container, reason", [("has-dash", "letters, digits"), ("a", "name of a node")]
+)
+def test_bad_container_names_are_refused(container, reason):
+    data = dict(BASE, container=container)
+    with pytest.raises(ProfileError, match=reason):
+        parse_profile(data, "t.yaml")
+
+
+def test_the_sim_profile_runs_in_one_container():
+    prof = load_profile("sim")
+    assert list(prof.groups()) == ["graph"]
+    assert prof.groups()["graph"] == list(prof.nodes)
