@@ -9,11 +9,12 @@ thrust goes through the same thruster lag, and the heading residual is wrapped i
 filterpy has no gating, so for the comparison run our gates are opened (1e12); the
 timing of our filter is also printed with its default gates. Printed:
 
-- microseconds per predict + update (one sensor message) for our ``HullEkf``, for the
-  full ``Estimator`` (event handling, history snapshots for out-of-order input,
+- microseconds per predict + update (one sensor message) for our ``HullEkf`` (its
+  default compiled path, numba kernels, and its numpy path, ``compiled=False``), for
+  the full ``Estimator`` (event handling, history snapshots for out-of-order input,
   statistics) and for filterpy;
 - the largest difference of the state (heading wrapped) and of P between the two;
-- the speed ratio filterpy / ours (target >= 2);
+- the speed ratio filterpy / ours (target >= 2), and for the numpy path;
 - where the time goes: the part both runs share (the event loop, the thruster lag,
   ``ProcessModel.step`` and the IMU's accelerometer model, timed alone on the same
   events by ``run_shared``) and the rest, each filter's own algebra, with its ratio.
@@ -241,26 +242,35 @@ def main() -> int:
     n_states = HullEkf(base).n
     print(f"simulated survey: {args.duration:.0f} s, {len(run.events)} events, {n_states} states")
 
+    numpy_open = replace(open_gates, compiled=False)  # our numpy path, for comparison
+    if not HullEkf(base).compiled:
+        print("numba is not installed: the compiled path cannot be measured")
+        return 1
+
     # correctness: same model, same data, gates open in ours (filterpy has none)
-    _, n1, xs_ours, Ps_ours, ekf = run_ours(open_gates, run, record=True)
     _, n2, xs_fp, Ps_fp = run_filterpy(open_gates, run, record=True)
-    assert n1 == n2
-    dx = np.array(xs_ours) - np.array(xs_fp)
-    dx[:, 2] = [wrap(v) for v in dx[:, 2]]
-    dP = np.array(Ps_ours) - np.array(Ps_fp)
-    max_dx = float(np.max(np.abs(dx)))
-    max_dP = float(np.max(np.abs(dP)))
-    print(
-        f"identical estimates: max |x_ours - x_filterpy| = {max_dx:.3e}, "
-        f"max |P_ours - P_filterpy| = {max_dP:.3e} over {n1} updates "
-        f"({'OK' if max_dx <= 1e-9 and max_dP <= 1e-9 else 'DIFFERENT'} at 1e-9)"
-    )
+    ekf = None
+    for label, cfg in (("compiled", open_gates), ("numpy", numpy_open)):
+        _, n1, xs_ours, Ps_ours, e = run_ours(cfg, run, record=True)
+        ekf = ekf or e
+        assert n1 == n2
+        dx = np.array(xs_ours) - np.array(xs_fp)
+        dx[:, 2] = [wrap(v) for v in dx[:, 2]]
+        dP = np.array(Ps_ours) - np.array(Ps_fp)
+        max_dx = float(np.max(np.abs(dx)))
+        max_dP = float(np.max(np.abs(dP)))
+        print(
+            f"identical estimates ({label:8s}): max |x_ours - x_filterpy| = {max_dx:.3e}, "
+            f"max |P_ours - P_filterpy| = {max_dP:.3e} over {n1} updates "
+            f"({'OK' if max_dx <= 1e-9 and max_dP <= 1e-9 else 'DIFFERENT'} at 1e-9)"
+        )
 
     # interleaved repeats, best of each: a load spike on this shared box then hits one
     # sample of each filter, not a whole block of one of them
     fns = {
         "ours_open": lambda: run_ours(open_gates, run, record=False),
         "ours": lambda: run_ours(base, run, record=False),
+        "numpy": lambda: run_ours(numpy_open, run, record=False),
         "est": lambda: run_estimator(base, run),
         "fp": lambda: run_filterpy(open_gates, run, record=False),
         "shared": lambda: run_shared(open_gates, run),
@@ -270,23 +280,25 @@ def main() -> int:
         for k, fn in fns.items():
             el, n, *_ = fn()
             best[k] = min(best[k], el / n * 1e6)
-    us_ours_open, us_ours, us_est, us_fp, us_sh = (
-        best[k] for k in ("ours_open", "ours", "est", "fp", "shared")
+    us_ours_open, us_ours, us_np, us_est, us_fp, us_sh = (
+        best[k] for k in ("ours_open", "ours", "numpy", "est", "fp", "shared")
     )
-    print(f"ours  HullEkf  predict+update: {us_ours_open:7.1f} us  (gates open, as compared)")
-    print(f"ours  HullEkf  predict+update: {us_ours:7.1f} us  (default gates)")
+    print(f"ours  HullEkf  predict+update: {us_ours_open:7.1f} us  (compiled, gates open: compared)")
+    print(f"ours  HullEkf  predict+update: {us_ours:7.1f} us  (compiled, default gates)")
+    print(f"ours  HullEkf  predict+update: {us_np:7.1f} us  (numpy path, compiled=false)")
     print(f"ours  Estimator per message  : {us_est:7.1f} us  (events, history, statistics)")
     print(f"filterpy EKF   predict+update: {us_fp:7.1f} us")
     ratio = us_fp / us_ours_open
     print(
         f"speed ratio filterpy / ours  : {ratio:7.2f}x  (target >= 2: "
-        f"{'met' if ratio >= 2.0 else 'NOT met'})"
+        f"{'met' if ratio >= 2.0 else 'NOT met'}); numpy path {us_fp / us_np:.2f}x"
     )
-    own_ours, own_fp = us_ours_open - us_sh, us_fp - us_sh
+    own_ours, own_np, own_fp = us_ours_open - us_sh, us_np - us_sh, us_fp - us_sh
     print(f"  shared by both: event loop, thruster lag, model.step, IMU model: {us_sh:5.1f} us")
     print(
-        f"  the rest, each filter's own algebra: ours {own_ours:.1f} us, filterpy "
-        f"{own_fp:.1f} us ({own_fp / own_ours:.2f}x)"
+        f"  the rest, each filter's own algebra: ours {own_ours:.1f} us compiled, "
+        f"{own_np:.1f} us numpy; filterpy {own_fp:.1f} us ({own_fp / own_ours:.2f}x, "
+        f"{own_fp / own_np:.2f}x)"
     )
     print(f"P repairs in our run: {ekf.pd_repairs} of {ekf.pd_checks} checks")
     return 0

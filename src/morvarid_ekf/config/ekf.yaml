@@ -61,3 +61,4 @@ ekf:
     imu_timeout: 0.2  # s without IMU data before it is stale
     thrust_timeout: 1.0  # s without a thrust command before the thrusters are taken as stopped
     pd_min_eig: 1.0e-12  # eigenvalue floor when P has to be repaired
+    compiled: true  # covariance algebra compiled with numba (kernels.py); false: the numpy path

@@ -125,6 +125,9 @@ class EkfConfig:
         1.0, "s without a thrust command before the thrusters are taken as stopped"
     )
     pd_min_eig: float = param(1e-12, "eigenvalue floor when P has to be repaired")
+    compiled: bool = param(
+        True, "covariance algebra compiled with numba (kernels.py); false: the numpy path"
+    )
 
     def validate(self) -> None:
         from morvarid_model.params import HULLS

@@ -33,8 +33,14 @@ the repair is counted in ``pd_repairs``. In normal operation the count stays 0 (
 check it).
 
 How it is made fast (``bench/bench_ekf.py`` compares it with filterpy's EKF on the same
-model and data, identical to 1e-9). At 6..13 states every numpy call costs more than
-its arithmetic (about 0.3..1 us each), so the work is arranged to need few of them:
+model and data, identical to 1e-9). By default (``compiled``, when numba is installed)
+each covariance step is one call of a numba-compiled kernel (``kernels.py``: the two
+prediction forms below and the whole gated Joseph update, from L = H P to the Cholesky
+check), and only the model, the innovation and the bookkeeping stay in Python. The
+numpy path below does the same algebra with numpy calls (``compiled: false``, and the
+fallback without numba); ``test_ekf_kernels.py`` checks the two agree to rounding over
+whole surveys. At 6..13 states every numpy call costs more than its arithmetic (about
+0.3..1 us each), so the numpy path is arranged to need few of them:
 
 - the update works with L = H P (m x n) instead of P H^T, because with P symmetric the
   rows of P are its columns: for the compass and the gyro (H selects a state) L is a
@@ -76,6 +82,7 @@ import numpy as np
 from morvarid_model.params import HULLS
 from morvarid_model.thrusters import ThrusterParams, Thrusters
 
+from . import kernels
 from .config import EkfConfig
 from .model import PSI, ProcessModel, StateLayout, U, V, X, Y
 
@@ -231,6 +238,19 @@ class HullEkf:
         self.pd_checks = 0
         self._chol: np.ndarray | None = None  # lower Cholesky factor of ...
         self._chol_of: np.ndarray | None = None  # ... this P (see _set_checked_P)
+        # the compiled covariance algebra (kernels.py), or None for the numpy path
+        self._kern = kernels if (cfg.compiled and kernels.AVAILABLE) else None
+        self._consider_b = lay.b if self._consider else -1
+        self._R_cache: dict = {}  # small R matrices of repeated variances (IMU, compass)
+        self._H_head = np.zeros((1, n))
+        self._H_head[0, PSI] = 1.0
+        if self._kern is not None:
+            kernels.warm_up(n)
+
+    @property
+    def compiled(self) -> bool:
+        """True when the covariance algebra runs in the numba kernels."""
+        return self._kern is not None
 
     # ------------------------------------------------------------------ state
     @property
@@ -322,9 +342,18 @@ class HullEkf:
         cp, cs = self.cmd
         step = self.model.step
         tau = self._tau
+        kern = self._kern
         for _ in range(steps):
             th.step(cp, cs, h)
             x, F, Q = step(x, tau(th.mean_port, th.mean_stbd), h)
+            if kern is not None:  # the same two forms, compiled (exactly symmetric)
+                q = self.model.discrete_q(h)
+                if c is not None:
+                    P = kern.predict_factor(F, c, q)
+                    c = None
+                else:
+                    P = kern.predict_plain(F, P, q)
+                continue
             if c is not None:
                 # P = C C^T: F P F^T = (F C)(F C)^T, and numpy's dot of an array with
                 # its own transpose is BLAS syrk with the triangle mirrored: exactly
@@ -340,7 +369,7 @@ class HullEkf:
         if not -math.pi <= psi < math.pi:
             x[PSI] = wrap(psi)
         self.x = x
-        if plain:  # F P F^T + Q is symmetric only to rounding: make it exact
+        if plain and kern is None:  # F P F^T + Q is symmetric only to rounding: make it exact
             P = P + P.T
             P *= 0.5
         self.P = P
@@ -372,9 +401,38 @@ class HullEkf:
         nu = (np.asarray(z, dtype=float) - hx).tolist()
         for i in angle_rows:
             nu[i] = wrap(nu[i])
+        if self._kern is not None:
+            return self._kernel_update(H, np.asarray(R, dtype=float), nu, gate)
         L = H.dot(self.P)
         S = (L.dot(H.T) + R).tolist()
         return self._update_rows(L, S, nu, gate)
+
+    def _kernel_update(self, H: np.ndarray, R: np.ndarray, nu: list[float], gate: float):
+        """The gated Joseph update in one compiled call (``kernels.update``)."""
+        nu_a = np.array(nu)
+        ok, nis, x, P, c, pd = self._kern.update(
+            self.P, self.x, H, R, nu_a, gate, self._consider_b, PSI
+        )
+        if not ok:
+            return UpdateResult(False, nis, nu_a, len(nu))
+        self.x = x
+        self.P = P
+        self.pd_checks += 1
+        if pd:
+            self._chol, self._chol_of = c, P
+        else:
+            self._chol, self._chol_of = None, P
+            self._repair()
+        return UpdateResult(True, nis, nu_a, len(nu))
+
+    def _diag_R(self, *var: float) -> np.ndarray:
+        """diag(var) as an array, cached (sensors repeat the same variances)."""
+        R = self._R_cache.get(var)
+        if R is None:
+            if len(self._R_cache) > 256:
+                self._R_cache.clear()
+            R = self._R_cache[var] = np.diag(np.array(var, dtype=float))
+        return R
 
     def _update_rows(
         self, L: np.ndarray, S: list[list[float]], nu: list[float], gate: float
@@ -504,6 +562,12 @@ class HullEkf:
         xs = self.x.tolist()
         P = self.P
         b = self.layout.b
+        if self._kern is not None:
+            if b >= 0:
+                nu = [e - (xs[X] + xs[b]), n - (xs[Y] + xs[b + 1])]
+            else:
+                nu = [e - xs[X], n - xs[Y]]
+            return self._kernel_update(self._H_pos, np.array(R), nu, self.cfg.gate_gnss)
         if b >= 0:
             L = P[X : Y + 1] + P[b : b + 2]
             l0, l1 = L.tolist()
@@ -536,6 +600,11 @@ class HullEkf:
             R = [[var, 0.0], [0.0, var]]
         else:
             R = _cov2(cov)
+        if self._kern is not None:
+            hx, H = self.h_gnss_velocity()
+            e_hat, n_hat = hx.tolist()
+            nu = [ve - e_hat, vn - n_hat]
+            return self._kernel_update(H, np.array(R), nu, self.cfg.gate_gnss_vel)
         psi, u, v = self.x[PSI : V + 1].tolist()
         c, s = math.cos(psi), math.sin(psi)
         a0, a1, a2 = -u * s - v * c, c, -s  # d(v_e)/d(psi, u, v)
@@ -553,6 +622,9 @@ class HullEkf:
         """Compass yaw (rad, ENU, 0 = East, CCW+); innovation wrapped."""
         if var is None:
             var = self.cfg.compass_sigma**2
+        if self._kern is not None:
+            nu = [wrap(yaw - self.x.item(PSI))]
+            return self._kernel_update(self._H_head, self._diag_R(var), nu, self.cfg.gate_compass)
         # H = e_psi: L = H P is the psi row of P (a view), S = P[psi, psi] + var
         S = [[self.P.item(PSI, PSI) + var]]
         nu = [wrap(yaw - self.x.item(PSI))]
@@ -584,7 +656,11 @@ class HullEkf:
             var_rate = cfg.gyro_sigma**2
         x, P = self.x, self.P
         r_hat = x.item(5)
+        kern = self._kern
         if not (cfg.use_accelerometer and ax is not None and ay is not None):
+            if kern is not None:
+                R = self._diag_R(var_rate)
+                return self._kernel_update(self._H_rate, R, [yaw_rate - r_hat], cfg.gate_compass)
             # H = e_r: L is the r row of P (a view), S = P[r, r] + var_rate
             S = [[P.item(5, 5) + var_rate]]
             return self._update_rows(P[5:6], S, [yaw_rate - r_hat], cfg.gate_compass)
@@ -592,6 +668,10 @@ class HullEkf:
             var_accel = cfg.accel_sigma**2
         th = self.thrusters
         ax_hat, ay_hat, H = self.model.body_accel(x, self._tau(th.t_port, th.t_stbd))
+        if kern is not None:
+            nu = [yaw_rate - r_hat, ax - ax_hat, ay - ay_hat]
+            R = self._diag_R(var_rate, var_accel, var_accel)
+            return self._kernel_update(H, R, nu, cfg.gate_imu)
         L = H.dot(P)
         S = L.dot(H.T).tolist()
         S[0][0] += var_rate

@@ -35,6 +35,11 @@ rosdep_keys:
     rule: "ubuntu: [python3-scipy]"
     noble: {apt: [python3-scipy]}
     imports: [scipy]
+  python3-numba:
+    file: rosdep/python.yaml
+    rule: "debian: [python3-numba], ubuntu: [python3-numba]"
+    noble: {apt: [python3-numba]}
+    imports: [numba]
   python3-serial:
     file: rosdep/python.yaml
     rule: "ubuntu: [python3-serial]"
