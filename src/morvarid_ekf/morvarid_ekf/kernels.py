@@ -40,6 +40,36 @@ def _jit(fn):
 
 
 @_jit
+def _mul(A, B):
+    """A B (small dense matrices)."""
+    m, p = A.shape
+    n = B.shape[1]
+    out = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            s = 0.0
+            for k in range(p):
+                s += A[i, k] * B[k, j]
+            out[i, j] = s
+    return out
+
+
+@_jit
+def _mul_bt(A, B):
+    """A B^T (small dense matrices)."""
+    m, p = A.shape
+    n = B.shape[0]
+    out = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            s = 0.0
+            for k in range(p):
+                s += A[i, k] * B[j, k]
+            out[i, j] = s
+    return out
+
+
+@_jit
 def _cholesky_lower(P, C):
     """C = lower Cholesky factor of P (upper part zeroed); False if P is not PD."""
     n = P.shape[0]
@@ -88,20 +118,7 @@ def predict_factor(F, C, q):
 def predict_plain(F, P, q):
     """F P F^T + diag(q), symmetrised exactly ((A + A^T) / 2 on one triangle)."""
     n = F.shape[0]
-    A = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += F[i, k] * P[k, j]
-            A[i, j] = s
-    B = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += A[i, k] * F[j, k]
-            B[i, j] = s
+    B = _mul_bt(_mul(F, P), F)
     out = np.empty((n, n))
     for i in range(n):
         for j in range(i + 1):
@@ -158,13 +175,7 @@ def update(P, x, H, R, nu, gate, consider_b, psi_index):
     exactly symmetric; C its lower Cholesky factor, ``pd`` False if P+ is not PD.
     """
     m, n = H.shape
-    L = np.empty((m, n))
-    for i in range(m):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += H[i, k] * P[k, j]
-            L[i, j] = s
+    L = _mul(H, P)
     S = np.empty((m, m))
     for i in range(m):
         for j in range(i, m):
@@ -180,13 +191,7 @@ def update(P, x, H, R, nu, gate, consider_b, psi_index):
             nis += nu[i] * Si[i, j] * nu[j]
     if not nis <= gate:
         return False, nis, x, P, P, False
-    Kt = np.empty((m, n))
-    for i in range(m):
-        for j in range(n):
-            s = 0.0
-            for k in range(m):
-                s += Si[i, k] * L[k, j]
-            Kt[i, j] = s
+    Kt = _mul(Si, L)
     if consider_b >= 0:
         for i in range(m):
             Kt[i, consider_b] = 0.0

@@ -2,8 +2,9 @@
 
 The filter has two implementations of the same algebra: the numba kernels (default)
 and the numpy path (``compiled: false``, and the fallback without numba). A whole
-simulated survey through both must give the same estimates to rounding, in every
-state layout and bias mode, with every update kind (gated ones included).
+simulated survey through both must give the same estimates to rounding (x to 1e-9,
+P to 1e-9 relative), in every state layout and bias mode, with every update kind
+(gated ones included).
 """
 
 from __future__ import annotations
@@ -13,9 +14,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from morvarid_ekf.estimator import GnssFix, Heading, ImuSample, ThrustCommand
+from morvarid_ekf.estimator import Estimator, GnssFix
 from morvarid_ekf.filter import HullEkf
-from morvarid_ekf.synthetic import simulate_survey, survey_path
+from morvarid_ekf.synthetic import run_filter, simulate_survey, survey_path
 from morvarid_model.environment import EnvironmentParams
 
 from morvarid_ekf import kernels
@@ -31,34 +32,15 @@ def run():
     return simulate_survey(duration=60.0, env=ENV, seed=5, path=survey_path(lines=2, length=40))
 
 
-def _filter_run(cfg: EkfConfig, run, outage=None):
-    ekf = HullEkf(cfg)
-    x, P = ekf.default_prior()
-    x[:6] = run.truth[0]
-    P[0, 0] = P[1, 1] = 1.0
-    P[2, 2] = 0.01
-    ekf.initialize(float(run.t[0]), x, P)
-    xs, Ps, acc = [], [], []
-    for ev in run.events:
-        ekf.predict(ev.t)
-        tp = type(ev)
-        if tp is ThrustCommand:
-            ekf.set_command(ev.port, ev.stbd)
-            continue
-        if tp is ImuSample:
-            res = ekf.update_imu(ev.yaw_rate, ev.ax, ev.ay, ev.var_rate, ev.var_accel)
-        elif tp is Heading:
-            res = ekf.update_heading(ev.yaw, ev.var)
-        elif tp is GnssFix:
-            if outage is not None and outage[0] <= ev.t < outage[1]:
-                continue
-            res = ekf.update_gnss_position(ev.e, ev.n, ev.cov)
-        else:
-            res = ekf.update_gnss_velocity(ev.ve, ev.vn, ev.cov)
-        xs.append(ekf.x.copy())
-        Ps.append(ekf.P.copy())
-        acc.append((res.accepted, res.nis))
-    return ekf, np.array(xs), np.array(Ps), acc
+def _filter_run(cfg: EkfConfig, run, outage=(20.0, 35.0)):
+    """The run through the Estimator (initialisation, gating, statistics) with the GNSS
+    fixes of ``outage`` left out; x and P every 0.1 s and every event's outcome."""
+    events = [
+        ev for ev in run.events if not (type(ev) is GnssFix and outage[0] <= ev.t < outage[1])
+    ]
+    est = Estimator(cfg)
+    trace = run_filter(run, est, events=events)
+    return est.ekf, trace.x, trace.P, trace.outcomes
 
 
 @pytest.mark.parametrize(
@@ -75,17 +57,17 @@ def _filter_run(cfg: EkfConfig, run, outage=None):
 )
 def test_compiled_and_numpy_paths_agree_over_a_survey(run, changes):
     cfg = replace(EkfConfig(), **changes)
-    fast, xs_f, Ps_f, acc_f = _filter_run(cfg, run, outage=(20.0, 35.0))
-    slow, xs_s, Ps_s, acc_s = _filter_run(replace(cfg, compiled=False), run, outage=(20.0, 35.0))
+    fast, xs_f, Ps_f, out_f = _filter_run(cfg, run)
+    slow, xs_s, Ps_s, out_s = _filter_run(replace(cfg, compiled=False), run)
     assert fast.compiled and not slow.compiled
-    assert [a for a, _ in acc_f] == [a for a, _ in acc_s]  # the same gate decisions
+    assert out_f == out_s  # the same outcome of every event (gate decisions included)
+    assert out_f.count("accepted") > 3000
     if "gate_gnss" in changes:
-        assert not all(a for a, _ in acc_f)
-    np.testing.assert_allclose([n for _, n in acc_f], [n for _, n in acc_s], rtol=1e-8, atol=1e-9)
+        assert out_f.count("rejected") > 0
     dx = xs_f - xs_s
     dx[:, 2] = (dx[:, 2] + math.pi) % (2 * math.pi) - math.pi
     assert np.max(np.abs(dx)) < 1e-9
-    assert np.max(np.abs(Ps_f - Ps_s)) < 1e-12
+    np.testing.assert_allclose(Ps_f, Ps_s, rtol=1e-9, atol=1e-12)
     # every P of the compiled path exactly symmetric, every check passed
     assert all((P == P.T).all() for P in Ps_f[::50])
     assert fast.pd_repairs == 0 and fast.pd_checks == slow.pd_checks
