@@ -283,7 +283,9 @@ def main() -> int:
     us_ours_open, us_ours, us_np, us_est, us_fp, us_sh = (
         best[k] for k in ("ours_open", "ours", "numpy", "est", "fp", "shared")
     )
-    print(f"ours  HullEkf  predict+update: {us_ours_open:7.1f} us  (compiled, gates open: compared)")
+    print(
+        f"ours  HullEkf  predict+update: {us_ours_open:7.1f} us  (compiled, gates open: compared)"
+    )
     print(f"ours  HullEkf  predict+update: {us_ours:7.1f} us  (compiled, default gates)")
     print(f"ours  HullEkf  predict+update: {us_np:7.1f} us  (numpy path, compiled=false)")
     print(f"ours  Estimator per message  : {us_est:7.1f} us  (events, history, statistics)")
