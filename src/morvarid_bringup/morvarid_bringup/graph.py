@@ -1,4 +1,9 @@
-"""The launcher's window on the ROS graph: node names, /clock, guidance progress."""
+"""The launcher's window on the ROS graph: node names and the guidance's progress.
+
+The run's clock for the status line comes from the progress messages (their ``t``, the
+guidance's node time: sim time in simulation, 10 Hz), not from ``/clock``: a /clock
+subscription woke the launcher 50 times a second for a number shown once a second.
+"""
 
 from __future__ import annotations
 
@@ -11,9 +16,7 @@ class GraphWatcher:
     def __init__(self, domain_id: int, ns: str = ""):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import qos_profile_sensor_data
         from rclpy.signals import SignalHandlerOptions
-        from rosgraph_msgs.msg import Clock
         from std_msgs.msg import String
 
         self._ctx = rclpy.context.Context()
@@ -38,11 +41,7 @@ class GraphWatcher:
         self._exec.add_node(self._node)
         self.clock: float | None = None
         self.progress: dict | None = None
-        self._node.create_subscription(Clock, "/clock", self._on_clock, qos_profile_sensor_data)
         self._node.create_subscription(String, "guidance/progress", self._on_progress, 10)
-
-    def _on_clock(self, msg) -> None:
-        self.clock = msg.clock.sec + msg.clock.nanosec * 1e-9
 
     def _on_progress(self, msg) -> None:
         try:
@@ -51,6 +50,9 @@ class GraphWatcher:
             return
         if isinstance(data, dict):
             self.progress = data
+            t = data.get("t")
+            if isinstance(t, int | float) and t > 0.0:
+                self.clock = float(t)
 
     def spin(self, seconds: float) -> None:
         self._exec.spin_once(timeout_sec=seconds)

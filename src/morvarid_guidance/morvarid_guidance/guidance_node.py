@@ -13,7 +13,8 @@ tau_u N, torque.z = tau_r N m; zero while idle, and zero with a diagnostics ERRO
 odometry is older than ``odom_timeout``), ``guidance/cross_track_error``
 (std_msgs/Float64, m, + to port of the path direction), ``guidance/desired_heading``
 (std_msgs/Float64, rad ENU), ``guidance/progress`` (std_msgs/String JSON: line, lines,
-fraction, segment, state, cte, remaining_m, speed) and ``diagnostics``.
+fraction, segment, state, cte, remaining_m, speed, t = the node time in s) and
+``diagnostics``.
 
 When it computes (node parameter ``trigger``):
 
@@ -202,7 +203,10 @@ class GuidanceNode(Node):
         if aux:
             self.pub_cte.publish(Float64(data=float(out.e)))
             self.pub_heading.publish(Float64(data=float(out.psi_d)))
-            self.pub_progress.publish(String(data=json.dumps(out.progress)))
+            # with the node time (sim time in simulation): the launcher's status line
+            # takes the run's clock from here instead of listening to /clock
+            t = self.get_clock().now().nanoseconds * 1e-9
+            self.pub_progress.publish(String(data=json.dumps({**out.progress, "t": t})))
 
     def _status(self) -> Status:
         g = self.guidance

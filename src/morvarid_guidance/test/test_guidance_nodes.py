@@ -201,6 +201,7 @@ def test_guidance_node_outputs_and_exits_when_complete():
         assert ctx.spin_until(lambda: progress and cte, 5.0)
         p = json.loads(progress[-1].data)
         assert p["state"] == "running" and p["line"] == 1 and p["lines"] == 1
+        assert abs(p["t"] - t) < 0.5  # the node's (sim) time
         assert cte[-1].data == pytest.approx(-1.0)  # 1 m to starboard
         assert wrenches[-1].wrench.torque.z > 0  # so turn to port
         # at the end, stopped: complete, then done after complete_hold_s of sim time
