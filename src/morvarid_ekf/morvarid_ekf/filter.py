@@ -168,15 +168,11 @@ try:  # LAPACK's Cholesky without numpy.linalg's per-call checks (about 5x less 
 
 except ImportError:  # pragma: no cover - scipy is present wherever filterpy is
 
-    def _dpotrf(P: np.ndarray, lower: int, clean: int) -> tuple[np.ndarray, int]:
-        try:
-            return np.linalg.cholesky(P), 0
-        except np.linalg.LinAlgError:
-            return P, 1
-
     def _cholesky(P: np.ndarray) -> np.ndarray | None:
-        c, info = _dpotrf(P, 1, 1)
-        return c if info == 0 else None
+        try:
+            return np.linalg.cholesky(P)
+        except np.linalg.LinAlgError:
+            return None
 
 
 class HullEkf:
@@ -416,13 +412,7 @@ class HullEkf:
         if not ok:
             return UpdateResult(False, nis, nu_a, len(nu))
         self.x = x
-        self.P = P
-        self.pd_checks += 1
-        if pd:
-            self._chol, self._chol_of = c, P
-        else:
-            self._chol, self._chol_of = None, P
-            self._repair()
+        self._store_checked_P(P, c if pd else None)  # the kernel did the Cholesky check
         return UpdateResult(True, nis, nu_a, len(nu))
 
     def _diag_R(self, *var: float) -> np.ndarray:
@@ -475,15 +465,7 @@ class HullEkf:
         self.x = x
         P = N + N.T  # bitwise symmetric ...
         P += self.P  # ... and so is P + it (a new array: the old P is not touched)
-        # the Cholesky check of _set_checked_P, inline (this is the hot path)
-        self.P = P
-        self.pd_checks += 1
-        c, info = _dpotrf(P, 1, 1)
-        if info == 0:
-            self._chol, self._chol_of = c, P
-        else:
-            self._chol, self._chol_of = None, P
-            self._repair()
+        self._set_checked_P(P)
         return UpdateResult(True, nis, nu_a, m)
 
     def _set_checked_P(self, P: np.ndarray) -> bool:
@@ -494,9 +476,13 @@ class HullEkf:
         filter never modifies P in place; a new P, from ``initialize``, ``restore`` or an
         assignment, simply is not the one the factor belongs to).
         """
+        return self._store_checked_P(P, _cholesky(P))
+
+    def _store_checked_P(self, P: np.ndarray, c: np.ndarray | None) -> bool:
+        """Store P with the result of its Cholesky check: its lower factor ``c``, or None
+        when P is not PD (then repaired, counted); True if it was PD."""
         self.P = P
         self.pd_checks += 1
-        c = _cholesky(P)
         self._chol, self._chol_of = c, P
         if c is None:
             self._repair()
@@ -562,21 +548,19 @@ class HullEkf:
         xs = self.x.tolist()
         P = self.P
         b = self.layout.b
+        if b >= 0:
+            nu = [e - (xs[X] + xs[b]), n - (xs[Y] + xs[b + 1])]
+        else:
+            nu = [e - xs[X], n - xs[Y]]
         if self._kern is not None:
-            if b >= 0:
-                nu = [e - (xs[X] + xs[b]), n - (xs[Y] + xs[b + 1])]
-            else:
-                nu = [e - xs[X], n - xs[Y]]
             return self._kernel_update(self._H_pos, np.array(R), nu, self.cfg.gate_gnss)
         if b >= 0:
             L = P[X : Y + 1] + P[b : b + 2]
             l0, l1 = L.tolist()
             s00, s01, s11 = l0[X] + l0[b], l0[Y] + l0[b + 1], l1[Y] + l1[b + 1]
-            nu = [e - (xs[X] + xs[b]), n - (xs[Y] + xs[b + 1])]
         else:
             L = P[X : Y + 1]
             (s00, s01), (_, s11) = P[X : Y + 1, X : Y + 1].tolist()
-            nu = [e - xs[X], n - xs[Y]]
         S = [[s00 + R[0][0], s01 + R[0][1]], [s01 + R[1][0], s11 + R[1][1]]]
         return self._update_rows(L, S, nu, self.cfg.gate_gnss)
 
@@ -622,12 +606,11 @@ class HullEkf:
         """Compass yaw (rad, ENU, 0 = East, CCW+); innovation wrapped."""
         if var is None:
             var = self.cfg.compass_sigma**2
+        nu = [wrap(yaw - self.x.item(PSI))]
         if self._kern is not None:
-            nu = [wrap(yaw - self.x.item(PSI))]
             return self._kernel_update(self._H_head, self._diag_R(var), nu, self.cfg.gate_compass)
         # H = e_psi: L = H P is the psi row of P (a view), S = P[psi, psi] + var
         S = [[self.P.item(PSI, PSI) + var]]
-        nu = [wrap(yaw - self.x.item(PSI))]
         return self._update_rows(self.P[PSI : PSI + 1], S, nu, self.cfg.gate_compass)
 
     def h_imu(self, with_accel: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -668,8 +651,8 @@ class HullEkf:
             var_accel = cfg.accel_sigma**2
         th = self.thrusters
         ax_hat, ay_hat, H = self.model.body_accel(x, self._tau(th.t_port, th.t_stbd))
+        nu = [yaw_rate - r_hat, ax - ax_hat, ay - ay_hat]
         if kern is not None:
-            nu = [yaw_rate - r_hat, ax - ax_hat, ay - ay_hat]
             R = self._diag_R(var_rate, var_accel, var_accel)
             return self._kernel_update(H, R, nu, cfg.gate_imu)
         L = H.dot(P)
@@ -677,7 +660,6 @@ class HullEkf:
         S[0][0] += var_rate
         S[1][1] += var_accel
         S[2][2] += var_accel
-        nu = [yaw_rate - r_hat, ax - ax_hat, ay - ay_hat]
         return self._update_rows(L, S, nu, cfg.gate_imu)
 
     def update_stacked(

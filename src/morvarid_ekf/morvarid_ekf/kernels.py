@@ -230,11 +230,17 @@ def update(P, x, H, R, nu, gate, consider_b, psi_index):
     return True, nis, xn, Pn, C, pd
 
 
+_warm = False
+
+
 def warm_up(n: int) -> None:
-    """Compile (or load from the cache) every kernel for an n-state filter now, so the
-    first sensor message does not wait for it."""
-    if not AVAILABLE:
+    """Compile (or load from the cache) every kernel now, so the first sensor message
+    does not wait for it. Once per process: the machine code depends on the argument
+    types, not on the number of states ``n`` of the filter that asks."""
+    global _warm
+    if not AVAILABLE or _warm:
         return
+    _warm = True
     P = np.eye(n)
     F = np.eye(n)
     q = np.zeros(n)
