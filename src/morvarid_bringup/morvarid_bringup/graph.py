@@ -15,7 +15,6 @@ class GraphWatcher:
 
     def __init__(self, domain_id: int, ns: str = ""):
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
         from std_msgs.msg import String
 
@@ -30,15 +29,9 @@ class GraphWatcher:
             enable_rosout=False,
             start_parameter_services=False,
         )
-        from morvarid_common.runner import executor_kind
+        from morvarid_common.runner import make_executor
 
-        if executor_kind() == "events":  # as the nodes: a fraction of the CPU per message
-            from rclpy.experimental import EventsExecutor
-
-            self._exec = EventsExecutor(context=self._ctx)
-        else:
-            self._exec = SingleThreadedExecutor(context=self._ctx)
-        self._exec.add_node(self._node)
+        self._exec = make_executor(self._node, context=self._ctx)  # the nodes' executor
         self.clock: float | None = None
         self.progress: dict | None = None
         self._node.create_subscription(String, "guidance/progress", self._on_progress, 10)

@@ -286,14 +286,11 @@ class Launcher:
                 tuple(members),
                 exit_file,
             )
-        n_nodes = len(self.profile.nodes)
-        in_containers = sum(len(r.nodes) for r in self.running.values() if r.is_container)
-        how = ""
-        if in_containers:
-            conts = [r for r in self.running.values() if r.is_container]
-            how = " (" + ", ".join(f"{len(r.nodes)} in container {r.name}" for r in conts) + ")"
+        conts = [r for r in self.running.values() if r.is_container]
+        how = ", ".join(f"{len(r.nodes)} in container {r.name}" for r in conts)
         self.say(
-            f"started {n_nodes} nodes{how} on ROS_DOMAIN_ID {self.domain_id}, "
+            f"started {len(self.profile.nodes)} nodes{f' ({how})' if how else ''} on "
+            f"ROS_DOMAIN_ID {self.domain_id}, "
             f"run dir {self.run_dir}"
         )
 

@@ -12,17 +12,22 @@ from morvarid_common.testing import NodeTestContext
 PAIR = str(Path(__file__).parent / "data" / "profiles" / "pair.yaml")
 
 
-def _node_pid(run_dir: Path, node: str, timeout: float = 30.0) -> int:
+def _pid_of(run_dir: Path, needle: str, timeout: float = 30.0) -> int:
+    """The run's process whose command line contains ``needle``."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         for p in processes_of_run(run_dir):
             try:
-                if f"__node:={node}" in " ".join(p.cmdline()):
+                if needle in " ".join(p.cmdline()):
                     return p.pid
             except Exception:
                 continue
         time.sleep(0.1)
-    raise AssertionError(f"no process of node {node} in {run_dir}")
+    raise AssertionError(f"no process with {needle!r} on its command line in {run_dir}")
+
+
+def _node_pid(run_dir: Path, node: str) -> int:
+    return _pid_of(run_dir, f"__node:={node}")
 
 
 def test_two_nodes_start_and_a_message_crosses(launch, ros_domain):
@@ -104,19 +109,6 @@ def _container_profile(tmp_path: Path, **node_changes) -> str:
     return str(path)
 
 
-def _container_pid(run_dir: Path, timeout: float = 30.0) -> int:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        for p in processes_of_run(run_dir):
-            try:
-                if "morvarid_container" in " ".join(p.cmdline()):
-                    return p.pid
-            except Exception:
-                continue
-        time.sleep(0.1)
-    raise AssertionError(f"no container process in {run_dir}")
-
-
 def test_nodes_of_a_container_share_one_process_and_a_message_crosses(launch, ros_domain, tmp_path):
     from rclpy.node import Node
     from rclpy.qos import qos_profile_sensor_data
@@ -157,7 +149,7 @@ def test_isolated_gives_each_node_of_a_container_its_own_process(launch, tmp_pat
 def test_a_dying_container_is_named_with_its_nodes(launch, tmp_path):
     run = launch(_container_profile(tmp_path))
     assert run.wait_for_output("all 2 nodes are up", timeout=60), run.output()
-    os.kill(_container_pid(run.run_dir), signal.SIGKILL)
+    os.kill(_pid_of(run.run_dir, "morvarid_container"), signal.SIGKILL)
     assert run.wait(timeout=30) == 3
     out = run.output()
     assert "container pair (nodes sim_hull, gnss) died unexpectedly" in out, out

@@ -26,20 +26,20 @@ def executor_kind(node=None) -> str:
     return kind
 
 
-def make_executor(nodes):
+def make_executor(nodes, context=None):
     """rclpy's EventsExecutor (C++ event queue: no wait set rebuilt in Python on every
     wake-up) or the SingleThreadedExecutor, see ``executor_kind``, with ``nodes`` (one
-    node or several) added."""
+    node or several) added; on ``context`` (default: rclpy's global context)."""
     nodes = list(nodes) if isinstance(nodes, list | tuple) else [nodes]
     kinds = {executor_kind(n) for n in nodes}
     if kinds == {"events"}:
         from rclpy.experimental import EventsExecutor
 
-        executor = EventsExecutor()
+        executor = EventsExecutor(context=context)
     else:
         from rclpy.executors import SingleThreadedExecutor
 
-        executor = SingleThreadedExecutor()
+        executor = SingleThreadedExecutor(context=context)
     for n in nodes:
         executor.add_node(n)
     return executor
