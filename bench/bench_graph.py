@@ -87,7 +87,7 @@ import psutil
 import yaml
 from morvarid_common.paths import config_file
 from morvarid_common.runner import EXECUTOR_ENV
-from morvarid_common.testing import NodeProcesses, allocate_domain_id
+from morvarid_common.testing import NodeProcesses, NodeTestContext, allocate_domain_id
 
 BIN = Path(sys.executable).parent
 MORVARID = str(BIN / "morvarid")
@@ -207,14 +207,12 @@ class _Listener:
     def __init__(self, domain_id: int):
         import rclpy
         from geometry_msgs.msg import WrenchStamped
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
         from sensor_msgs.msg import NavSatFix
         from std_msgs.msg import Float64
 
-        self.ctx = rclpy.context.Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id)
-        self.node = rclpy.create_node("bench_graph_listener", context=self.ctx)
+        self.ctx = NodeTestContext(domain_id=domain_id).__enter__()  # the run's domain
+        self.node = rclpy.create_node("bench_graph_listener", context=self.ctx.context)
         rel = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
         self.fixes: list = []  # (source ns, received ns, stamp ns, lat, lon)
         self.wrenches: list = []  # (source ns, received ns, stamp ns, tau_u, tau_r)
@@ -254,25 +252,16 @@ class _Listener:
             lambda m, i: self.thrusts.append((*src(i), m.data)),
             rel,
         )
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
+        self.ctx.add(self.node)
 
     def spin(self, seconds: float, until=None) -> bool:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            if until is not None and until():
-                return True
-            self.ex.spin_once(timeout_sec=0.05)
-        return until is None or bool(until())
+        if until is None:
+            self.ctx.spin_for(seconds)
+            return True
+        return self.ctx.spin_until(until, timeout=seconds)
 
     def close(self) -> None:
-        import rclpy
-
-        try:
-            self.ex.shutdown()
-            self.node.destroy_node()
-        finally:
-            rclpy.try_shutdown(context=self.ctx)
+        self.ctx.__exit__(None, None, None)
 
 
 def follow_chain(recs, fixes, wrenches, controls, thrusts, mixer_cfg, t_from, t_to) -> dict:
@@ -633,13 +622,11 @@ def part_cpu(seconds: float) -> list[tuple]:
 class _ClockListener:
     def __init__(self, domain_id: int):
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import qos_profile_sensor_data
         from rosgraph_msgs.msg import Clock
 
-        self.ctx = rclpy.context.Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id)
-        self.node = rclpy.create_node("bench_graph_clock", context=self.ctx)
+        self.ctx = NodeTestContext(domain_id=domain_id).__enter__()  # the run's domain
+        self.node = rclpy.create_node("bench_graph_clock", context=self.ctx.context)
         self.samples: list[tuple[float, float]] = []
         self.node.create_subscription(
             Clock,
@@ -647,13 +634,10 @@ class _ClockListener:
             lambda m: self.samples.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)),
             qos_profile_sensor_data,
         )
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
+        self.ctx.add(self.node)
 
     def spin(self, seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.ex.spin_once(timeout_sec=0.05)
+        self.ctx.spin_for(seconds)
 
     def ratio(self) -> float:
         s = [x for x in self.samples if x[1] > 0.0]
@@ -662,13 +646,7 @@ class _ClockListener:
         return (s[-1][1] - s[0][1]) / (s[-1][0] - s[0][0])
 
     def close(self) -> None:
-        import rclpy
-
-        try:
-            self.ex.shutdown()
-            self.node.destroy_node()
-        finally:
-            rclpy.try_shutdown(context=self.ctx)
+        self.ctx.__exit__(None, None, None)
 
 
 STATS = ("mean", "sd", "rmse")  # the verdict
