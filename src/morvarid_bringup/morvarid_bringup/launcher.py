@@ -224,6 +224,7 @@ class Launcher:
                         "name": n,
                         "package": self.profile.nodes[n].package,
                         "executable": self.profile.nodes[n].executable,
+                        "on_exit": self.profile.nodes[n].on_exit,
                         "ros_args": commands[n][commands[n].index("--ros-args") :],
                     }
                     for n in members
@@ -321,8 +322,6 @@ class Launcher:
                 node, ncode = finished
                 if ncode == code == 0 and self.profile.nodes[node].on_exit == "shutdown":
                     return self.end(0, f"node {node} finished (exit 0): ending the run")
-                if self.profile.nodes[node].on_exit == "ignore" and code == ncode:
-                    return self.end(0, f"node {node} finished (exit {ncode}) in {what}")
                 what = f"{what}: node {node} ended it"
         elif r.on_exit == "shutdown" and code == 0:
             return self.end(0, f"node {r.name} finished (exit 0): ending the run")

@@ -20,11 +20,14 @@ Usage (written by the launcher): ``morvarid_container SPEC.json`` with::
 
     {"name": "graph", "exit_file": ".../containers/graph.exit.json",
      "nodes": [{"name": "ekf", "package": "morvarid_ekf", "executable": "ekf_node",
+                "on_exit": "fail",
                 "ros_args": ["--ros-args", "-r", "__node:=ekf", "--params-file", "..."]}]}
 
 When a node's ``done()`` turns true the container stops every node and exits with
 that node's ``exit_code``, after writing ``{"node": NAME, "code": N}`` to
-``exit_file``: the launcher applies that node's ``on_exit``.
+``exit_file``: the launcher applies that node's ``on_exit``. A node whose ``on_exit``
+(optional in the spec, default ``fail``) is ``ignore`` ends alone, as it would as a
+process of its own: the container takes it out and goes on.
 """
 
 from __future__ import annotations
@@ -78,10 +81,17 @@ def main(args=None) -> int:
     def factory(entry, cls):
         return lambda: cls(cli_args=list(entry["ros_args"]))
 
-    def on_done(name: str, code: int) -> None:
-        print(f"[container {spec.get('name', '')}] node {name} finished (exit {code})", flush=True)
+    policy = {n["name"]: n.get("on_exit", "fail") for n in spec["nodes"]}
+
+    def on_done(name: str, code: int) -> bool:
+        where = f"[container {spec.get('name', '')}] node {name} finished (exit {code})"
+        if policy[name] == "ignore":  # as a process of its own: the others go on
+            print(f"{where}; the other nodes go on", flush=True)
+            return False
+        print(where, flush=True)
         if exit_file:
             Path(exit_file).write_text(json.dumps({"node": name, "code": code}))
+        return True
 
     factories = [(entry["name"], factory(entry, cls)) for entry, cls in classes]
     return run_nodes(factories, args=[sys.argv[0]], on_done=on_done)

@@ -59,8 +59,9 @@ def run_nodes(factories, args=None, on_done=None) -> int:
     """``run_node`` for several nodes in one process and one executor (a container).
 
     ``factories`` are ``(label, factory)`` pairs, created in order (a label names the
-    node in errors). The first node whose ``done()`` turns true ends the spin with its
-    ``exit_code``; ``on_done(label, code)`` is called first. Every node created is closed
+    node in errors). A node whose ``done()`` turns true ends the spin with its
+    ``exit_code``, unless ``on_done(label, code)`` returns False: then only that node is
+    taken out (closed, destroyed) and the others go on. Every node created is closed
     (``close()``, if it has one) and destroyed, in reverse order, whatever happens.
     """
     import rclpy
@@ -82,12 +83,18 @@ def run_nodes(factories, args=None, on_done=None) -> int:
         ]
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
-            finished = next(((lbl, n) for lbl, n, done in watch if done()), None)
+            finished = next(((lbl, n, d) for lbl, n, d in watch if d()), None)
             if finished is not None:
-                code = int(getattr(finished[1], "exit_code", 0))
-                if on_done is not None:
-                    on_done(finished[0], code)
-                break
+                lbl, node, _ = finished
+                code = int(getattr(node, "exit_code", 0))
+                if on_done is None or on_done(lbl, code) is not False:
+                    break
+                watch.remove(finished)  # this node alone ends; the others go on
+                executor.remove_node(node)
+                nodes.remove(node)
+                _close(node)
+                if not nodes:
+                    break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as exc:  # bad configuration: say it clearly, no traceback
@@ -97,21 +104,32 @@ def run_nodes(factories, args=None, on_done=None) -> int:
     except Exception:
         import traceback
 
-        if label:
-            print(f"error: node {label} failed to start:", file=sys.stderr, flush=True)
-        traceback.print_exc()
-        code = 1
+        if not label and not rclpy.ok():
+            # SIGINT/SIGTERM shut the context down inside spin_once (after the ok()
+            # check): the SingleThreadedExecutor then fails to build its wait set
+            # (RCLError). That is the requested shutdown, not a failure.
+            code = 0
+        else:
+            if label:
+                print(f"error: node {label} failed to start:", file=sys.stderr, flush=True)
+            traceback.print_exc()
+            code = 1
     finally:
         for node in reversed(nodes):
-            close = getattr(node, "close", None)
-            if callable(close):
-                try:
-                    close()
-                except Exception:
-                    pass
-            try:
-                node.destroy_node()
-            except Exception:
-                pass
+            _close(node)
         rclpy.try_shutdown()
     return code
+
+
+def _close(node) -> None:
+    """``close()`` (if the node has one) and ``destroy_node()``, errors ignored."""
+    close = getattr(node, "close", None)
+    if callable(close):
+        try:
+            close()
+        except Exception:
+            pass
+    try:
+        node.destroy_node()
+    except Exception:
+        pass

@@ -110,3 +110,60 @@ def test_container_refuses_bad_specs_with_a_reason(tmp_path, capsys):
     assert container.main([str(unknown)]) == 1
     assert "no node 'no_node' of package morvarid_x" in capsys.readouterr().err
     assert container.main([]) == 2
+
+
+DONE_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    from rclpy.node import Node
+    from morvarid_common.runner import run_nodes
+
+    class Finisher(Node):
+        def __init__(self, name, after, code):
+            super().__init__(name)
+            self.ticks, self.after, self.exit_code = 0, after, code
+            self.create_timer(0.01, self._tick)
+
+        def _tick(self):
+            self.ticks += 1
+
+        def done(self):
+            return self.ticks >= self.after
+
+        def close(self):
+            print("closed", self.get_name(), self.ticks, flush=True)
+
+    def on_done(label, code):
+        print("done", label, code, flush=True)
+        return label != "early"  # the early one ends alone, the late one ends the run
+
+    sys.exit(run_nodes([("early", lambda: Finisher("early", 5, 0)),
+                        ("late", lambda: Finisher("late", 40, 3))], on_done=on_done))
+    """
+)
+
+
+def test_a_finished_node_ends_alone_when_on_done_says_so(tmp_path):
+    script = tmp_path / "finisher.py"
+    script.write_text(DONE_SCRIPT)
+    lease = allocate_domain_id()
+    try:
+        out = subprocess.run(
+            [sys.executable, str(script)],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env=dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id)),
+        )
+    finally:
+        lease.close()
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith(("done", "closed"))]
+    # early finishes and is closed at once; late keeps ticking to 40, then ends the run
+    assert [ln.split()[:2] for ln in lines] == [
+        ["done", "early"],
+        ["closed", "early"],
+        ["done", "late"],
+        ["closed", "late"],
+    ], out.stdout + out.stderr
+    assert int(lines[3].split()[2]) >= 40
+    assert out.returncode == 3
