@@ -851,6 +851,8 @@ def info_main(argv=None) -> int:
     size = sum((p / f).stat().st_size for f in files if (p / f).exists())
     start = int(info["starting_time"]["nanoseconds_since_epoch"])
     dur = int(info["duration"]["nanoseconds"])
+    # an empty bag has no start: rosbag2 writes INT64_MAX (year 2262) or 0 there
+    has_time = int(info.get("message_count") or 0) > 0 and 0 < start < 2**63 - 1
     topics = info.get("topics_with_message_count") or []
     custom = info.get("custom_data") or {}
     simulated = is_simulated(custom, [t["topic_metadata"]["name"] for t in topics])
@@ -862,8 +864,8 @@ def info_main(argv=None) -> int:
         f"Storage id:        {info.get('storage_identifier')}",
         f"ROS Distro:        {info.get('ros_distro')}",
         f"Duration:          {dur / 1e9:.9f}s",
-        f"Start:             {_fmt_time(start)}",
-        f"End:               {_fmt_time(start + dur)}",
+        f"Start:             {_fmt_time(start) if has_time else 'none (no messages)'}",
+        f"End:               {_fmt_time(start + dur) if has_time else 'none (no messages)'}",
         f"Messages:          {info.get('message_count')}",
         f"Source:            {source}",
     ]

@@ -75,6 +75,19 @@ TALKER_SERVICE = {
     "BD": SERVICE_COMPASS,
     "GN": SERVICE_GPS | SERVICE_GLONASS | SERVICE_GALILEO | SERVICE_COMPASS,
 }
+# GGA quality indicator -> the name the diagnostics (and the launcher's status line) show
+QUALITY_NAME = {
+    0: "invalid",
+    1: "GPS",
+    2: "DGPS",
+    3: "PPS",
+    4: "RTK fixed",
+    5: "RTK float",
+    6: "dead reckoning",
+    7: "manual",
+    8: "simulator",
+    9: "SBAS",
+}
 # GLL/RMC/VTG FAA mode indicator -> the GGA quality it corresponds to
 MODE_QUALITY = {"A": 1, "D": 2, "P": 3, "R": 4, "F": 5, "E": 6, "M": 7, "S": 8}
 
@@ -279,6 +292,22 @@ class _Gst:
     orientation: float | None
 
 
+def fix_diagnostics(fix: GnssFix | None) -> dict:
+    """The latest fix's quality for the diagnostics: ``fix_quality`` (the GGA indicator
+    and its name, e.g. "4 RTK fixed", or "no fix"), ``satellites`` and ``hdop``."""
+    if fix is None:
+        return {"fix_quality": "none yet", "satellites": "-", "hdop": "-"}
+    if fix.latitude is None or fix.longitude is None or fix.quality is None:
+        quality = "no fix"
+    else:
+        quality = f"{fix.quality} {QUALITY_NAME.get(fix.quality, 'unknown')}"
+    return {
+        "fix_quality": quality,
+        "satellites": "-" if fix.num_sats is None else fix.num_sats,
+        "hdop": "-" if fix.hdop is None else f"{fix.hdop:.1f}",
+    }
+
+
 class GnssMapper:
     """Stateful GNSS sentence mapper: ``handle(sentence, t)`` -> [GnssFix | GnssVelocity |
     GnssTime]; see the module doc for the rules."""
@@ -292,6 +321,7 @@ class GnssMapper:
         self._gst: _Gst | None = None
         self._last_gga_t: float | None = None
         self._gsa_hdop: tuple[float, float] | None = None  # (hdop, t)
+        self.last_fix: GnssFix | None = None  # the latest fix, for the diagnostics
         self._handlers = {
             "GGA": self._gga,
             "GLL": self._gll,
@@ -317,6 +347,7 @@ class GnssMapper:
             "time_resets": self.history.resets,
             "repeated_sentences": self.history.duplicates,
             "date_rollovers": self.clock.rollovers,
+            **fix_diagnostics(self.last_fix),
         }
 
     def handle(self, s: Sentence, t: float) -> list:
@@ -375,9 +406,11 @@ class GnssMapper:
         cov, cov_type = (0.0,) * 9, COV_UNKNOWN
         if status >= STATUS_FIX:
             cov, cov_type = self._covariance(quality, hdop, tod, t)
-        return GnssFix(
+        fix = GnssFix(
             lat, lon, alt, status, service, cov, cov_type, quality, nsat, hdop, utc, source
         )
+        self.last_fix = fix
+        return fix
 
     def _covariance(self, quality, hdop, tod, t):
         g = self._gst

@@ -256,3 +256,14 @@ def test_config_validation():
     with pytest.raises(ValueError):
         replace(CFG, stale_timeout=10.0, lost_timeout=5.0).validate()
     CFG.validate()
+
+
+def test_diagnostics_carry_the_latest_fix_quality():
+    mapper = gnss.GnssMapper(CFG)
+    core = DriverCore(mapper, gnss.SUPPORTED, CFG)
+    assert mapper.diagnostics()["fix_quality"] == "none yet"
+    feed(core, [gga(q="4", hdop="0.7")], t=1.0)
+    d = mapper.diagnostics()
+    assert (d["fix_quality"], d["satellites"], d["hdop"]) == ("4 RTK fixed", 10, "0.7")
+    feed(core, [gga(tod="120001.00", q="0", lat="", lon="")], t=2.0)
+    assert mapper.diagnostics()["fix_quality"] == "no fix"
