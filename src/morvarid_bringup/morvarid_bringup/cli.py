@@ -49,6 +49,12 @@ def add_launch_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--no-status", action="store_true", help="no live status line")
     p.add_argument(
+        "--status",
+        dest="no_status",
+        action="store_false",
+        help="the live status line even where --no-status was given before (scripts, tests)",
+    )
+    p.add_argument(
         "--isolated",
         action="store_true",
         help="every node in a process of its own (ignore the profile's containers)",

@@ -1,4 +1,5 @@
-"""The launcher's window on the ROS graph: node names and the guidance's progress.
+"""The launcher's window on the ROS graph: node names, the guidance's progress, and the
+``diagnostics`` and ``mission/status`` messages the status line's health comes from.
 
 The run's clock for the status line comes from the progress messages (their ``t``, the
 guidance's node time: sim time in simulation, 10 Hz), not from ``/clock``: a /clock
@@ -35,6 +36,23 @@ class GraphWatcher:
         self.clock: float | None = None
         self.progress: dict | None = None
         self._node.create_subscription(String, "guidance/progress", self._on_progress, 10)
+        # the graph's health (health.GraphHealth): taken by the launcher after each spin
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+        latched = QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self._diagnostics: list = []
+        self._mission_status: list[str] = []
+        self._node.create_subscription(
+            DiagnosticArray, "diagnostics", self._diagnostics.append, 100
+        )
+        self._node.create_subscription(
+            String, "mission/status", lambda m: self._mission_status.append(m.data), latched
+        )
 
     def _on_progress(self, msg) -> None:
         try:
@@ -46,6 +64,12 @@ class GraphWatcher:
             t = data.get("t")
             if isinstance(t, int | float) and t > 0.0:
                 self.clock = float(t)
+
+    def take_health(self) -> tuple[list, list[str]]:
+        """The DiagnosticArray messages and mission/status texts received since last time."""
+        diags, self._diagnostics[:] = list(self._diagnostics), []
+        missions, self._mission_status[:] = list(self._mission_status), []
+        return diags, missions
 
     def spin(self, seconds: float) -> None:
         self._exec.spin_once(timeout_sec=seconds)

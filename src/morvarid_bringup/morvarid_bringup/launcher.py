@@ -39,6 +39,8 @@ from pathlib import Path
 
 import yaml
 
+from .health import GraphHealth, from_message
+from .preflight import check_missions
 from .profiles import Profile, ProfileError, node_parameters
 
 PR_SET_PDEATHSIG = 1
@@ -148,6 +150,9 @@ class Launcher:
         self.reason = ""  # how the run ended, also written to <run_dir>/launch_result.txt
         self._progress: dict | None = None
         self._clock: float | None = None
+        drivers = [n for n, spec in profile.nodes.items() if spec.package == "morvarid_drivers"]
+        self.health = GraphHealth(devices=drivers)
+        self._shore_said = False
 
     # ---------------------------------------------------------------- output
     def end(self, code: int, reason: str) -> int:
@@ -179,6 +184,9 @@ class Launcher:
                 parts.append(f"~{left:5.0f} s left")
             if p.get("state"):
                 parts.append(str(p["state"]))
+        health = self.health.summary()
+        if health:
+            parts.append(health)
         line = " | ".join(parts)
         if self.out.isatty():
             self.out.write("\r\033[K" + line)
@@ -342,6 +350,8 @@ class Launcher:
         code = 1
         try:
             commands = self.prepare()
+            for line in check_missions(self.profile, self.run_dir):
+                self.say(line)
             self.start(commands)
             code = self._watch()
             return code
@@ -378,6 +388,7 @@ class Launcher:
                 now = time.monotonic()
                 elapsed = now - t0
                 watcher.spin(0.1)
+                self._report_health(watcher, now)
                 self._progress = watcher.progress or self._progress
                 self._clock = watcher.clock
                 # the graph query costs more than the /clock message that woke us: once
@@ -416,6 +427,35 @@ class Launcher:
         finally:
             watcher.close()
 
+    def _report_health(self, watcher, now: float) -> None:
+        """Print what /diagnostics and mission/status say, the moment they change."""
+        diags, missions = watcher.take_health()
+        for text in missions:
+            for line in self.health.mission_status_text(text):
+                self.say(line)
+        for msg in diags:
+            for line in self.health.update(from_message(msg), now):
+                self.say(line)
+        if not self._shore_said:
+            self._shore_said = self._announce_shore()
+
+    def _announce_shore(self) -> bool:
+        """Once the shore link wrote ``shore.json`` (sim profile): where to connect."""
+        from morvarid_control.shore_info import read_info
+
+        path = self.run_dir / "shore.json"
+        if not path.exists():
+            return False
+        try:
+            info = read_info(path)
+        except ValueError:
+            return False  # being written
+        self.say(
+            f"shore link on {info['address']}:{info['port']}: "
+            f"morvarid shore {self.run_dir} (or --read-only to watch)"
+        )
+        return True
+
     # ---------------------------------------------------------------- stop
     def stop_all(self) -> None:
         alive = [r for r in self.running.values() if r.proc.poll() is None]
@@ -435,3 +475,6 @@ class Launcher:
         if alive:
             codes = ", ".join(f"{r.name}={r.proc.returncode}" for r in self.running.values())
             self.say(f"stopped ({codes})")
+        health = self.health.summary()
+        if health:
+            self.say(f"health at the end: {health}")

@@ -27,7 +27,6 @@ from pathlib import Path
 from geometry_msgs.msg import PoseStamped
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import OK, WARN, DiagnosticsTimer, Status
-from morvarid_common.paths import share_dir
 from morvarid_common.runner import run_node
 from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
@@ -35,7 +34,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from .mission import MissionError, MissionLimits, load_mission, parse_mission
+from .mission import MissionError, MissionLimits, parse_mission
+from .mission_file import plan_mission_file, resolve_mission_file  # noqa: F401 - re-exported
 from .planner import Plan, plan_survey, plan_to_geojson
 
 LATCHED = QoSProfile(
@@ -71,17 +71,6 @@ class PlannerConfig:
         if not -90.0 <= self.datum_lat <= 90.0 or not -180.0 <= self.datum_lon <= 180.0:
             raise ValueError("datum_lat/datum_lon out of range")
         self.limits().validate()
-
-
-def resolve_mission_file(name: str) -> Path:
-    """A path as given if it exists, else ``config/missions/<name>`` of this package."""
-    p = Path(name).expanduser()
-    if p.exists():
-        return p
-    cand = share_dir("morvarid_guidance") / "config" / "missions" / name
-    if cand.exists():
-        return cand
-    raise MissionError(f"mission file {name!r} not found (nor in config/missions/)")
 
 
 def path_message(plan: Plan, frame_id: str, stamp) -> PathMsg:
@@ -122,12 +111,13 @@ class PlannerNode(Node):
             self.create_subscription(Odometry, "odometry/filtered", self._on_odom, 10)
         self.diagnostics = DiagnosticsTimer(self, self._status)
         if self.cfg.mission_file:
+            # the launcher runs the same plan_mission_file before it starts the graph
             try:
-                mission = load_mission(resolve_mission_file(self.cfg.mission_file))
+                plan = plan_mission_file(self.cfg.mission_file, self.datum, self.limits, self.boat)
             except MissionError as exc:
                 self._answer(False, f"mission_file: {exc}", 0)
             else:
-                self._try(mission, source=f"mission_file {self.cfg.mission_file}")
+                self._accept(plan, source=f"mission_file {self.cfg.mission_file}")
 
     # ------------------------------------------------------------------ inputs
     def _on_odom(self, msg: Odometry) -> None:
@@ -150,6 +140,9 @@ class PlannerNode(Node):
         except MissionError as exc:
             self._answer(False, str(exc), 0)
             return
+        self._accept(plan, source)
+
+    def _accept(self, plan: Plan, source: str) -> None:
         self.plan = plan
         self._publish_plan(plan)
         self._answer(True, f"{source}: {plan.name or 'mission'} planned", len(plan.lines))

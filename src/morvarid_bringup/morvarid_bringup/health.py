@@ -1,0 +1,228 @@
+"""What the launcher shows of the graph's health, from ``/diagnostics`` (pure, no rclpy).
+
+Every node publishes diagnostic_msgs/DiagnosticArray on ``diagnostics`` at 1 Hz (named
+``<node>`` or ``<node>: <part>``, see morvarid_common.diagnostics). ``GraphHealth``
+keeps the latest status of each name and turns them into what the user of
+``morvarid launch`` sees:
+
+- ``update()`` returns the lines to print *now*: a status that rises to WARN or ERROR
+  (or changes between them) is printed once, the moment it does, with its name (which
+  starts with its node); one that comes back to OK is printed once ("ok again").
+  A message that only changes its numbers ("stale: no valid sentence for 3.1 s", then
+  4.1 s...) is the same episode and is not repeated.
+- When every expected device driver has reported and none of its inputs delivers data,
+  one line says so ("every device port is missing" when none could even be opened).
+- ``mission_status()`` does the same for the planner's answers on ``mission/status``:
+  a refused mission (at start or from the shore link) is printed with the reason.
+- ``summary()`` is the status line's health part: each device's state (``no port``,
+  ``no data``, ``stale``, ``ok``), the GNSS fix quality, the EKF state, the control
+  mode and active failsafes, and the last refused mission.
+
+Statuses are recognised by their content, not by a list of node names: a driver input
+carries ``connected`` and ``port`` values (morvarid_drivers.core.link_status); the GNSS
+driver adds ``fix_quality``; the EKF's is ``<node>: filter``; the mode arbiter's
+carries ``mode`` and ``failsafes``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
+
+
+@dataclass(frozen=True)
+class Diag:
+    """One DiagnosticStatus as plain data."""
+
+    name: str
+    level: int
+    message: str
+    values: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def node(self) -> str:
+        return self.name.split(":", 1)[0].strip()
+
+    @property
+    def part(self) -> str:
+        return self.name.split(":", 1)[1].strip() if ":" in self.name else ""
+
+
+def device_state(d: Diag) -> str:
+    """``no port``, ``no data``, ``stale`` or ``ok`` of one driver input's status."""
+    if str(d.values.get("connected", "")).lower() == "false":
+        return "no port"
+    msg = d.message
+    if msg.startswith("lost: no valid sentence received") or msg.startswith(
+        ("waiting for data", "starting")
+    ):
+        return "no data"
+    if msg.startswith("sentences without data"):
+        return "no data"
+    if msg.startswith(("lost:", "stale:")):
+        return "stale"
+    return "ok" if d.level == OK else "stale"
+
+
+def is_device(d: Diag) -> bool:
+    return "connected" in d.values and "port" in d.values
+
+
+@dataclass
+class _Episode:
+    level: int
+    since: float
+
+
+class GraphHealth:
+    """Latest diagnostics per name, the lines to print on changes, the status summary.
+
+    ``devices``: the driver node names the profile starts (so "no sensor delivers" is
+    said only once every one of them has reported).
+    """
+
+    def __init__(self, devices: Iterable[str] = ()):
+        self.devices = tuple(devices)
+        self.latest: dict[str, Diag] = {}
+        self._episodes: dict[str, _Episode] = {}
+        self._no_sensor: str | None = None  # the "no sensor delivers" line, while it holds
+        self.mission_refused: str | None = None  # the last refusal, until a plan is accepted
+
+    # ------------------------------------------------------------------ input
+    def update(self, statuses: Iterable[Diag], now: float) -> list[str]:
+        """Take one DiagnosticArray's statuses; return the lines to print now."""
+        out = []
+        for d in statuses:
+            self.latest[d.name] = d
+            level = d.level if d.level in LEVEL_NAMES else ERROR
+            ep = self._episodes.get(d.name)
+            if ep is None:
+                self._episodes[d.name] = _Episode(level, now)
+                if level != OK:
+                    out.append(f"{LEVEL_NAMES[level]} {d.name}: {d.message}")
+            elif level != ep.level:
+                if level == OK:
+                    out.append(
+                        f"ok again: {d.name}: {d.message} (was {LEVEL_NAMES[ep.level]} "
+                        f"for {now - ep.since:.1f} s)"
+                    )
+                else:
+                    out.append(f"{LEVEL_NAMES[level]} {d.name}: {d.message}")
+                self._episodes[d.name] = _Episode(level, now)
+        out += self._check_sensors()
+        return out
+
+    def mission_status(self, accepted: bool, reason: str, lines: int | None) -> list[str]:
+        """The planner's answer on ``mission/status``: the line to print."""
+        if accepted:
+            self.mission_refused = None
+            n = f" ({lines} lines)" if lines else ""
+            return [f"planner: mission accepted{n}: {reason}"]
+        self.mission_refused = reason
+        return [f"ERROR planner: mission refused: {reason} (the current plan, if any, is kept)"]
+
+    def mission_status_text(self, text: str) -> list[str]:
+        """A ``mission/status`` message's JSON text (``{"accepted", "reason", "lines"}``)."""
+        import json
+
+        try:
+            st = json.loads(text)
+        except ValueError:
+            st = None
+        if not isinstance(st, dict):
+            return [f"WARN planner: unreadable mission/status message {text[:80]!r}"]
+        lines = st.get("lines") if isinstance(st.get("lines"), int) else None
+        return self.mission_status(bool(st.get("accepted")), str(st.get("reason", "")), lines)
+
+    def _check_sensors(self) -> list[str]:
+        inputs = [d for d in self.latest.values() if is_device(d)]
+        if not self.devices or not inputs:
+            return []
+        if not set(self.devices) <= {d.node for d in inputs}:
+            return []  # not every driver has reported yet
+        states = [(d, device_state(d)) for d in inputs]
+        if any(s == "ok" for _, s in states):
+            if self._no_sensor is not None:
+                self._no_sensor = None
+                return ["ok again: a sensor delivers data"]
+            return []
+        if all(s == "no port" for _, s in states):
+            ports = ", ".join(f"{d.name} {d.values.get('port', '?')}" for d, _ in states)
+            line = f"ERROR every device port is missing ({ports}): no sensor delivers data"
+        else:
+            what = ", ".join(f"{d.name} {s}" for d, s in states)
+            line = f"ERROR no sensor delivers data ({what})"
+        key = line.split(" (", 1)[0]
+        if self._no_sensor == key:
+            return []
+        self._no_sensor = key
+        return [line]
+
+    # ------------------------------------------------------------------ output
+    def summary(self) -> str:
+        """The health part of the status line ('' before any diagnostics)."""
+        parts = []
+        by_node: dict[str, list[tuple[str, str]]] = {}
+        for d in sorted(self.latest.values(), key=lambda d: d.name):
+            if is_device(d):
+                by_node.setdefault(d.node, []).append((d.part or d.node, device_state(d)))
+        devs = []
+        for node, inputs in by_node.items():
+            if len(inputs) == 1:
+                devs.append(f"{node} {inputs[0][1]}")
+            else:
+                states = {s for _, s in inputs}
+                if len(states) == 1:
+                    devs.append(f"{node} {states.pop()}")
+                else:
+                    devs.append(f"{node} " + "/".join(f"{p} {s}" for p, s in inputs))
+        if devs:
+            parts.append(", ".join(devs))
+        fix = next(
+            (d.values["fix_quality"] for d in self.latest.values() if "fix_quality" in d.values),
+            None,
+        )
+        if fix is not None:
+            gnss = next(d for d in self.latest.values() if "fix_quality" in d.values)
+            if is_device(gnss) and device_state(gnss) != "ok":
+                fix = "none"
+            parts.append(f"fix {fix}")
+        ekf = next((d for d in self.latest.values() if d.part == "filter"), None)
+        if ekf is not None:
+            parts.append(f"ekf {_short(ekf.message, 40)}")
+        arb = next(
+            (d for d in self.latest.values() if "mode" in d.values and "failsafes" in d.values),
+            None,
+        )
+        if arb is not None:
+            parts.append(f"mode {arb.values['mode']}")
+            fs = str(arb.values["failsafes"])
+            parts.append("failsafes none" if fs in ("", "none") else f"FAILSAFES {fs}")
+        if self.mission_refused:
+            parts.append(f"mission REFUSED: {_short(self.mission_refused, 60)}")
+        return " | ".join(parts)
+
+
+def _short(text: str, n: int) -> str:
+    return text if len(text) <= n else text[: n - 3] + "..."
+
+
+def from_message(msg) -> list[Diag]:
+    """A diagnostic_msgs/DiagnosticArray's statuses as ``Diag`` (duck-typed, no import)."""
+    out = []
+    for s in msg.status:
+        level = s.level
+        if isinstance(level, bytes | bytearray):
+            level = level[0] if level else 0
+        out.append(
+            Diag(
+                name=str(s.name),
+                level=int(level),
+                message=str(s.message),
+                values={str(kv.key): str(kv.value) for kv in s.values},
+            )
+        )
+    return out
