@@ -60,6 +60,9 @@ nodes:
     package: morvarid_control
     executable: shore_link_node
     parameters: [morvarid_control/config/shore_link.yaml]
+    # a free port and a secret of this run's own, both in $(run_dir)/shore.json, so that
+    # simulated runs side by side never collide and `morvarid shore RUN_DIR` connects
+    set: {port: 0, generate_secret: true, info_file: $(run_dir)/shore.json}
   recorder:
     package: morvarid_bringup
     executable: recorder_node
@@ -88,7 +91,7 @@ options:
   shore_port:
     set: [shore_link.port]
     type: int
-    help: TCP port of the shore link (default 7788)
+    help: TCP port of the shore link (default a free one, written to RUN_DIR/shore.json)
   speedup:
     set: [sim_hull.speedup]
     type: float

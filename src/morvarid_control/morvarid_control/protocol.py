@@ -186,7 +186,9 @@ def _is_hex(s, lo: int, hi: int) -> bool:
     return True
 
 
-def hello_message(nonce: str, commands_enabled: bool, read_only: bool, reason: str) -> dict:
+def hello_message(
+    nonce: str, commands_enabled: bool, read_only: bool, reason: str, observers: bool = False
+) -> dict:
     return {
         "schema": SCHEMA,
         "type": "hello",
@@ -195,7 +197,23 @@ def hello_message(nonce: str, commands_enabled: bool, read_only: bool, reason: s
         "nonce": nonce,
         "commands_enabled": commands_enabled,
         "telemetry_without_auth": read_only,
+        "observers": observers,
         "reason": reason,
+    }
+
+
+def observe_message() -> dict:
+    """The client's request to watch read-only (telemetry, path, events; no commands)."""
+    return {"schema": SCHEMA, "type": "observe"}
+
+
+def observe_ok(max_observers: int, authenticated: bool) -> dict:
+    return {
+        "schema": SCHEMA,
+        "type": "observe_ok",
+        "max_observers": max_observers,
+        "authenticated": authenticated,
+        "reason": "read-only: telemetry, path and events; commands need authentication",
     }
 
 

@@ -22,7 +22,11 @@ Bounds (``ServerLimits``), so that no client can make the node slow or big:
   backlog is above ``telemetry_skip_bytes``, and a client whose backlog would pass
   ``max_output_bytes`` is disconnected (a slow client never stalls the others);
 - ``inbound`` holds at most ``max_inbound`` commands; beyond that a command is refused
-  ("busy").
+  ("busy");
+- ``max_observers`` read-only observers (a connection that sends ``observe`` instead of
+  authenticating): they get telemetry, the path and events, never a command, and are not
+  closed after ``auth_timeout``; one more is refused and closed. They count towards
+  ``max_clients`` but not towards ``max_pending``.
 
 The rate limiter and time-outs use ``time.monotonic`` (injectable as ``clock``): they
 are about the wall-clock behaviour of sockets, not about the boat's (possibly
@@ -57,6 +61,7 @@ class ServerLimits:
     read_chunk: int = 16384
     send_buffer: int = 65536
     telemetry_without_auth: bool = False
+    max_observers: int = 4
 
     def validate(self) -> None:
         if self.max_clients < 1 or self.max_pending < 1:
@@ -71,6 +76,8 @@ class ServerLimits:
             raise ValueError("auth_timeout must be > 0")
         if self.max_inbound < 1:
             raise ValueError("max_inbound must be >= 1")
+        if self.max_observers < 0:
+            raise ValueError("max_observers must be >= 0")
 
     def memory_bound(self) -> int:
         """Bytes the server may buffer at most (inputs, outputs, inbound commands)."""
@@ -86,6 +93,9 @@ COUNTERS = (
     "evicted",
     "auth_timeouts",
     "auth_ok",
+    "observers_accepted",
+    "observers_refused",
+    "observer_commands",
     "auth_failed",
     "malformed",
     "bad_type",
@@ -124,6 +134,7 @@ class _Client:
         "rate_error_t",
         "closing",
         "writing",
+        "observer",
     )
 
     def __init__(self, cid: int, sock: socket.socket, addr, session, now: float, burst: float):
@@ -141,6 +152,7 @@ class _Client:
         self.rate_error_t = -1e9
         self.closing = False
         self.writing = False
+        self.observer = False  # read-only: telemetry, path and events; never commands
 
 
 class ShoreServer:
@@ -177,7 +189,7 @@ class ShoreServer:
         self._thread: threading.Thread | None = None
         self._running = False
         self.port: int | None = None
-        self._snapshot = {"clients": 0, "authenticated": 0, "buffered": 0}
+        self._snapshot = {"clients": 0, "authenticated": 0, "observers": 0, "buffered": 0}
 
     # ------------------------------------------------------------------ control
     def start(self, host: str, port: int) -> int:
@@ -312,7 +324,9 @@ class ShoreServer:
             if len(self._clients) >= lim.max_clients:
                 self._refuse(sock, "too many clients")
                 continue
-            pending = [c for c in self._clients.values() if not c.session.authenticated]
+            pending = [
+                c for c in self._clients.values() if not c.session.authenticated and not c.observer
+            ]
             if len(pending) >= lim.max_pending:
                 oldest = min(pending, key=lambda c: c.connected_t)
                 self._send_now(oldest, P.error("evicted: too many unauthenticated connections"))
@@ -328,7 +342,13 @@ class ShoreServer:
             self._queue(
                 c,
                 P.encode(
-                    P.hello_message(session.nonce, enabled, lim.telemetry_without_auth, reason)
+                    P.hello_message(
+                        session.nonce,
+                        enabled,
+                        lim.telemetry_without_auth,
+                        reason,
+                        observers=lim.max_observers > 0,
+                    )
                 ),
             )
             if lim.telemetry_without_auth and self._path is not None:
@@ -431,6 +451,7 @@ class ShoreServer:
                     self._reply_error(c, exc.reason)
                 return
             self._inc("auth_ok")
+            c.observer = False  # authenticated now: it may command
             self._queue(c, P.encode(reply))
             if self._path is not None:
                 self._queue(c, self._path)
@@ -440,9 +461,26 @@ class ShoreServer:
         if kind == "ping":
             self._queue(c, P.encode({"schema": P.SCHEMA, "type": "pong", "id": P.command_id(msg)}))
             return
+        if kind == "observe":
+            self._observe(c)
+            return
         if kind != "cmd":
             self._inc("bad_type")
-            self._reply_error(c, f"unknown message type {kind[:40]!r}: auth, cmd, ping")
+            self._reply_error(c, f"unknown message type {kind[:40]!r}: auth, observe, cmd, ping")
+            return
+        if c.observer and not c.session.authenticated:
+            self._inc("observer_commands")
+            self._queue(
+                c,
+                P.encode(
+                    P.ack(
+                        _peek_id(msg.get("body")) if isinstance(msg.get("body"), str) else None,
+                        None,
+                        False,
+                        "read-only observer: commands need authentication with the secret",
+                    )
+                ),
+            )
             return
         cmd_id = None
         name = None
@@ -480,6 +518,34 @@ class ShoreServer:
             return
         self._inc("commands")
 
+    def _observe(self, c: _Client) -> None:
+        """Make ``c`` a read-only observer, if there is room (else it is closed)."""
+        lim = self.limits
+        if c.observer or c.session.authenticated:
+            self._queue(c, P.encode(P.observe_ok(lim.max_observers, c.session.authenticated)))
+            return
+        observers = sum(
+            1 for o in self._clients.values() if o.observer and not o.session.authenticated
+        )
+        if observers >= lim.max_observers:
+            self._inc("observers_refused")
+            why = (
+                "read-only observers are disabled here (max_observers 0)"
+                if lim.max_observers == 0
+                else f"observer limit reached ({lim.max_observers} observers)"
+            )
+            self._queue(c, P.encode(P.error(why)))
+            c.closing = True
+            self._flush(c)
+            return
+        c.observer = True
+        self._inc("observers_accepted")
+        self._queue(c, P.encode(P.observe_ok(lim.max_observers, False)))
+        if self._path is not None:
+            self._queue(c, self._path)
+        self.log("info", f"client {c.addr[0]}:{c.addr[1]} observes (read-only)")
+        self._update_snapshot()
+
     def _reply_error(self, c: _Client, reason: str) -> None:
         self._inc("errors_answered")
         self._queue(c, P.encode(P.error(reason)))
@@ -488,7 +554,9 @@ class ShoreServer:
     def _readers(self):
         ro = self.limits.telemetry_without_auth
         return [
-            c for c in self._clients.values() if not c.closing and (ro or c.session.authenticated)
+            c
+            for c in self._clients.values()
+            if not c.closing and (ro or c.observer or c.session.authenticated)
         ]
 
     def _deliver(self) -> None:
@@ -511,7 +579,7 @@ class ShoreServer:
                     self._queue(c, data)
             elif kind == "broadcast":
                 for c in list(self._clients.values()):
-                    if c.session.authenticated and not c.closing:
+                    if (c.session.authenticated or c.observer) and not c.closing:
                         self._queue(c, data)
         self._update_snapshot()
 
@@ -595,6 +663,8 @@ class ShoreServer:
         if lim.telemetry_without_auth:
             return
         for c in list(self._clients.values()):
+            if c.observer:
+                continue  # observers stay: they can only read
             if not c.session.authenticated and now - c.connected_t > lim.auth_timeout:
                 self._send_now(c, P.error(f"not authenticated within {lim.auth_timeout:g} s"))
                 self._close(c, count="auth_timeouts")
@@ -609,6 +679,7 @@ class ShoreServer:
         snap = {
             "clients": len(clients),
             "authenticated": sum(1 for c in clients if c.session.authenticated),
+            "observers": sum(1 for c in clients if c.observer and not c.session.authenticated),
             "buffered": sum(c.out_bytes + len(c.inbuf) for c in clients),
         }
         with self._lock:

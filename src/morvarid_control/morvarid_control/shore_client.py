@@ -1,7 +1,9 @@
 """``morvarid shore HOST:PORT``: a terminal office client for the shore link.
 
-Connects, authenticates with the shared secret (``--secret-file`` or the
-``MORVARID_SHORE_SECRET`` environment variable), prints one line per telemetry message
+Connects, authenticates with the shared secret (``--secret-file``, the
+``MORVARID_SHORE_SECRET`` environment variable, or the secret a simulated run generated
+when the address is its run directory: ``morvarid shore runs/sim-...``) or, with
+``--read-only``, watches as an observer without the secret; prints one line per telemetry message
 and every ack and event, and can send a survey mission (``--mission FILE``: JSON or
 YAML with ``corners`` (four [lat, lon]), ``line_spacing``, ``point_spacing``, ``speed``
 and optionally ``start``), start it (``--start``) or send single commands
@@ -87,6 +89,18 @@ class ShoreClient:
                 raise P.ProtocolError(f"authentication refused: {msg.get('reason')}")
             self.backlog.append(msg)
 
+    def observe(self) -> dict:
+        """Watch read-only (no secret needed): returns observe_ok, raises ProtocolError."""
+        self.send(P.observe_message())
+        while True:
+            msg = self.recv()
+            kind = msg.get("type")
+            if kind == "observe_ok":
+                return msg
+            if kind == "error":
+                raise P.ProtocolError(f"read-only observing refused: {msg.get('reason')}")
+            self.backlog.append(msg)
+
     def command(self, cmd: str, wait: bool = True, timeout: float = 15.0, **args) -> dict | None:
         """Send a signed command; with ``wait``, return its ack (other messages kept)."""
         if self.session is None:
@@ -151,9 +165,27 @@ class MessageCollector:
 
 def _parse_address(text: str) -> tuple[str, int]:
     host, sep, port = text.rpartition(":")
+    if not (sep and port.isdigit()) and Path(text).exists():
+        from .shore_info import connect_address, read_info
+
+        info = read_info(text)
+        return connect_address(info), int(info["port"])
     if not sep or not port.isdigit():
         raise ValueError(f"address must be HOST:PORT, got {text!r}")
     return host.strip("[]") or "127.0.0.1", int(port)
+
+
+def _run_secret(address: str) -> bytes | None:
+    """The secret a run generated, when ``address`` is its run directory or shore.json."""
+    if not Path(address).exists():
+        return None
+    from .shore_info import read_info
+
+    try:
+        secret = read_info(address).get("secret")
+    except ValueError:
+        return None
+    return secret.encode() if isinstance(secret, str) and secret else None
 
 
 def load_mission(path: str) -> dict:
@@ -211,7 +243,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="morvarid shore", description="Terminal client for the boat's shore link"
     )
-    p.add_argument("address", help="HOST:PORT of the boat's shore link (e.g. 127.0.0.1:7788)")
+    p.add_argument(
+        "address",
+        help="HOST:PORT of the boat's shore link (e.g. 127.0.0.1:7788), or a run directory "
+        "(or its shore.json) of `morvarid launch sim`: its port and generated secret",
+    )
     p.add_argument("--secret-file", default=None, help=f"shared secret file (else ${P.ENV_SECRET})")
     p.add_argument("--mission", default=None, help="send this mission file (JSON or YAML)")
     p.add_argument("--start", action="store_true", help="send start (after the mission's ack)")
@@ -226,7 +262,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--count", type=int, default=None, help="exit after N telemetry messages")
     p.add_argument("--timeout", type=float, default=15.0, help="s to wait for each ack")
     p.add_argument("--json", action="store_true", help="print raw JSON lines")
-    p.add_argument("--read-only", action="store_true", help="do not authenticate")
+    p.add_argument(
+        "--read-only",
+        action="store_true",
+        help="watch as a read-only observer: telemetry, no commands, no secret needed",
+    )
     return p
 
 
@@ -248,8 +288,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.start:
         commands.append(("start", {}))
     secret = None
+    if args.read_only and (commands or mission):
+        print("morvarid shore: --read-only sends no command", file=sys.stderr)
+        return 2
     if not args.read_only:
         secret, reason = P.load_secret(args.secret_file or "")
+        if secret is None and not args.secret_file:
+            secret = _run_secret(args.address) or None
         if secret is None:
             print(f"morvarid shore: {reason}", file=sys.stderr)
             return 2
@@ -269,6 +314,12 @@ def main(argv: list[str] | None = None) -> int:
             if secret is not None:
                 client.authenticate(secret)
                 print("authenticated", flush=True)
+            else:
+                client.observe()
+                print("observing read-only (telemetry, no commands)", flush=True)
+                for m in client.backlog:
+                    out(m)
+                client.backlog.clear()
             todo = ([("mission", mission)] if mission else []) + commands
             for name, cargs in todo:
                 ack = client.command(name, timeout=args.timeout, **cargs)

@@ -26,6 +26,7 @@ import collections
 import json
 import math
 import os
+import secrets
 from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
@@ -46,6 +47,7 @@ from std_msgs.msg import Float64, String
 
 from . import protocol as P
 from .server import ServerLimits, ShoreServer
+from .shore_info import write_info
 
 LATCHED = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
@@ -57,6 +59,11 @@ class ShoreLinkConfig:
     address: str = param("127.0.0.1", "address to listen on (0.0.0.0 for the radio link)")
     port: int = param(7788, "TCP port")
     secret_file: str = param("", "file holding the shared secret (else $MORVARID_SHORE_SECRET)")
+    generate_secret: bool = param(
+        False, "with neither secret_file nor the variable: a random secret for this run (sim)"
+    )
+    info_file: str = param("", "write address, port (and a generated secret) here ('' = off)")
+    max_observers: int = param(4, "read-only observers (telemetry, no commands) at most; 0 = none")
     telemetry_without_auth: bool = param(False, "send telemetry to unauthenticated clients")
     telemetry_rate: float = param(10.0, "Hz of telemetry (the paper's 10 Hz)")
     max_clients: int = param(16, "connections at most")
@@ -109,6 +116,7 @@ class ShoreLinkConfig:
             auth_timeout=self.auth_timeout,
             max_inbound=self.max_inbound,
             telemetry_without_auth=self.telemetry_without_auth,
+            max_observers=self.max_observers,
         )
 
 
@@ -131,6 +139,11 @@ class ShoreLinkNode(Node):
         self.cfg = declare_config(self, ShoreLinkConfig)
         cfg = self.cfg
         self.secret, self.secret_reason = P.load_secret(cfg.secret_file)
+        generated = False
+        if self.secret is None and cfg.generate_secret and not self._secret_configured():
+            self.secret = secrets.token_hex(32).encode()
+            self.secret_reason = f"a secret generated for this run (in {cfg.info_file or 'memory'})"
+            generated = True
         if self.secret is None:
             self.get_logger().error(f"shore link: {self.secret_reason}")
         else:
@@ -192,6 +205,17 @@ class ShoreLinkNode(Node):
         except OSError as exc:
             raise ValueError(f"cannot listen on {cfg.address}:{cfg.port}: {exc}") from exc
         self.port = port
+        if cfg.info_file:
+            try:
+                write_info(
+                    cfg.info_file,
+                    cfg.address,
+                    port,
+                    self.secret if generated else None,
+                    self.secret_reason,
+                )
+            except OSError as exc:
+                raise ValueError(f"cannot write info_file {cfg.info_file}: {exc}") from exc
         self.get_logger().info(
             f"shore link listening on {cfg.address}:{port} ({P.SCHEMA}); telemetry "
             f"{cfg.telemetry_rate:g} Hz{', read-only without auth' if cfg.telemetry_without_auth else ''}"
@@ -199,6 +223,9 @@ class ShoreLinkNode(Node):
         self.create_timer(1.0 / cfg.telemetry_rate, self._telemetry)
         self.create_timer(0.02, self._drain)
         self.diag = DiagnosticsTimer(self, self._diagnostics)
+
+    def _secret_configured(self) -> bool:
+        return bool(self.cfg.secret_file or os.environ.get(P.ENV_SECRET))
 
     def close(self) -> None:
         self.server.stop()
