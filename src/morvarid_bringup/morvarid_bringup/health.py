@@ -5,11 +5,14 @@ Every node publishes diagnostic_msgs/DiagnosticArray on ``diagnostics`` at 1 Hz 
 keeps the latest status of each name and turns them into what the user of
 ``morvarid launch`` sees:
 
-- ``update()`` returns the lines to print *now*: a status that rises to WARN or ERROR
-  (or changes between them) is printed once, the moment it does, with its name (which
-  starts with its node); one that comes back to OK is printed once ("ok again").
+- ``update()`` returns the lines to print *now*: a status that goes to WARN or ERROR is
+  printed once, the moment it does, with its name (which starts with its node); a rise
+  from WARN to ERROR too; one that comes back to OK is printed once ("ok again").
   A message that only changes its numbers ("stale: no valid sentence for 3.1 s", then
-  4.1 s...) is the same episode and is not repeated.
+  4.1 s...) is the same episode and is not repeated. A status that keeps going bad
+  and good again (flapping) is printed at most once per ``repeat_after`` (30 s), with
+  the number of episodes held back; one held back that stays bad is printed when that
+  time is up.
 - When every expected device driver has reported and none of its inputs delivers data,
   one line says so ("every device port is missing" when none could even be opened).
 - ``mission_status()`` does the same for the planner's answers on ``mission/status``:
@@ -75,6 +78,15 @@ def is_device(d: Diag) -> bool:
 class _Episode:
     level: int
     since: float
+    shown: bool  # this episode's line was printed
+
+
+@dataclass
+class _Quiet:
+    """Per status name: when a line was last printed and what was held back since."""
+
+    last_shown: float = -1e18
+    held: int = 0  # episodes not printed since (a flapping status)
 
 
 class GraphHealth:
@@ -84,10 +96,12 @@ class GraphHealth:
     said only once every one of them has reported).
     """
 
-    def __init__(self, devices: Iterable[str] = ()):
+    def __init__(self, devices: Iterable[str] = (), repeat_after: float = 30.0):
         self.devices = tuple(devices)
+        self.repeat_after = repeat_after
         self.latest: dict[str, Diag] = {}
         self._episodes: dict[str, _Episode] = {}
+        self._quiet: dict[str, _Quiet] = {}
         self._no_sensor: str | None = None  # the "no sensor delivers" line, while it holds
         self.mission_refused: str | None = None  # the last refusal, until a plan is accepted
 
@@ -100,18 +114,40 @@ class GraphHealth:
             level = d.level if d.level in LEVEL_NAMES else ERROR
             ep = self._episodes.get(d.name)
             if ep is None:
-                self._episodes[d.name] = _Episode(level, now)
-                if level != OK:
-                    out.append(f"{LEVEL_NAMES[level]} {d.name}: {d.message}")
-            elif level != ep.level:
-                if level == OK:
+                ep = _Episode(OK, now, True)
+            if level == ep.level:
+                continue
+            q = self._quiet.setdefault(d.name, _Quiet())
+            if level == OK:
+                if ep.shown:
                     out.append(
                         f"ok again: {d.name}: {d.message} (was {LEVEL_NAMES[ep.level]} "
                         f"for {now - ep.since:.1f} s)"
                     )
-                else:
-                    out.append(f"{LEVEL_NAMES[level]} {d.name}: {d.message}")
-                self._episodes[d.name] = _Episode(level, now)
+                self._episodes[d.name] = _Episode(OK, now, True)
+                continue
+            # a status going bad is printed at once; one that keeps going bad and good
+            # again (flapping) once per repeat_after, with a count of the episodes held
+            # back; a rise to ERROR always
+            if now - q.last_shown >= self.repeat_after or level > ep.level >= WARN:
+                more = f" (and {q.held} more times in {now - q.last_shown:.0f} s)" if q.held else ""
+                out.append(f"{LEVEL_NAMES[level]} {d.name}: {d.message}{more}")
+                q.last_shown, q.held = now, 0
+                shown = True
+            else:
+                q.held += ep.level == OK
+                shown = ep.shown and ep.level != OK
+            self._episodes[d.name] = _Episode(level, now if ep.level == OK else ep.since, shown)
+        for name, ep in self._episodes.items():  # held back, still bad: said once it may be
+            q = self._quiet.get(name)
+            if ep.level != OK and not ep.shown and q and now - q.last_shown >= self.repeat_after:
+                d = self.latest[name]
+                out.append(
+                    f"{LEVEL_NAMES[ep.level]} {name}: {d.message} (for {now - ep.since:.1f} s; "
+                    f"went bad {q.held} more times in {now - q.last_shown:.0f} s)"
+                )
+                q.last_shown, q.held = now, 0
+                ep.shown = True
         out += self._check_sensors()
         return out
 
@@ -189,7 +225,7 @@ class GraphHealth:
             gnss = next(d for d in self.latest.values() if "fix_quality" in d.values)
             if is_device(gnss) and device_state(gnss) != "ok":
                 fix = "none"
-            parts.append(f"fix {fix}")
+            parts.append(f"fix {fix.lstrip('0123456789 ') or fix}")
         ekf = next((d for d in self.latest.values() if d.part == "filter"), None)
         if ekf is not None:
             parts.append(f"ekf {_short(ekf.message, 40)}")
