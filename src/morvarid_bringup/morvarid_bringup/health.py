@@ -158,7 +158,7 @@ class GraphHealth:
             n = f" ({lines} lines)" if lines else ""
             return [f"planner: mission accepted{n}: {reason}"]
         self.mission_refused = reason
-        return [f"ERROR planner: mission refused: {reason} (the current plan, if any, is kept)"]
+        return [f"WARN planner: mission refused: {reason} (the current plan, if any, is kept)"]
 
     def mission_status_text(self, text: str) -> list[str]:
         """A ``mission/status`` message's JSON text (``{"accepted", "reason", "lines"}``)."""

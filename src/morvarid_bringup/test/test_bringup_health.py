@@ -127,7 +127,7 @@ def test_mission_answers_are_printed_and_a_refusal_stays_on_the_status_line():
     (line,) = h.mission_status_text(
         '{"accepted": false, "reason": "a mission needs exactly 4 corners, got 2", "lines": 0}'
     )
-    assert line.startswith("ERROR planner: mission refused: a mission needs exactly 4 corners")
+    assert line.startswith("WARN planner: mission refused: a mission needs exactly 4 corners")
     assert "mission REFUSED: a mission needs exactly 4 corners, got 2" in h.summary()
     h.mission_status_text('{"accepted": true, "reason": "box planned", "lines": 3}')
     assert "REFUSED" not in h.summary()
