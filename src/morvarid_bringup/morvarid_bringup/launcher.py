@@ -11,9 +11,13 @@ ros2 launch is not in the PyPI ROS wheels, so this is our own (see
    nodes of a profile's ``container`` share one ``morvarid_container`` process instead
    (``morvarid_common.container``; spec in ``containers/<name>.json``, the same ROS
    arguments per node, one log ``logs/<name>.log``);
+   (before a node starts, every planner's start-up mission is planned by the planner's
+   own code, ``preflight.check_missions``: a refusal ends the launch, exit 2);
 3. waits until every node is in the ROS graph, naming the missing ones on time-out;
 4. prints a one-line live status (nodes up, run time, mission progress when the
-   guidance publishes it);
+   guidance publishes it, the graph's health from /diagnostics: ``health.py``), and a
+   line whenever a status goes to WARN/ERROR or back, a mission is answered, or the
+   shore link's ``shore.json`` appears;
 5. on SIGINT/SIGTERM, on ``--duration``, when a node exits: stops every node (SIGINT
    to its group, then SIGTERM, then SIGKILL after time-outs) and exits. A node that
    dies unexpectedly makes the launcher exit non-zero within about 0.2 s, naming the

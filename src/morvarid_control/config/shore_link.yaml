@@ -1,11 +1,15 @@
 # shore_link_node: the office TCP link (protocol morvarid.shore/1, see the package README).
 # The shared secret comes from secret_file, else the MORVARID_SHORE_SECRET environment
-# variable; with neither, every command is refused.
+# variable, else (generate_secret) a random one written to info_file; with none, every
+# command is refused. Read-only observers need no secret and get telemetry only.
 shore_link:
   ros__parameters:
     address: 127.0.0.1         # 0.0.0.0 to listen on the radio link
     port: 7788
     secret_file: ""
+    generate_secret: false     # the sim profile: true (a secret of the run's own)
+    info_file: ""              # the sim profile: $(run_dir)/shore.json
+    max_observers: 4           # read-only observers (telemetry, no commands); 0 = none
     telemetry_without_auth: false
     telemetry_rate: 10.0
     max_clients: 16
