@@ -17,6 +17,8 @@ keeps the latest status of each name and turns them into what the user of
   one line says so ("every device port is missing" when none could even be opened).
 - ``mission_status()`` does the same for the planner's answers on ``mission/status``:
   a refused mission (at start or from the shore link) is printed with the reason.
+- ``check_silence()``: a node whose diagnostics stop coming for ``silent_after`` (8 s of
+  the launcher's clock) is said once, and shown ``silent`` instead of its last state.
 - ``summary()`` is the status line's health part: each device's state (``no port``,
   ``no data``, ``stale``, ``ok``), the GNSS fix quality, the EKF state, the control
   mode and active failsafes, and the last refused mission.
@@ -96,9 +98,14 @@ class GraphHealth:
     said only once every one of them has reported).
     """
 
-    def __init__(self, devices: Iterable[str] = (), repeat_after: float = 30.0):
+    def __init__(
+        self, devices: Iterable[str] = (), repeat_after: float = 30.0, silent_after: float = 8.0
+    ):
         self.devices = tuple(devices)
         self.repeat_after = repeat_after
+        self.silent_after = silent_after
+        self._heard: dict[str, float] = {}  # node -> when its diagnostics last came
+        self.silent: set[str] = set()  # nodes whose diagnostics stopped coming
         self.latest: dict[str, Diag] = {}
         self._episodes: dict[str, _Episode] = {}
         self._quiet: dict[str, _Quiet] = {}
@@ -111,6 +118,10 @@ class GraphHealth:
         out = []
         for d in statuses:
             self.latest[d.name] = d
+            self._heard[d.node] = now
+            if d.node in self.silent:
+                self.silent.discard(d.node)
+                out.append(f"ok again: {d.node} reports its diagnostics again")
             level = d.level if d.level in LEVEL_NAMES else ERROR
             ep = self._episodes.get(d.name)
             if ep is None:
@@ -160,6 +171,18 @@ class GraphHealth:
         self.mission_refused = reason
         return [f"WARN planner: mission refused: {reason} (the current plan, if any, is kept)"]
 
+    def check_silence(self, now: float) -> list[str]:
+        """Nodes whose diagnostics stopped coming (hung, or their clock stopped): said once."""
+        out = []
+        for node, t in self._heard.items():
+            if node not in self.silent and now - t > self.silent_after:
+                self.silent.add(node)
+                out.append(
+                    f"WARN {node}: no diagnostics for {now - t:.0f} s "
+                    "(the node hangs, or its clock stopped): its last state is stale"
+                )
+        return out
+
     def mission_status_text(self, text: str) -> list[str]:
         """A ``mission/status`` message's JSON text (``{"accepted", "reason", "lines"}``)."""
         import json
@@ -204,7 +227,8 @@ class GraphHealth:
         by_node: dict[str, list[tuple[str, str]]] = {}
         for d in sorted(self.latest.values(), key=lambda d: d.name):
             if is_device(d):
-                by_node.setdefault(d.node, []).append((d.part or d.node, device_state(d)))
+                state = "silent" if d.node in self.silent else device_state(d)
+                by_node.setdefault(d.node, []).append((d.part or d.node, state))
         devs = []
         for node, inputs in by_node.items():
             if len(inputs) == 1:
@@ -223,18 +247,22 @@ class GraphHealth:
         )
         if fix is not None:
             gnss = next(d for d in self.latest.values() if "fix_quality" in d.values)
-            if is_device(gnss) and device_state(gnss) != "ok":
+            if gnss.node in self.silent:
+                fix = "unknown"
+            elif is_device(gnss) and device_state(gnss) != "ok":
                 fix = "none"
             parts.append(f"fix {fix.lstrip('0123456789 ') or fix}")
         ekf = next((d for d in self.latest.values() if d.part == "filter"), None)
         if ekf is not None:
-            parts.append(f"ekf {_short(ekf.message, 40)}")
+            state = "silent" if ekf.node in self.silent else _short(ekf.message, 40)
+            parts.append(f"ekf {state}")
         arb = next(
             (d for d in self.latest.values() if "mode" in d.values and "failsafes" in d.values),
             None,
         )
         if arb is not None:
-            parts.append(f"mode {arb.values['mode']}")
+            silent = " (silent)" if arb.node in self.silent else ""
+            parts.append(f"mode {arb.values['mode']}{silent}")
             fs = str(arb.values["failsafes"])
             parts.append("failsafes none" if fs in ("", "none") else f"FAILSAFES {fs}")
         if self.mission_refused:

@@ -440,6 +440,8 @@ class Launcher:
         for msg in diags:
             for line in self.health.update(from_message(msg), now):
                 self.say(line)
+        for line in self.health.check_silence(now):
+            self.say(line)
         if not self._shore_said:
             self._shore_said = self._announce_shore()
 

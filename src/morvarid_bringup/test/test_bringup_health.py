@@ -133,3 +133,21 @@ def test_mission_answers_are_printed_and_a_refusal_stays_on_the_status_line():
     assert "REFUSED" not in h.summary()
     (line,) = h.mission_status_text("not json")
     assert line.startswith("WARN planner: unreadable mission/status")
+
+
+def test_a_node_whose_diagnostics_stop_is_said_silent_once():
+    h = GraphHealth(silent_after=8.0)
+    h.update([link("gnss", OK, "ok: 5 sentences/s", fix_quality="1 GPS")], 0.0)
+    h.update([Diag("ekf: filter", OK, "ok")], 0.0)
+    assert h.check_silence(5.0) == []
+    h.update([Diag("ekf: filter", OK, "ok")], 9.0)
+    (line,) = h.check_silence(9.0)
+    assert line.startswith("WARN gnss: no diagnostics for 9 s")
+    assert h.check_silence(20.0) == [
+        "WARN ekf: no diagnostics for 11 s (the node hangs, or its clock stopped): "
+        "its last state is stale"
+    ]
+    assert h.summary().startswith("gnss silent | fix unknown | ekf silent")
+    lines = h.update([link("gnss", OK, "ok: 5 sentences/s")], 21.0)
+    assert lines == ["ok again: gnss reports its diagnostics again"]
+    assert h.summary().startswith("gnss ok")
