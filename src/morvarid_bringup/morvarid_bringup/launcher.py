@@ -356,6 +356,7 @@ class Launcher:
             commands = self.prepare()
             for line in check_missions(self.profile, self.run_dir):
                 self.say(line)
+            (self.run_dir / "shore.json").unlink(missing_ok=True)  # a reused run dir's
             self.start(commands)
             code = self._watch()
             return code
