@@ -171,7 +171,9 @@ def _parse_address(text: str) -> tuple[str, int]:
         info = read_info(text)
         return connect_address(info), int(info["port"])
     if not sep or not port.isdigit():
-        raise ValueError(f"address must be HOST:PORT, got {text!r}")
+        raise ValueError(
+            f"address must be HOST:PORT or a run directory with shore.json, got {text!r}"
+        )
     return host.strip("[]") or "127.0.0.1", int(port)
 
 

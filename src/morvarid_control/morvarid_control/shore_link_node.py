@@ -219,6 +219,7 @@ class ShoreLinkNode(Node):
         self.get_logger().info(
             f"shore link listening on {cfg.address}:{port} ({P.SCHEMA}); telemetry "
             f"{cfg.telemetry_rate:g} Hz{', read-only without auth' if cfg.telemetry_without_auth else ''}"
+            f"; up to {cfg.max_observers} read-only observers"
         )
         self.create_timer(1.0 / cfg.telemetry_rate, self._telemetry)
         self.create_timer(0.02, self._drain)
@@ -476,7 +477,13 @@ class ShoreLinkNode(Node):
     def _diagnostics(self) -> Status:
         st = self.server.stats()
         rss = rss_bytes()
-        level, message = OK, f"{st['clients']} clients, {st['authenticated']} authenticated"
+        level, message = (
+            OK,
+            (
+                f"{st['clients']} clients, {st['authenticated']} authenticated, "
+                f"{st['observers']} observing"
+            ),
+        )
         if self.secret is None:
             level, message = WARN, f"commands disabled: {self.secret_reason}"
         if rss > self.cfg.max_rss_mb * 1e6:
