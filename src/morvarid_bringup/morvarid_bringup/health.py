@@ -17,7 +17,7 @@ keeps the latest status of each name and turns them into what the user of
   one line says so ("every device port is missing" when none could even be opened).
 - ``mission_status()`` does the same for the planner's answers on ``mission/status``:
   a refused mission (at start or from the shore link) is printed with the reason.
-- ``check_silence()``: a node whose diagnostics stop coming for ``silent_after`` (8 s of
+- ``check_silence()``: a node whose diagnostics stop coming for ``silent_after`` (15 s of
   the launcher's clock) is said once, and shown ``silent`` instead of its last state.
 - ``summary()`` is the status line's health part: each device's state (``no port``,
   ``no data``, ``stale``, ``ok``), the GNSS fix quality, the EKF state, the control
@@ -99,7 +99,7 @@ class GraphHealth:
     """
 
     def __init__(
-        self, devices: Iterable[str] = (), repeat_after: float = 30.0, silent_after: float = 8.0
+        self, devices: Iterable[str] = (), repeat_after: float = 30.0, silent_after: float = 15.0
     ):
         self.devices = tuple(devices)
         self.repeat_after = repeat_after
