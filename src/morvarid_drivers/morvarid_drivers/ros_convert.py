@@ -150,3 +150,58 @@ def raw(text: str):
     from std_msgs.msg import String
 
     return String(data=text)
+
+
+# ---- motor board (board.py) ------------------------------------------------------------
+
+
+def wrench(w, stamp: float):
+    """A manual/RC stick command -> WrenchStamped (force.x = tau_u, torque.z = tau_r)."""
+    from geometry_msgs.msg import WrenchStamped
+
+    msg = WrenchStamped()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = "base_link"
+    msg.wrench.force.x = float(w.tau_u)
+    msg.wrench.torque.z = float(w.tau_r)
+    return msg
+
+
+def battery_state(b, stamp: float, location: str = "motor board"):
+    """board_protocol.Battery -> BatteryState (current negative while discharging)."""
+    from sensor_msgs.msg import BatteryState
+
+    msg = BatteryState()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = "base_link"
+    msg.voltage = _nan(b.voltage)
+    msg.current = _NAN if b.current is None else -float(b.current)
+    msg.charge = _nan(b.charge)
+    msg.capacity = _NAN
+    msg.design_capacity = _NAN
+    msg.percentage = _NAN if b.soc is None else float(b.soc) / 100.0
+    msg.temperature = _NAN
+    msg.power_supply_status = (
+        BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
+        if b.current is not None and b.current > 0
+        else BatteryState.POWER_SUPPLY_STATUS_UNKNOWN
+    )
+    msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_LION
+    msg.present = True
+    msg.location = location
+    return msg
+
+
+def applied_pwm(ack, stamp: float):
+    """An acknowledgement -> Vector3Stamped (x port us, y stbd us, z the acked seq)."""
+    from geometry_msgs.msg import Vector3Stamped
+
+    msg = Vector3Stamped()
+    fill_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = "base_link"
+    msg.vector.x, msg.vector.y, msg.vector.z = (
+        float(ack.pwm_port),
+        float(ack.pwm_stbd),
+        float(ack.seq),
+    )
+    return msg

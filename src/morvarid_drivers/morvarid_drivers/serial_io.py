@@ -104,6 +104,18 @@ class SerialReader:
             except IndexError:
                 return out
 
+    def write(self, data: bytes) -> bool:
+        """Send ``data`` on the open port (any thread); False when the port is not open
+        or the write failed (the reader thread notices a vanished port and reopens)."""
+        ser = self._serial
+        if ser is None:
+            return False
+        try:
+            ser.write(data)
+            return True
+        except Exception:  # SerialException / OSError: the port went away
+            return False
+
     def state(self) -> PortState:
         with self._lock:
             s = self._state
@@ -132,7 +144,7 @@ class SerialReader:
         while not self._stop.is_set():
             try:
                 ser = serial.serial_for_url(
-                    self.url, baudrate=self.baud, timeout=self._read_timeout
+                    self.url, baudrate=self.baud, timeout=self._read_timeout, write_timeout=0.2
                 )
             except Exception as exc:  # SerialException, OSError, ValueError (bad URL)
                 msg = f"{type(exc).__name__}: {exc}"
