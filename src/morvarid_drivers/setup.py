@@ -26,6 +26,7 @@ setup(
             "compass_node = morvarid_drivers.compass_node:main",
             "imu_node = morvarid_drivers.imu_node:main",
             "sonar_node = morvarid_drivers.sonar_node:main",
+            "motor_board_node = morvarid_drivers.motor_board_node:main",
         ],
         # the node classes, for morvarid_container (morvarid_common.container)
         "morvarid_components": [
@@ -33,6 +34,7 @@ setup(
             "compass_node = morvarid_drivers.compass_node:CompassNode",
             "imu_node = morvarid_drivers.imu_node:ImuNode",
             "sonar_node = morvarid_drivers.sonar_node:SonarNode",
+            "motor_board_node = morvarid_drivers.motor_board_node:MotorBoardNode",
         ],
     },
 )

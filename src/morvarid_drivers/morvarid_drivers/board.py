@@ -39,12 +39,12 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from morvarid_common.config import param
 from morvarid_common.diagnostics import ERROR, OK, WARN, Status
+from morvarid_common.framing import LineAssembler
+from morvarid_common.pwm import ThrusterCurve, default_calibration_path, load_calibration
 
-from . import board_protocol as bp
-from .framing import LineAssembler
-from .pwm import ThrusterCurve
+from morvarid_common import board_protocol as bp
+from morvarid_common.config import param
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,8 @@ class MotorBoardConfig:
     port: str = param("/dev/ttyUSB4", "serial device, pty or pyserial URL of the motor board")
     baud: int = param(115200, "serial baud rate (ignored by ptys and socket:// URLs)")
     calibration_port: str = param(
-        "", "thrust-vs-PWM file of the port thruster; '' = config/thrusters/default.yaml"
+        "",
+        "thrust-vs-PWM file of the port thruster; '' = morvarid_common/config/thruster_default.yaml",
     )
     calibration_stbd: str = param("", "thrust-vs-PWM file of the starboard thruster; '' = default")
     reverse_port: bool = param(False, "port thruster turns the other way (pulse mirrored)")
@@ -419,17 +420,8 @@ class BoardLink:
         return Status(level=level, message=msg, values=values, name="board")
 
 
-def default_calibration_path():
-    """``config/thrusters/default.yaml`` of this package (a labelled default curve)."""
-    from morvarid_common.paths import share_dir
-
-    return share_dir("morvarid_drivers") / "config" / "thrusters" / "default.yaml"
-
-
 def curves(cfg: MotorBoardConfig) -> tuple[ThrusterCurve, ThrusterCurve]:
     """The two thrusters' curves from their calibration files (ValueError if bad)."""
-    from .pwm import load_calibration
-
     out = []
     for path, rev in (
         (cfg.calibration_port, cfg.reverse_port),

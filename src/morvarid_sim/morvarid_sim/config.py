@@ -166,6 +166,17 @@ class SimConfig:
     fault_devices: list[str] = param(["all"], "devices the corrupt/truncate faults hit")
     fault_seed: int = param(7, "seed of the corrupt/truncate faults")
     device_dropouts: str = param("", "YAML '[[device, t_gone, t_back], ...]'; t_back<0 never")
+    # the motor board (board.py; docs/motor_board.md)
+    thrust_source: str = param(
+        "topics",
+        "'topics': thrust from thrusters/{port,stbd}/thrust (other simulators' way); "
+        "'board': a simulated motor board on the pty dev/board (motor_board_node's PWM)",
+    )
+    board_watchdog: float = param(0.5, "simulated board: s without a thrust frame -> neutral")
+    board_calibration_port: str = param("", "simulated board: port thruster curve; '' = default")
+    board_calibration_stbd: str = param("", "simulated board: stbd thruster curve; '' = default")
+    board_reverse_port: bool = param(False, "simulated board: port thruster wired reversed")
+    board_reverse_stbd: bool = param(False, "simulated board: stbd thruster wired reversed")
 
     def validate(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
@@ -221,6 +232,12 @@ class SimConfig:
         for dev in self.fault_devices:
             if dev != "all" and dev not in DEVICES:
                 raise ValueError(f"fault_devices: unknown device {dev!r}")
+        if self.thrust_source not in ("topics", "board"):
+            raise ValueError(
+                f"thrust_source must be 'topics' or 'board', got {self.thrust_source!r}"
+            )
+        if not (math.isfinite(self.board_watchdog) and self.board_watchdog > 0):
+            raise ValueError(f"board_watchdog must be > 0, got {self.board_watchdog}")
         parse_windows(self.gnss_outages)
         parse_dropouts(self.device_dropouts)
 

@@ -104,6 +104,20 @@ class PtyDevice:
                 return False
         return True
 
+    def read(self, n: int = 4096) -> bytes:
+        """What the other end wrote (a device that also listens: the motor board), without
+        blocking; b"" when nothing is there or the device is closed."""
+        if self.master < 0:
+            return b""
+        try:
+            return os.read(self.master, n)
+        except (BlockingIOError, InterruptedError):
+            return b""
+        except OSError as exc:
+            if exc.errno in (errno.EAGAIN, errno.EIO):
+                return b""
+            raise
+
     def _try(self, data: bytes) -> bytes:
         """Write what the pty takes; return the unwritten tail."""
         try:

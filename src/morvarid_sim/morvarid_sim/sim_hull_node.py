@@ -21,6 +21,7 @@ clock (run at speedup 1 then).
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tempfile
@@ -35,8 +36,9 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, String
 
+from . import board as sim_board
 from .config import DEVICES, SimConfig
 from .engine import SimEngine
 from .pacing import Pacer
@@ -60,7 +62,14 @@ class SimHullNode(Node):
         self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
         self.engine = SimEngine(cfg)
         self.run_dir = resolve_run_dir(cfg.run_dir)
-        self.devices = DeviceSet(self.run_dir, DEVICES, cfg.device_symlinks)
+        # thrust_source board: the simulated motor board on dev/board (board.py)
+        self.board = (
+            sim_board.BoardPort(sim_board.make_sim_board(cfg))
+            if cfg.thrust_source == "board"
+            else None
+        )
+        names = DEVICES + (("board",) if self.board else ())
+        self.devices = DeviceSet(self.run_dir, names, cfg.device_symlinks)
         self._sync_presence()
         self._every_gt = cfg.every(cfg.ground_truth_rate)
         self._every_clock = cfg.every(cfg.clock_rate)
@@ -84,6 +93,8 @@ class SimHullNode(Node):
         self.create_subscription(
             Float64, "thrusters/stbd/thrust", lambda m: self._on_cmd(1, m), reliable
         )
+        if self.board is not None:
+            self.create_subscription(String, "sim/board/input", self._on_board_input, 10)
         if self.use_sim_time:
             diag_period = cfg.speedup if cfg.speedup > 1 else (10.0 if cfg.speedup == 0 else 1.0)
         else:
@@ -110,6 +121,15 @@ class SimHullNode(Node):
         self._cmd[side] = v
         self._cmd_t[side] = self.engine.t
 
+    def _on_board_input(self, msg: String) -> None:
+        """Simulated RC transmitter, joystick, e-stop button, unplugging (JSON object)."""
+        try:
+            self.board.set_inputs(json.loads(msg.data), self.devices, self.engine.t)
+            self.get_logger().info(f"simulated board input: {msg.data}")
+        except (ValueError, TypeError, RecursionError) as exc:
+            self.counts["bad_board_inputs"] = self.counts.get("bad_board_inputs", 0) + 1
+            self.get_logger().warning(f"bad sim/board/input {msg.data[:80]!r}: {exc}")
+
     def _command(self, side: int, t: float) -> float:
         if t - self._cmd_t[side] > self.cfg.cmd_timeout:
             if not self._cmd_stale[side]:
@@ -134,7 +154,11 @@ class SimHullNode(Node):
     def _step(self) -> None:
         eng = self.engine
         t = eng.t
-        out = eng.step(self._command(0, t), self._command(1, t))
+        if self.board is not None:
+            out = eng.step(*self.board.exchange(self.devices, t))
+            self.board.after_step(self.devices, eng.t, eng.battery)
+        else:
+            out = eng.step(self._command(0, t), self._command(1, t))
         if eng.dropouts:
             self._sync_presence()
         for dev, data in out:
@@ -146,7 +170,7 @@ class SimHullNode(Node):
             self._clock_pub.publish(msg)
         if k % self._every_gt == 0:
             self._publish_ground_truth()
-        if k % self._every_batt == 0:
+        if k % self._every_batt == 0 and self.board is None:  # else the board sends it
             self._publish_battery()
 
     def _sync_presence(self) -> None:
@@ -223,7 +247,11 @@ class SimHullNode(Node):
             },
         )
         out = [sim_status]
+        if self.board is not None:
+            out.append(self._board_status())
         for name, dev in self.devices.devices.items():
+            if name == "board":
+                continue
             c = eng.counters.devices[name]
             st = dev.stats
             if not dev.is_open:
@@ -251,6 +279,12 @@ class SimHullNode(Node):
                 )
             )
         return out
+
+    def _board_status(self) -> Status:
+        v = self.board.status_values()
+        v["path"] = self.devices.devices["board"].slave_path or ""
+        level = OK if v["plugged"] and v["state"] == "A" else WARN
+        return Status(name="device board", level=level, message="simulated motor board", values=v)
 
     def close(self) -> None:
         self.devices.close()

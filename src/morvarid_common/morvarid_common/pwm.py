@@ -1,6 +1,6 @@
 """Thrust (N) <-> PWM pulse width (us) through a thruster's calibration table (pure).
 
-A calibration file (YAML, ``config/thrusters/default.yaml`` is the labelled default)
+A calibration file (YAML; ``config/thruster_default.yaml`` of this package is the labelled default)
 holds ``points``: [pulse width us, thrust N] pairs with the pulse widths increasing and
 the thrust non-decreasing, zero over the ESC's dead band around ``neutral_us``, and
 ``measured`` (false for a default). Between points the curve is linear; outside the
@@ -139,3 +139,10 @@ class ThrusterCurve:
         if self.reverse:
             pwm = 2 * self.neutral - pwm
         return _interp(self.cal.points, pwm)
+
+
+def default_calibration_path() -> Path:
+    """``morvarid_common/config/thruster_default.yaml``: a labelled default, not a measurement."""
+    from .paths import share_dir
+
+    return share_dir("morvarid_common") / "config" / "thruster_default.yaml"

@@ -32,8 +32,8 @@ Board -> IPC:
 
 ``decode(text, accept)`` turns one sentence candidate (from
 ``framing.LineAssembler``) into one of the frame tuples below or raises ``BadFrame``
-with a ``Reason``; ``encode`` writes a frame tuple as bytes. Both sides use them (the
-simulated board in morvarid_sim too).
+with a ``Reason``; ``encode`` writes a frame tuple as bytes. Both sides use them: the
+IPC's (morvarid_drivers.board) and the simulated board's (morvarid_sim.board).
 """
 
 from __future__ import annotations

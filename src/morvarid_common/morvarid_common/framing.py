@@ -1,0 +1,202 @@
+"""Byte stream -> NMEA 0183 sentence candidates, robust to what real serial lines carry.
+
+pyserial hands us arbitrary chunks of bytes; pynmea2 wants one sentence per string and
+has no stream assembler, so this small one is hand-written. ``LineAssembler.feed``
+accepts any chunk (partial reads, many lines at once) and returns the complete sentence
+candidates it contains, in order, as ``Frame`` objects:
+
+- lines end at CR, LF, CRLF (or LFCR, or runs of them); NUL bytes (padding some
+  gateways and sounders emit between sentences) end a line too, so a NUL inside a
+  sentence splits it into two fragments that both fail their checksum instead of being
+  silently "repaired";
+- a sentence starts at ``$`` or ``!`` (the two NMEA start delimiters, reserved
+  characters that never appear inside fields); bytes before it on the line (binary
+  junk, line noise, a lone ``$`` of ``$$GPGGA``) are junk and only counted in
+  ``junk_bytes``; an NMEA 4.10 TAG block (``\\s:sounder*hh\\``) right before the start
+  delimiter is kept in ``Frame.tag`` instead;
+- two sentences glued on one line (``...*hh$GPRMC,...``) are split at the second start
+  delimiter;
+- a candidate longer than ``max_length`` characters (start delimiter through checksum,
+  line terminator excluded; NMEA 0183 allows 82 including CR LF, so 80) is returned
+  with ``reject = "too_long"``; a line that is still unterminated after ``max_length``
+  bytes is cut there, reported once as too long, and the rest of it is dropped up to
+  the next terminator or start delimiter, so memory stays bounded whatever the stream.
+
+Checksum verification lives here too (``split_checksum``): the 8-bit XOR of the
+characters between the start delimiter and ``*``, written as two hex digits in either
+case.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import NamedTuple
+
+NMEA_MAX_LENGTH = 80  # 82 characters including CR LF (NMEA 0183 v4.11, 5.3)
+
+_TERMINATORS = re.compile(rb"[\r\n\x00]+")
+_CUT = re.compile(rb"[\r\n\x00$!]")
+_START = re.compile(rb"[$!]")
+_TAG_BLOCK = re.compile(rb"\\([^\\$!]*)\\$")
+
+
+class Frame(NamedTuple):
+    """One sentence candidate: ``text`` from its start delimiter, terminator removed.
+
+    ``reject`` is None or ``"too_long"``; ``tag`` is the content of a TAG block that
+    preceded the sentence (without the backslashes), if any.
+    """
+
+    text: str
+    reject: str | None = None
+    tag: str | None = None
+
+
+class LineAssembler:
+    """Stateful splitter of a byte stream into ``Frame`` candidates (see module doc)."""
+
+    def __init__(self, max_length: int = NMEA_MAX_LENGTH):
+        if max_length < 8:
+            raise ValueError("max_length must be >= 8")
+        self.max_length = int(max_length)
+        self._pending = b""
+        self._discard = False
+        self.junk_bytes = 0
+        self.bytes = 0
+
+    def reset(self) -> None:
+        """Forget a partial line (call after the port was closed and reopened)."""
+        if self._pending:
+            self.junk_bytes += len(self._pending)
+        self._pending = b""
+        self._discard = False
+
+    def feed(self, data: bytes) -> list[Frame]:
+        """Append ``data`` and return every sentence candidate completed by it."""
+        self.bytes += len(data)
+        buf = self._pending + data if self._pending else data
+        self._pending = b""
+        out: list[Frame] = []
+        if self._discard:  # the rest of an over-long line: drop it
+            m = _CUT.search(buf)
+            if m is None:
+                return out
+            buf = buf[m.start() :]
+            self._discard = False
+        end = max(buf.rfind(b"\n"), buf.rfind(b"\r"), buf.rfind(b"\x00"))
+        if end >= 0:
+            for line in _TERMINATORS.split(buf[:end]):
+                if line:
+                    self._line(line, out)
+            tail = buf[end + 1 :]
+        else:
+            tail = buf
+        if len(tail) > self.max_length:
+            k = max(tail.rfind(b"$"), tail.rfind(b"!"))
+            if k > 0:  # everything before the last start delimiter is complete
+                self._line(tail[:k], out)
+                tail = tail[k:]
+            if len(tail) > self.max_length:
+                if tail[:1] in (b"$", b"!"):
+                    out.append(Frame(tail.decode("latin-1"), "too_long"))
+                    self._discard = True
+                else:
+                    self.junk_bytes += len(tail)
+                tail = b""
+        self._pending = tail
+        return out
+
+    def _line(self, line: bytes, out: list[Frame]) -> None:
+        first = line[:1]
+        if (first == b"$" or first == b"!") and line.find(b"$", 1) < 0 and line.find(b"!", 1) < 0:
+            if len(line) > 1:
+                self._emit(line, None, out)
+            else:
+                self.junk_bytes += 1
+            return
+        starts = [m.start() for m in _START.finditer(line)]
+        if not starts:
+            self.junk_bytes += len(line)
+            return
+        prefix = line[: starts[0]]
+        tag = None
+        if prefix:
+            m = _TAG_BLOCK.search(prefix)
+            if m is not None:
+                tag = m.group(1).decode("latin-1")
+                self.junk_bytes += m.start()
+            else:
+                self.junk_bytes += len(prefix)
+        starts.append(len(line))
+        for a, b in zip(starts, starts[1:], strict=False):
+            piece = line[a:b]
+            if len(piece) == 1:  # a lone start delimiter ("$$GPGGA")
+                self.junk_bytes += 1
+                continue
+            if piece.endswith(b"\\"):
+                # a TAG block glued after this sentence belongs to the next one
+                m = _TAG_BLOCK.search(piece)
+                if m is not None:
+                    self._emit(piece[: m.start()], tag, out)
+                    tag = m.group(1).decode("latin-1")
+                    continue
+            self._emit(piece, tag, out)
+            tag = None
+
+    def _emit(self, piece: bytes, tag: str | None, out: list[Frame]) -> None:
+        text = piece.decode("latin-1")
+        if len(text) > self.max_length:
+            out.append(Frame(text, "too_long", tag))
+        else:
+            out.append(Frame(text, None, tag))
+
+
+def nmea_checksum(payload: str) -> int:
+    """8-bit XOR of the characters of ``payload`` (between the delimiter and ``*``)."""
+    cs = 0
+    for b in payload.encode("latin-1"):
+        cs ^= b
+    return cs
+
+
+class ChecksumResult(NamedTuple):
+    payload: str  # between the start delimiter and '*' (or the end)
+    status: str  # "ok", "missing", "bad", "malformed"
+    detail: str = ""
+
+
+def split_checksum(text: str) -> ChecksumResult:
+    """Split ``$payload*HH`` and verify HH (upper- or lower-case hex).
+
+    ``*XX`` (what a VectorNav sends with its checksum output disabled) counts as a
+    missing checksum; anything else after ``*`` that is not exactly two hex digits
+    (trailing spaces allowed) is malformed.
+    """
+    star = text.rfind("*")
+    if star < 0:
+        return ChecksumResult(text[1:], "missing")
+    payload = text[1:star]
+    cs = text[star + 1 :].rstrip()
+    if len(cs) != 2:
+        return ChecksumResult(payload, "malformed", f"checksum field {cs[:8]!r}")
+    if cs in ("XX", "xx"):
+        return ChecksumResult(payload, "missing")
+    try:
+        want = int(cs, 16)
+    except ValueError:
+        return ChecksumResult(payload, "malformed", f"checksum field {cs!r}")
+    got = nmea_checksum(payload)
+    if want != got:
+        return ChecksumResult(payload, "bad", f"checksum {cs} != computed {got:02X}")
+    return ChecksumResult(payload, "ok")
+
+
+def with_checksum(payload: str, start: str = "$") -> str:
+    """``payload`` framed as a sentence with its checksum (for tests and TAG blocks)."""
+    return f"{start}{payload}*{nmea_checksum(payload):02X}"
+
+
+def tag_block(source: str) -> str:
+    """An NMEA 4.10 TAG block naming the sentence's source (``\\s:<source>*hh\\``)."""
+    body = f"s:{source}"
+    return f"\\{body}*{nmea_checksum(body):02X}\\"
