@@ -17,3 +17,7 @@ sonar:
     names: [port, center, stbd]
     ports: [/dev/serial/by-id/morvarid-sonar-port, /dev/serial/by-id/morvarid-sonar-center,
             /dev/serial/by-id/morvarid-sonar-stbd]
+motor_board:
+  ros__parameters:
+    port: /dev/serial/by-id/morvarid-board
+    baud: 115200

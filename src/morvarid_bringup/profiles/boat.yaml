@@ -1,5 +1,5 @@
 name: boat
-description: on the boat - the four drivers on the real serial ports, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
+description: on the boat - the four drivers and the motor board on the real serial ports, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
 use_sim_time: false
 nodes:
   gnss:
@@ -18,6 +18,10 @@ nodes:
     package: morvarid_drivers
     executable: sonar_node
     parameters: [morvarid_drivers/config/sonar.yaml, morvarid_bringup/config/boat_ports.yaml]
+  motor_board:
+    package: morvarid_drivers
+    executable: motor_board_node
+    parameters: [morvarid_drivers/config/motor_board.yaml, morvarid_bringup/config/boat_ports.yaml]
   ekf:
     package: morvarid_ekf
     executable: ekf_node

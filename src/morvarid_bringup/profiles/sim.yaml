@@ -1,5 +1,5 @@
 name: sim
-description: simulated survey - simulated hull, the four real drivers on its ptys, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
+description: simulated survey - simulated hull, the four real drivers and the motor board on its ptys, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
 use_sim_time: true
 # all nodes in one process (morvarid_container): about half the CPU of one process per
 # node (bench/bench_graph.py); --isolated gives each its own process again
@@ -11,7 +11,8 @@ nodes:
     parameters: [morvarid_sim/config/sim_hull.yaml]
     # clock at 50 Hz of sim time (the IMU rate) rather than 100: each of the twelve
     # Python nodes with use_sim_time receives every tick
-    set: {run_dir: $(run_dir), x0: [-20.0, -12.0], yaw0: 0.4, clock_rate: 50.0}
+    set: {run_dir: $(run_dir), x0: [-20.0, -12.0], yaw0: 0.4, clock_rate: 50.0,
+          thrust_source: board}
   gnss:
     package: morvarid_drivers
     executable: gnss_node
@@ -33,6 +34,12 @@ nodes:
     parameters: [morvarid_drivers/config/sonar.yaml]
     set:
       ports: [$(run_dir)/dev/sonar_port, $(run_dir)/dev/sonar_center, $(run_dir)/dev/sonar_stbd]
+  # the thrust goes through the simulated motor board on its pty, as on the boat
+  motor_board:
+    package: morvarid_drivers
+    executable: motor_board_node
+    parameters: [morvarid_drivers/config/motor_board.yaml]
+    set: {port: $(run_dir)/dev/board, battery_location: simulated pack (simulated board)}
   ekf:
     package: morvarid_ekf
     executable: ekf_node
