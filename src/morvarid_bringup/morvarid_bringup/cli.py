@@ -152,6 +152,11 @@ TOOLS = {
     "replay": ("morvarid_bringup.replay", "main", "publish a recorded bag again, with clock"),
     "shore": ("morvarid_control.shore_client", "main", "terminal client of the shore link"),
     "demo": ("morvarid_bringup.demo", "main", "the main job: a simulated survey, reported"),
+    "rc": (
+        "morvarid_sim.rc_cli",
+        "main",
+        "simulated RC transmitter, joystick, e-stop of the board",
+    ),
 }
 BAG_TOOLS = {
     "info": ("morvarid_bringup.bag", "info_main"),
