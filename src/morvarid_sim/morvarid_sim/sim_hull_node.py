@@ -6,6 +6,13 @@ into pseudo-terminals (``ptys.DeviceSet``), as docs/interfaces.md specifies.
 
 Subscribes: ``thrusters/port/thrust``, ``thrusters/stbd/thrust`` (std_msgs/Float64, N,
 zero-order hold; a command older than ``cmd_timeout`` sim seconds counts as zero).
+With ``thrust_source: board`` the thrust comes instead from the simulated motor board
+on the pty ``dev/board`` (``board.py``: motor_board_node's PWM frames through the
+calibration curves, its own watchdog and e-stop); the board then sends the battery
+(no ``battery`` topic from here), and ``sim/board/input`` (std_msgs/String JSON, from
+``morvarid rc`` or a test) sets its simulated RC transmitter, joystick, e-stop button
+and cable; ``sim/board/thrust`` (Vector3Stamped, N, on change) and ``sim/board/state``
+(String, transient local) report what it applies (simulated).
 Publishes: ``sim/ground_truth`` (nav_msgs/Odometry, map -> base_link, twist in the body
 frame; simulated truth), ``battery`` (sensor_msgs/BatteryState, simulated pack),
 ``diagnostics``, and with ``use_sim_time`` true ``clock`` (rosgraph_msgs/Clock).
@@ -26,23 +33,27 @@ import math
 import os
 import tempfile
 
-from morvarid_common.config import declare_config
+from geometry_msgs.msg import Vector3Stamped
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Float64, String
+
+from morvarid_common.config import declare_config
 
 from . import board as sim_board
 from .config import DEVICES, SimConfig
 from .engine import SimEngine
 from .pacing import Pacer
 from .ptys import DeviceSet
+
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def resolve_run_dir(param_value: str) -> str:
@@ -95,6 +106,10 @@ class SimHullNode(Node):
         )
         if self.board is not None:
             self.create_subscription(String, "sim/board/input", self._on_board_input, 10)
+            # what the simulated board applies (simulated): thrust on change, state
+            self._board_pub = self.create_publisher(Vector3Stamped, "sim/board/thrust", 50)
+            self._board_state_pub = self.create_publisher(String, "sim/board/state", LATCHED)
+            self._board_last = (None, None)
         if self.use_sim_time:
             diag_period = cfg.speedup if cfg.speedup > 1 else (10.0 if cfg.speedup == 0 else 1.0)
         else:
@@ -130,6 +145,18 @@ class SimHullNode(Node):
             self.counts["bad_board_inputs"] = self.counts.get("bad_board_inputs", 0) + 1
             self.get_logger().warning(f"bad sim/board/input {msg.data[:80]!r}: {exc}")
 
+    def _board_report(self, t: float, thrust) -> None:
+        state = self.board.board.state
+        if thrust != self._board_last[0]:
+            msg = Vector3Stamped()
+            self._stamp(msg.header.stamp)
+            msg.header.frame_id = "simulated board"
+            msg.vector.x, msg.vector.y = float(thrust[0]), float(thrust[1])
+            self._board_pub.publish(msg)
+        if state != self._board_last[1]:
+            self._board_state_pub.publish(String(data=state))
+        self._board_last = (thrust, state)
+
     def _command(self, side: int, t: float) -> float:
         if t - self._cmd_t[side] > self.cfg.cmd_timeout:
             if not self._cmd_stale[side]:
@@ -155,8 +182,10 @@ class SimHullNode(Node):
         eng = self.engine
         t = eng.t
         if self.board is not None:
-            out = eng.step(*self.board.exchange(self.devices, t))
+            thrust = self.board.exchange(self.devices, t)
+            out = eng.step(*thrust)
             self.board.after_step(self.devices, eng.t, eng.battery)
+            self._board_report(t, thrust)
         else:
             out = eng.step(self._command(0, t), self._command(1, t))
         if eng.dropouts:
