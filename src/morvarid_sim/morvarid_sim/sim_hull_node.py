@@ -11,7 +11,8 @@ on the pty ``dev/board`` (``board.py``: motor_board_node's PWM frames through th
 calibration curves, its own watchdog and e-stop); the board then sends the battery
 (no ``battery`` topic from here), and ``sim/board/input`` (std_msgs/String JSON, from
 ``morvarid rc`` or a test) sets its simulated RC transmitter, joystick, e-stop button
-and cable; ``sim/board/thrust`` (Vector3Stamped, N, on change) and ``sim/board/state``
+and cable; ``sim/board/thrust`` (Vector3Stamped: x, y N, z the board state 0 A 1 D 2 E 3 W; on
+change) and ``sim/board/state``
 (String, transient local) report what it applies (simulated).
 Publishes: ``sim/ground_truth`` (nav_msgs/Odometry, map -> base_link, twist in the body
 frame; simulated truth), ``battery`` (sensor_msgs/BatteryState, simulated pack),
@@ -147,11 +148,12 @@ class SimHullNode(Node):
 
     def _board_report(self, t: float, thrust) -> None:
         state = self.board.board.state
-        if thrust != self._board_last[0]:
+        if (thrust, state) != self._board_last:
             msg = Vector3Stamped()
             self._stamp(msg.header.stamp)
             msg.header.frame_id = "simulated board"
             msg.vector.x, msg.vector.y = float(thrust[0]), float(thrust[1])
+            msg.vector.z = float("ADEW".index(state))
             self._board_pub.publish(msg)
         if state != self._board_last[1]:
             self._board_state_pub.publish(String(data=state))
