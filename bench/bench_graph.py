@@ -290,7 +290,7 @@ def follow_chain(recs, fixes, wrenches, controls, thrusts, mixer_cfg, t_from, t_
     c_t = [c[0] for c in controls]
     th_t = [th[0] for th in thrusts]
     out = {"written": 0, "no_fix": 0, "no_wrench": 0, "no_control": 0, "ambiguous": 0}
-    out.update(no_thrust=0, exact=0, pub=[], recv=[], hops=[])
+    out.update(no_thrust=0, exact=0, pub=[], recv=[], hops=[], matched=[])
     for t_w, lat, lon, ok in recs:
         if not (t_from <= t_w <= t_to) or not ok:
             continue
@@ -329,6 +329,7 @@ def follow_chain(recs, fixes, wrenches, controls, thrusts, mixer_cfg, t_from, t_
         out["pub"].append(t_src - t_w)
         out["recv"].append(t_recv - t_w)
         out["hops"].append((f_src - t_w, w_src - f_src, c_src - w_src, t_src - c_src))
+        out["matched"].append((t_w, t_src, want))  # for bench_board.py: on to the PWM frame
     return out
 
 
@@ -653,7 +654,7 @@ STATS = ("mean", "sd", "rmse")  # the verdict
 EXTREMES = ("min", "max")  # printed
 
 
-def run_survey(speedup: float, seed: int, mission: Path) -> dict:
+def run_survey(speedup: float, seed: int, mission: Path, extra: tuple = ()) -> dict:
     lease = allocate_domain_id()
     run_dir = _tempdir(f"morvarid-bench-graph-x{speedup:g}-") / "run"
     cap = 60.0 + 600.0 / speedup
@@ -661,7 +662,7 @@ def run_survey(speedup: float, seed: int, mission: Path) -> dict:
     # separated by ''", so the two seeds it stands for are set directly)
     args = ["--mission", str(mission), "--speedup", str(speedup)]
     args += ["--set", f"sim_hull.noise_seed={seed}", "--set", f"sim_hull.env_seed={seed}"]
-    args += ["--duration", f"{cap:.0f}"]
+    args += ["--duration", f"{cap:.0f}", *extra]
     launch = Launch("sim", lease.domain_id, run_dir, args)
     clock = None
     try:
