@@ -193,7 +193,13 @@ def survey(runs: int, speedup: float, seed: int = 7) -> None:
     shore = ("--shore-port", "0")
     for k in range(runs):
         for path, extra in THRUST_PATHS.items():
-            r = bg.run_survey(speedup, seed, mission, shore + extra)
+            for _attempt in range(3):
+                r = bg.run_survey(speedup, seed, mission, shore + extra)
+                # the recorder's start-up crash (issue 21: an event handler of a
+                # subscription it re-created) kills the container: run it again, said so
+                if r["completed"] or "died unexpectedly" not in r["result"]:
+                    break
+                print(f"{path:6s} run {k + 1}: the container died at start-up, again")
             res.setdefault(path, []).append(r)
             rm = ", ".join(
                 f"L{n} mean {st['mean']:+.3f} sd {st['sd']:.3f} rmse {st['rmse']:.3f}"
