@@ -43,6 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_graph as bg  # noqa: E402
 from morvarid_common.paths import config_file  # noqa: E402
 from morvarid_common.pwm import ThrusterCurve, default_calibration_path, load_calibration  # noqa: E402
+from morvarid_common.runner import EXECUTOR_ENV  # noqa: E402
 from morvarid_common.testing import NodeProcesses, allocate_domain_id  # noqa: E402
 
 from morvarid_common import board_protocol as bp  # noqa: E402
@@ -189,6 +190,10 @@ def survey(runs: int, speedup: float, seed: int = 7) -> None:
         f"through the topics, {runs} runs each; true cross-track statistics, simulated "
         f"({bg._load()})"
     )
+    # rclpy's SingleThreadedExecutor in every node (MORVARID_EXECUTOR): with the
+    # EventsExecutor the recorder's start-up crash (issue 21) killed most runs here
+    os.environ[EXECUTOR_ENV] = "single"
+    print(f"{EXECUTOR_ENV}=single: the SingleThreadedExecutor in every node (issue 21)")
     res: dict = {}
     shore = ("--shore-port", "0")
     for k in range(runs):
