@@ -30,7 +30,9 @@ starboard +) give tau_r = -stick * ``max_yaw`` (ENU: a turn to starboard is cloc
 negative). RC channel values are centred on ``rc_center_us`` with ``rc_span_us`` to full
 deflection and ``rc_deadzone_us`` of dead zone.
 
-Times are the node clock in seconds (sim time works).
+Times are the node clock in seconds (sim time works). ``BoardPort`` puts a link on a
+serial port (the reader thread of ``serial_io``, one lock), still without rclpy; the
+node only converts messages.
 """
 
 from __future__ import annotations
@@ -434,3 +436,78 @@ def curves(cfg: MotorBoardConfig) -> tuple[ThrusterCurve, ThrusterCurve]:
 
 def make_link(cfg: MotorBoardConfig) -> BoardLink:
     return BoardLink(cfg, *curves(cfg))
+
+
+class BoardPort:
+    """``BoardLink`` on a serial port (``serial_io.SerialReader``), rclpy-free: the
+    reader thread drains and hands each output to ``publish(output, t)`` (under one lock
+    with the node's calls, so the link is never used by two threads at once); port
+    events go to ``log(text)``. Receive times come from ``clock()`` (the node clock);
+    while it is 0 (sim time before the first /clock) frames are parsed but not
+    published."""
+
+    def __init__(self, cfg: MotorBoardConfig, clock, publish, log, name: str = "board"):
+        import threading
+
+        from .serial_io import SerialReader
+
+        self.link = make_link(cfg)
+        self.clock, self.publish, self.log = clock, publish, log
+        self._lock = threading.Lock()
+        self.reader = SerialReader(
+            cfg.port, cfg.baud, clock, self._wakeup, cfg.read_timeout,
+            cfg.reconnect_initial, cfg.reconnect_max, name=name,
+        )  # fmt: skip
+
+    def start(self) -> BoardPort:
+        self.reader.start()
+        return self
+
+    def _send(self, frames) -> None:
+        for f in frames:
+            if f is not None:
+                self.reader.write(f)
+
+    def thrust(self, side: int, newtons: float) -> None:
+        with self._lock:
+            self._send([self.link.thrust(side, newtons, self.clock())])
+
+    def tick(self) -> None:
+        with self._lock:
+            self._send(self.link.tick(self.clock()))
+
+    def request(self, name: str) -> tuple[bool, str]:
+        with self._lock:
+            ok, reason, frame = self.link.request(name, self.clock())
+            self._send([frame])
+        return ok, reason
+
+    def _wakeup(self) -> None:  # in the reader thread: errors logged, reading goes on
+        try:
+            self.drain()
+        except Exception as exc:
+            self.log(f"drain failed: {exc!r}")
+
+    def drain(self) -> None:
+        from .serial_io import PortEvent
+
+        with self._lock:
+            for t, item in self.reader.drain():
+                if isinstance(item, PortEvent):
+                    self.log(item.text)
+                    if item.kind == "opened" and item.opens > 1:
+                        self.link.link_reset()
+                elif t > 0.0:
+                    for out in self.link.feed(item, t):
+                        self.publish(out, t)
+
+    def status(self) -> Status:
+        self.drain()
+        ps = self.reader.state()
+        with self._lock:
+            return self.link.status(
+                self.clock(), ps.connected, ps.last_error, {"port_opens": ps.opens}
+            )
+
+    def close(self) -> None:
+        self.reader.close()
