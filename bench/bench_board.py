@@ -22,7 +22,11 @@ cross-track mean, SD and RMSE (``morvarid report --json``), each path's repeat s
 and how far the two paths differ.
 
     .venv/bin/python bench/bench_board.py [--parts latency,survey] [--seconds 60]
-        [--survey-runs 2] [--survey-speedup 2]
+        [--survey-runs 2] [--survey-speedup 1]
+
+The survey runs go all at once (each on its own domain), so on a loaded machine their
+achieved speed-up (printed) can fall below the asked one; the line statistics do not
+depend on it as long as the graph keeps up in sim time.
 """
 
 from __future__ import annotations
@@ -43,7 +47,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_graph as bg  # noqa: E402
 from morvarid_common.paths import config_file  # noqa: E402
 from morvarid_common.pwm import ThrusterCurve, default_calibration_path, load_calibration  # noqa: E402
-from morvarid_common.runner import EXECUTOR_ENV  # noqa: E402
 from morvarid_common.testing import NodeProcesses, allocate_domain_id  # noqa: E402
 
 from morvarid_common import board_protocol as bp  # noqa: E402
@@ -180,6 +183,10 @@ THRUST_PATHS = {
 }
 
 
+def _f(v, fmt: str = ".3f") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
 def survey(runs: int, speedup: float, seed: int = 7) -> None:
     """The same seeded survey through the board and through the topics, ``runs`` times
     each: per-line true cross-track mean, SD, RMSE (simulated), the spread of each path's
@@ -190,30 +197,46 @@ def survey(runs: int, speedup: float, seed: int = 7) -> None:
         f"through the topics, {runs} runs each; true cross-track statistics, simulated "
         f"({bg._load()})"
     )
-    # rclpy's SingleThreadedExecutor in every node (MORVARID_EXECUTOR): with the
-    # EventsExecutor the recorder's start-up crash (issue 21) killed most runs here
-    os.environ[EXECUTOR_ENV] = "single"
-    print(f"{EXECUTOR_ENV}=single: the SingleThreadedExecutor in every node (issue 21)")
     res: dict = {}
     shore = ("--shore-port", "0")
-    for k in range(runs):
-        for path, extra in THRUST_PATHS.items():
-            for _attempt in range(3):
-                r = bg.run_survey(speedup, seed, mission, shore + extra)
-                # the recorder's start-up crash (issue 21: an event handler of a
-                # subscription it re-created) kills the container: run it again, said so
-                if r["completed"] or "died unexpectedly" not in r["result"]:
-                    break
-                print(f"{path:6s} run {k + 1}: the container died at start-up, again")
-            res.setdefault(path, []).append(r)
-            rm = ", ".join(
-                f"L{n} mean {st['mean']:+.3f} sd {st['sd']:.3f} rmse {st['rmse']:.3f}"
-                for n, st in sorted(r["truth"].items())
-            )
-            done = "completed" if r["completed"] else "NOT completed: " + r["result"][-120:]
-            print(
-                f"{path:6s} run {k + 1}: {done}, wall {r['wall']:.0f} s; {rm or r['report_error']}"
-            )
+
+    def one(path: str, extra: tuple, k: int) -> None:
+        for _attempt in range(3):
+            r = bg.run_survey(speedup, seed, mission, shore + extra)
+            # the recorder's start-up crash (issue 21: an event handler of a
+            # subscription it re-created) kills the container: run it again, said so
+            if r["completed"] or "died unexpectedly" not in r["result"]:
+                break
+            print(f"{path:6s} run {k + 1}: the container died at start-up, again", flush=True)
+        res.setdefault(path, []).append(r)
+        rm = ", ".join(
+            f"L{n} mean {_f(st.get('mean'), '+.3f')} sd {_f(st.get('sd'))} "
+            f"rmse {_f(st.get('rmse'))}"
+            for n, st in sorted(r["truth"].items())
+        )
+        done = "completed" if r["completed"] else "NOT completed: " + r["result"][-120:]
+        print(
+            f"{path:6s} run {k + 1}: {done}, wall {r['wall']:.0f} s, achieved "
+            f"{r['ratio']:.2f}x; {rm or r['report_error']}",
+            flush=True,
+        )
+
+    # every run at once, each on its own leased domain: the machine's time is short
+    threads = [
+        threading.Thread(target=one, args=(path, extra, k))
+        for k in range(runs)
+        for path, extra in THRUST_PATHS.items()
+    ]
+    for th in threads:
+        th.start()
+        time.sleep(20.0)  # start-ups one after the other
+    for th in threads:
+        th.join()
+    for path in THRUST_PATHS:  # only completed runs count
+        res[path] = [r for r in res.get(path, []) if r["completed"]]
+    if not all(len(res[p]) >= 1 for p in THRUST_PATHS):
+        print("not enough completed runs to compare")
+        return
     spread = {}
     for path, rs in res.items():
         ds = [bg.max_diff(a["truth"], b["truth"]) for i, a in enumerate(rs) for b in rs[i + 1 :]]
@@ -245,7 +268,7 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--parts", default="latency,survey")
     ap.add_argument("--survey-runs", type=int, default=2)
-    ap.add_argument("--survey-speedup", type=float, default=2.0)
+    ap.add_argument("--survey-speedup", type=float, default=1.0)
     args = ap.parse_args()
     if "survey" in args.parts:
         try:
