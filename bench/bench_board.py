@@ -14,6 +14,12 @@ the IPC's side alone: sentence in to frame on the wire.
 Printed: median and p99 of GGA written -> thrust topic published (today's figure) and
 GGA written -> C frame read, in the same run, and their ratio.
 
+Part ``loop``: the truth-fed pure closed loop (no ROS) of bench_guidance.py with the
+mixer's thrust sent through BoardLink -> C frame -> simulated board -> newtons and
+without, same seeds: how much the board's path itself (calibration, integer
+microseconds, the state machines) moves the line statistics, beside the seed-to-seed
+spread.
+
 Part ``survey``: the same seeded simulated survey (bench/data/survey_2lines.yaml)
 through the sim profile as it is (thrust through motor_board_node, the pty and the
 simulated board) and with ``thrust_source: topics`` (the mixer's topics straight into
@@ -21,7 +27,8 @@ the hull, motor_board_node left out), ``--survey-runs`` times each: the per-line
 cross-track mean, SD and RMSE (``morvarid report --json``), each path's repeat spread,
 and how far the two paths differ.
 
-    .venv/bin/python bench/bench_board.py [--parts latency,survey] [--seconds 60]
+    .venv/bin/python bench/bench_board.py [--parts loop,latency,survey] [--seconds 60]
+        [--loop-seeds 5]
         [--survey-runs 2] [--survey-speedup 1]
 
 The survey runs go all at once (each on its own domain), so on a loaded machine their
@@ -263,13 +270,94 @@ def survey(runs: int, speedup: float, seed: int = 7) -> None:
     )
 
 
+def board_thrust_path():
+    """The IPC's BoardLink and the simulated board in series (no ROS, no pty, no time
+    lost): the mixer's thrust -> C frame (calibration, integer microseconds) -> the
+    board's pulse -> newtons (the curve in reverse), with both state machines running;
+    the board is armed through the protocol first, as motor_board_node does."""
+    from morvarid_sim.board import make_sim_board
+
+    from morvarid_drivers import board as ipc
+    from morvarid_sim.config import SimConfig
+
+    link = ipc.make_link(ipc.MotorBoardConfig())
+    sb = make_sim_board(SimConfig(thrust_source="board"))
+    link.feed(sb.frames(0.0), 0.0)
+    for f in link.tick(0.0):
+        link.feed(sb.feed(f, 0.0), 0.0)
+    assert sb.state == "A", sb.state
+
+    def path(t, tp, ts):
+        link.thrust(0, tp, t)
+        frame = link.thrust(1, ts, t)
+        link.feed(sb.feed(frame, t), t)
+        link.feed(sb.frames(t), t)
+        return sb.thrust(t)
+
+    return path
+
+
+def loop(seeds: int) -> None:
+    """The pure closed loop (guidance_node's law and the mixer on the simulated truth
+    with measurement noise, bench_guidance's loop) with and without the board's path,
+    on the Caspian field mission, calm and with 0.2 m/s current + 2 deg misalignment."""
+    import math
+
+    import numpy as np
+    from morvarid_guidance.closed_loop import Noise, run_closed_loop
+    from morvarid_guidance.line_stats import line_statistics
+    from morvarid_guidance.mission import load_mission
+    from morvarid_guidance.planner import plan_survey
+    from morvarid_guidance.planner_node import resolve_mission_file
+    from morvarid_model.environment import EnvironmentParams
+    from morvarid_model.thrusters import ThrusterParams
+
+    plan = plan_survey(load_mission(resolve_mission_file("caspian_field.yaml")))
+    noise = Noise(position=0.7, heading=math.radians(0.5), velocity=0.05, yaw_rate=0.002)
+    scenarios = {
+        "calm": {},
+        "current 0.2 m/s S + 2 deg misalignment": {
+            "env": EnvironmentParams(current_north=-0.2),
+            "thrusters": ThrusterParams(misalignment=math.radians(2.0)),
+        },
+    }
+    print(
+        f"\n== truth-fed closed loop (simulated; not the node graph): Caspian field mission, "
+        f"alos, measurement noise, seeds 0..{seeds - 1}; per-line mean/SD/RMSE, m"
+    )
+    for name, kw in scenarios.items():
+        res = {"topics": [], "board": []}
+        for seed in range(seeds):
+            for p in res:
+                tp = board_thrust_path() if p == "board" else None
+                r = run_closed_loop(plan, "alos", noise=noise, seed=seed, thrust_path=tp, **kw)
+                lines = np.where(r.segment_code == 2, r.line, -1)
+                st = line_statistics(r.xy, plan, lines)
+                res[p].append(np.array([[x.mean, x.sd, x.rmse] for x in st]))
+        a, b = np.array(res["topics"]), np.array(res["board"])
+        paired = float(np.max(np.abs(a - b)))
+        spread = float(np.max(a.max(axis=0) - a.min(axis=0)))
+        means = "; ".join(
+            f"L{k + 1} rmse topics {a[:, k, 2].mean():.3f} board {b[:, k, 2].mean():.3f}"
+            for k in range(a.shape[1])
+        )
+        print(f"-- {name}: {means}")
+        print(
+            f"   same seed, board vs topics: max |diff| {paired:.4f} m; seed-to-seed spread "
+            f"of the topics runs {spread:.4f} m; ratio {paired / spread:.3f}"
+        )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
-    ap.add_argument("--parts", default="latency,survey")
+    ap.add_argument("--parts", default="loop,latency,survey")
+    ap.add_argument("--loop-seeds", type=int, default=5)
     ap.add_argument("--survey-runs", type=int, default=2)
     ap.add_argument("--survey-speedup", type=float, default=1.0)
     args = ap.parse_args()
+    if "loop" in args.parts:
+        loop(args.loop_seeds)
     if "survey" in args.parts:
         try:
             survey(args.survey_runs, args.survey_speedup)

@@ -95,8 +95,13 @@ def run_closed_loop(
     noise: Noise | None = None,
     seed: int = 0,
     stop_when_done: bool = True,
+    thrust_path=None,
 ) -> ClosedLoopResult:
-    """Run the simulated closed loop until the mission is done or ``t_max``."""
+    """Run the simulated closed loop until the mission is done or ``t_max``.
+
+    ``thrust_path(t, T_port, T_stbd) -> (T_port, T_stbd)``, if given, is what the
+    mixer's output goes through before the hull gets it (the motor board's PWM
+    round trip in bench/bench_board.py); it is called once per control step."""
     gcfg = replace(guidance_config or GuidanceConfig(), algorithm=algorithm)
     thr = thrusters or ThrusterParams()
     mcfg = mixer_config or MixerConfig(
@@ -151,6 +156,8 @@ def run_closed_loop(
             done_time = t
             if stop_when_done:
                 break
+        if thrust_path is not None:
+            tp, ts = thrust_path(t, tp, ts)
         for _ in range(n_sub):
             sim.step(tp, ts)
     return ClosedLoopResult(
