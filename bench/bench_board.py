@@ -205,7 +205,7 @@ def survey(runs: int, speedup: float, seed: int = 7) -> None:
         f"({bg._load()})"
     )
     res: dict = {}
-    shore = ("--shore-port", "0")
+    shore = ("--shore-port", "0", "--startup-timeout", "180")
 
     def one(path: str, extra: tuple, k: int) -> None:
         for _attempt in range(3):
