@@ -7,7 +7,9 @@ seconds of a run are not lost to discovery latency. Every ``discovery_period`` i
 the graph's topics (``get_topic_names_and_types``) and subscribes to each new one,
 requesting what the publishers offer (rosbag2's rule, ``bag.adapt_qos``: reliable and
 transient local only when every publisher offers it); an early subscription that
-cannot match a publisher's offer is recreated. All subscriptions are ``raw=True``: the
+cannot match a publisher's offer is recreated (the old one is destroyed at the next
+discovery; subscriptions carry no QoS event handlers, so the EventsExecutor never holds
+an event of a destroyed one: issue 21). All subscriptions are ``raw=True``: the
 serialised CDR bytes go to the bag untouched (no deserialise/serialise round trip). A
 topic enters the bag at its first message, with the publishers' offers as its
 ``offered_qos_profiles``.
@@ -37,6 +39,7 @@ from pathlib import Path
 
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from . import bag as bagmod
@@ -265,6 +268,12 @@ class RecorderNode(Node):
             lambda data, t=topic, b=box: self.on_message(t, data, b[0]),
             request_profile([want], self.cfg.queue_depth),
             raw=True,
+            # no QoS event handlers: rclpy's default ones (an incompatible-QoS warning)
+            # are waitables the EventsExecutor may still have an event queued for when
+            # this subscription is replaced and destroyed, and dispatching it raised
+            # InvalidHandle out of spin_once (issue 21). The recorder reads the offers
+            # itself at every discovery and matches them (``discover``).
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
         )
         box.append(handle)
         self.subs[topic] = _Sub(handle, msgtype, want["reliability"], want["durability"])

@@ -208,3 +208,57 @@ def test_early_subscription_is_replaced_when_the_offer_does_not_match(tmp_path):
         assert q["reliability"] == "best_effort"  # the publisher's offer, not the guess
         assert r.simulated
         assert [r.decode(t, raw).data for t, _, raw in r.messages(["/control_mode"])][0] == "auto"
+
+
+def test_a_replaced_subscription_is_destroyed_without_killing_the_events_executor(tmp_path):
+    """Issue 21: the recorder died at start-up about one run in three.
+
+    A pre-subscription that cannot match its publisher (reliable ``gnss/time_reference``
+    against the driver's best effort) is replaced, and the old one destroyed at the next
+    discovery. With rclpy's default event handlers, a QoS event of the old subscription
+    that the middleware had queued in the EventsExecutor before the destroy was then
+    dispatched to a destroyed handler: ``InvalidHandle`` out of ``spin_once``, the
+    recorder dead. Here the race is forced: a second incompatible publisher queues such
+    an event, then the old subscription is destroyed, then the executor spins.
+    """
+    import time
+
+    from morvarid_common.runner import make_executor
+    from sensor_msgs.msg import TimeReference
+
+    out = tmp_path / "bag"
+    with NodeTestContext() as ctx:
+        pub = Node("pub", context=ctx.context)
+        first = pub.create_publisher(TimeReference, "gnss/time_reference", qos_profile_sensor_data)
+        rec = RecorderNode(
+            context=ctx.context,
+            # discovery by hand below, not by the timer
+            parameter_overrides=[_param("output", str(out)), _param("discovery_period", 3600.0)],
+        )
+        # replaced at the first discovery (in __init__), destroyed at the next
+        assert rec.subs["/gnss/time_reference"].reliability == "best_effort"
+        assert rec._retired
+        executor = make_executor([pub, rec], context=ctx.context)
+        try:
+            end = time.monotonic() + 0.3
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+            # a new publisher the retired (reliable) subscription cannot match: the
+            # middleware queues an incompatible-QoS event for it in the executor
+            second = pub.create_publisher(
+                TimeReference, "gnss/time_reference", qos_profile_sensor_data
+            )
+            time.sleep(0.3)
+            rec.discover()  # destroys the retired subscription
+            assert not rec._retired
+            msg = TimeReference(source="gnss")
+            end = time.monotonic() + 5.0
+            while time.monotonic() < end and _count(rec, "/gnss/time_reference") < 3:
+                second.publish(msg)
+                first.publish(msg)
+                executor.spin_once(timeout_sec=0.05)  # raised InvalidHandle before the fix
+        finally:
+            executor.shutdown()
+        assert _count(rec, "/gnss/time_reference") >= 3
+        assert all(not s.handle.event_handlers for s in rec.subs.values())
+        rec.close()
