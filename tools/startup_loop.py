@@ -113,6 +113,7 @@ def main(argv=None) -> int:
     for i in range(a.n):
         run_dir = (a.out / f"{a.profile}{'-isolated' if a.isolated else ''}-{i:03d}").resolve()
         shutil.rmtree(run_dir, ignore_errors=True)
+        run_dir.parent.mkdir(parents=True, exist_ok=True)
         cmd = [
             sys.executable,
             "-m",

@@ -2,7 +2,9 @@
 
 Each node keeps its counters in its pure layer and hands a status function to
 ``DiagnosticsTimer``; the timer turns the returned ``Status`` into a
-diagnostic_msgs/DiagnosticArray on ``diagnostics`` with the node's hardware id.
+diagnostic_msgs/DiagnosticArray on ``diagnostics`` with the node's hardware id. When
+the runner survived executor dispatch errors for the node (``faults``), a second status
+``<node>: executor`` (WARN, ``dispatch_errors``, ``last``) is added.
 """
 
 from __future__ import annotations
@@ -18,6 +20,21 @@ class Status:
     message: str = "ok"
     values: dict = field(default_factory=dict)
     name: str = ""
+
+
+def executor_status(node_name: str) -> Status | None:
+    """The runner's survived dispatch errors of this node (``faults``), if any."""
+    from .faults import PROCESS_FAULTS
+
+    n, last = PROCESS_FAULTS.for_node(node_name)
+    if not n:
+        return None
+    return Status(
+        WARN,
+        f"{n} executor dispatch errors skipped (entity being destroyed)",
+        {"dispatch_errors": n, "last": last},
+        name="executor",
+    )
 
 
 class DiagnosticsTimer:
@@ -38,6 +55,9 @@ class DiagnosticsTimer:
         statuses = self._fn()
         if isinstance(statuses, Status):
             statuses = [statuses]
+        faults = executor_status(self._node.get_name())
+        if faults is not None:
+            statuses = [*statuses, faults]
         msg = DiagnosticArray()
         msg.header.stamp = self._node.get_clock().now().to_msg()
         for s in statuses:

@@ -167,3 +167,130 @@ def test_a_finished_node_ends_alone_when_on_done_says_so(tmp_path):
     ], out.stdout + out.stderr
     assert int(lines[3].split()[2]) >= 40
     assert out.returncode == 3
+
+
+RACE_SCRIPT = textwrap.dedent(
+    """
+    import sys, time
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+    from morvarid_common.diagnostics import DiagnosticsTimer, Status
+    from morvarid_common.runner import run_nodes
+
+    REL = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    BEST = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+    class Racer(Node):
+        # destroys a subscription while the EventsExecutor holds a queued QoS event of
+        # it (rclpy's default incompatible-QoS handler), ``rounds`` times
+        def __init__(self, rounds):
+            super().__init__("racer")
+            self.rounds, self.done_rounds, self.ticks, self.sub = rounds, 0, 0, None
+            self.pubs = []
+            self.create_timer(0.05, self._step)
+            self.create_timer(0.01, self._tick)
+            self.diag = DiagnosticsTimer(self, lambda: Status(0, "ok"), period=0.2)
+
+        def _tick(self):
+            self.ticks += 1
+            if self.ticks % 50 == 0:
+                print("ticks", self.ticks, flush=True)
+
+        def _step(self):
+            if self.done_rounds >= self.rounds:
+                return
+            topic = f"race{self.done_rounds}"
+            if self.sub is None:  # registered by the executor before the next step
+                self.sub = self.create_subscription(String, topic, lambda m: None, REL)
+                return
+            self.pubs.append(self.create_publisher(String, topic, BEST))
+            time.sleep(0.2)  # the middleware queues the incompatible-QoS event meanwhile
+            self.destroy_subscription(self.sub)
+            self.sub = None
+            self.done_rounds += 1
+            print("destroyed", self.done_rounds, flush=True)
+
+    sys.exit(run_nodes([("racer", lambda: Racer(int(sys.argv[1])))], fault_limit=(5, 60.0)))
+    """
+)
+
+
+def _race(tmp_path, rounds: int, lease):
+    script = tmp_path / "racer.py"
+    script.write_text(RACE_SCRIPT)
+    return subprocess.Popen(
+        [sys.executable, str(script), str(rounds)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        env=dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), RCUTILS_COLORIZED_OUTPUT="0"),
+        start_new_session=True,
+        text=True,
+    )
+
+
+def _kill(proc) -> str:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGKILL)
+    out, _ = proc.communicate()
+    return out
+
+
+def test_an_event_of_a_destroyed_subscription_is_logged_counted_and_survived(tmp_path):
+    """Issue 21: the EventsExecutor raised InvalidHandle out of spin_once, and the node
+    process died. Now the runner names the entity, counts it on /diagnostics and spins on.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    from morvarid_common.testing import NodeTestContext
+
+    lease = allocate_domain_id()
+    proc = _race(tmp_path, 2, lease)
+    lines: list[str] = []
+    try:
+        with NodeTestContext(domain_id=lease.domain_id) as ctx:
+            from rclpy.node import Node
+
+            listener = Node("listener", context=ctx.context)
+            seen = {}
+
+            def on_diag(msg):
+                for s in msg.status:
+                    if s.name == "racer: executor":
+                        seen.update({kv.key: kv.value for kv in s.values})
+
+            listener.create_subscription(DiagnosticArray, "diagnostics", on_diag, 10)
+            ctx.add(listener)
+            # read the process's output: both rounds done, then the timers still tick
+            end = time.monotonic() + 60.0
+            while time.monotonic() < end and proc.poll() is None:
+                line = proc.stdout.readline()
+                lines.append(line)
+                done = any(ln.startswith("destroyed 2") for ln in lines)
+                if done and sum(ln.startswith("ticks") for ln in lines[-5:]) >= 2:
+                    break
+            assert proc.poll() is None, "".join(lines) + _kill(proc)
+            assert ctx.spin_until(lambda: int(seen.get("dispatch_errors", 0)) >= 1, 10.0)
+        os.kill(proc.pid, signal.SIGINT)
+        code = proc.wait(timeout=10)
+    finally:
+        out = "".join(lines) + _kill(proc)
+        lease.close()
+    assert code == 0, out
+    errors = [ln for ln in out.splitlines() if "executor dispatched an event" in ln]
+    assert errors, out
+    assert "EventHandler RCL_SUBSCRIPTION_REQUESTED_INCOMPATIBLE_QOS of topic" in errors[0]
+    assert "[racer]" in errors[0] and "InvalidHandle" in errors[0]
+    assert "EventHandler" in seen["last"]
+
+
+def test_a_storm_of_dispatch_errors_still_ends_the_process_with_an_error(tmp_path):
+    lease = allocate_domain_id()
+    proc = _race(tmp_path, 40, lease)
+    try:
+        code = proc.wait(timeout=90)
+    finally:
+        out = _kill(proc)
+        lease.close()
+    assert code == 1, out
+    assert "more than 5 executor dispatch errors within 60 s: stopping" in out
+    assert out.count("executor dispatched an event") == 6
