@@ -56,6 +56,8 @@ ROS_DISTRO = "jazzy"
 ROSBAG2_VERSION = 9
 SOURCE_KEY = "morvarid.source"
 CUSTOM_RECORD = "morvarid"
+RESUME_RECORD = "morvarid.resume"  # in the first file a restarted recorder writes
+GAPS_KEY = "morvarid.gaps"  # custom_data: JSON list of the recording's gaps (restarts)
 INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807  # RMW_DURATION_INFINITE
 _INFINITE_NS = INFINITE_SEC * 1_000_000_000 + INFINITE_NSEC
 
@@ -433,6 +435,15 @@ class BagWriter:
     killed with SIGKILL leaves every closed chunk readable for ``repair``. With
     ``split_size`` (bytes) or ``split_duration`` (s) > 0, a new file is started when the
     current one reaches either limit.
+
+    With ``resume`` (a recorder the launcher restarted, ``on_exit: restart``), an
+    existing bag directory is not refused: the files in it are left as they are and
+    this writer starts at the next file index (a new split, nothing overwritten), with a
+    ``morvarid.resume`` MCAP metadata record saying why (``resume_note``). ``close()``
+    then repairs the earlier files (the killed recorder's last one is cut short) and
+    rebuilds ``metadata.yaml`` over all of them, with the gap between the last message
+    before the restart and the first after it in ``custom_data`` ``morvarid.gaps``
+    (``repair.gaps_of``); ``morvarid bag info`` shows it.
     """
 
     def __init__(
@@ -446,9 +457,15 @@ class BagWriter:
         split_duration: float = 0.0,
         custom_data: dict | None = None,
         ros_distro: str = ROS_DISTRO,
+        resume: bool = False,
+        resume_note: str = "recorder restarted",
     ):
         self.path = Path(path)
-        if self.path.exists() and any(self.path.iterdir()):
+        earlier = sorted(self.path.glob("*.mcap"), key=lambda m: _mcap_index(m.name))
+        self.resumed_after = earlier[-1].name if resume and earlier else ""
+        self.first_index = _mcap_index(earlier[-1].name) + 1 if self.resumed_after else 0
+        self.resume_note = resume_note
+        if self.path.exists() and any(self.path.iterdir()) and not self.resumed_after:
             raise BagError(f"{self.path} exists and is not empty: not overwriting a bag")
         if compression not in ("zstd", "lz4", "none"):
             raise BagError(f"compression must be zstd, lz4 or none, not {compression!r}")
@@ -472,11 +489,15 @@ class BagWriter:
 
     # -- files -----------------------------------------------------------------------
     def _open_file(self) -> None:
-        index = len(self.files)
+        index = self.first_index + len(self.files)
         path = self.path / f"{self.path.name}_{index}.mcap"
         self._file = _McapFile(path, self.chunk_size, self.compression)
         self.files.append(self._file.record)
         self._write_rosbag2_record()
+        if self.resumed_after and len(self.files) == 1:
+            self._file.writer.add_metadata(
+                RESUME_RECORD, {"after": self.resumed_after, "why": self.resume_note}
+            )
         if self.custom_data:
             self._file.writer.add_metadata(CUSTOM_RECORD, dict(self.custom_data))
         for topic in self.topics.values():
@@ -628,12 +649,21 @@ class BagWriter:
         self._finish_file()
         write_metadata_file(self.path, self.metadata())
         self.closed = True
+        if self.resumed_after:  # metadata over the earlier files too, with the gap
+            from .repair import repair
+
+            repair(self.path, force=True)
 
     def __enter__(self) -> BagWriter:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _mcap_index(name: str) -> int:
+    m = re.search(r"_(\d+)\.mcap$", name)
+    return int(m.group(1)) if m else 0
 
 
 # ---------------------------------------------------------------------------------------
@@ -825,6 +855,22 @@ def mcap_is_complete(path) -> bool:
     return tail[-8:] == b"\x89MCAP0\r\n" and tail[0] == 0x02
 
 
+def gap_lines(custom: dict) -> list[str]:
+    """``morvarid bag info`` lines for the gaps in ``custom_data`` (recorder restarts)."""
+    try:
+        gaps = json.loads(custom.get(GAPS_KEY) or "[]")
+    except ValueError:
+        return [f"Gaps:              unreadable {GAPS_KEY}: {custom.get(GAPS_KEY)!r}"]
+    out = []
+    for i, g in enumerate(gaps):
+        prefix = "Gaps:              " if i == 0 else "                   "
+        out.append(
+            f"{prefix}{float(g['seconds']):.3f} s from {_fmt_time(int(g['from_ns']))} to "
+            f"{_fmt_time(int(g['to_ns']))} before {g['file']} ({g['why']})"
+        )
+    return out
+
+
 def info_main(argv=None) -> int:
     """``morvarid bag info BAG``: what ``ros2 bag info`` prints, plus the labels."""
     ap = argparse.ArgumentParser(prog="morvarid bag info", description=info_main.__doc__)
@@ -866,6 +912,7 @@ def info_main(argv=None) -> int:
         f"End:               {_fmt_time(start + dur)}",
         f"Messages:          {info.get('message_count')}",
         f"Source:            {source}",
+        *gap_lines(custom),
     ]
     for i, t in enumerate(topics):
         md = t["topic_metadata"]

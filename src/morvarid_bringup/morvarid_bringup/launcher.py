@@ -81,6 +81,11 @@ class Running:
     log_file: object
     nodes: tuple[str, ...] = ()
     exit_file: Path | None = None  # containers: which node finished, with what code
+    cmd: list[str] | None = None  # on_exit restart: the command to start it again
+    restarts: int = 0
+    restart_at: float | None = None  # monotonic time of a pending restart
+    started_at: float = 0.0
+    quick: int = -1  # consecutive restarts of a node that ran < RESTART_STABLE_S
 
     @property
     def is_container(self) -> bool:
@@ -263,6 +268,8 @@ class Launcher:
                 # the container's exit file says which node finished; without one (a
                 # crash) the strictest policy of its nodes applies
                 on_exit = "ignore" if policies == {"ignore"} else "fail"
+                if policies == {"restart"}:  # a container of restartable nodes only
+                    on_exit = "restart"
                 exit_file = self.run_dir / "containers" / f"{name}.exit.json"
             else:
                 on_exit, exit_file = specs[0].on_exit, None
@@ -286,6 +293,8 @@ class Launcher:
                 log,
                 tuple(members),
                 exit_file,
+                cmd=cmd,
+                started_at=time.monotonic(),
             )
         conts = [r for r in self.running.values() if r.is_container]
         how = ", ".join(f"{len(r.nodes)} in container {r.name}" for r in conts)
@@ -298,7 +307,7 @@ class Launcher:
     # ---------------------------------------------------------------- watch
     def _exited(self) -> Running | None:
         for r in self.running.values():
-            if r.proc.poll() is not None and r.on_exit != "ignore":
+            if r.proc.poll() is not None and r.on_exit != "ignore" and r.restart_at is None:
                 return r
         return None
 
@@ -333,6 +342,68 @@ class Launcher:
         print(tail(r.log_path), file=self.out, flush=True)
         return EXIT_NODE_DIED
 
+    # ---------------------------------------------------------------- restart
+    RESTART_STABLE_S = 30.0  # a node that ran this long restarts after the base delay
+
+    def _restart_limits(self, r: Running) -> tuple[int, float]:
+        specs = [self.profile.nodes[n] for n in r.nodes or (r.name,)]
+        return min(s.max_restarts for s in specs), max(s.restart_delay for s in specs)
+
+    def _schedule_restart(self, r: Running) -> bool:
+        """``on_exit: restart``: start ``r`` again after its back-off, if restarts are
+        left (False: none left, its death ends the run)."""
+        limit, base = self._restart_limits(r)
+        code = r.proc.returncode
+        how = f"killed by signal {-code}" if code < 0 else f"exit code {code}"
+        what = f"container {r.name}" if r.is_container else f"node {r.name}"
+        if r.restarts >= limit:
+            self.say(f"ERROR: {what} died ({how}) after {r.restarts} restarts: giving up")
+            return False
+        ran = time.monotonic() - r.started_at
+        r.quick = 0 if ran >= self.RESTART_STABLE_S else r.quick + 1
+        delay = base * (2 ** max(0, r.quick))
+        r.restart_at = time.monotonic() + delay
+        self.say(
+            f"WARNING: {what} died ({how}) after {ran:.1f} s; restarting it in {delay:.1f} s "
+            f"(restart {r.restarts + 1} of {limit}); last lines of {r.log_path}:"
+        )
+        print(tail(r.log_path, 8), file=self.out, flush=True)
+        return True
+
+    def _restart_due(self) -> None:
+        now = time.monotonic()
+        for r in self.running.values():
+            if r.restart_at is None or now < r.restart_at or r.cmd is None:
+                continue
+            r.restarts += 1
+            r.restart_at = None
+            try:
+                r.log_file.close()
+            except Exception:
+                pass
+            if r.exit_file is not None:
+                r.exit_file.unlink(missing_ok=True)
+            r.log_file = open(r.log_path, "ab")  # noqa: SIM115 - closed in stop_process
+            r.log_file.write(f"--- restart {r.restarts} by the launcher ---\n".encode())
+            r.log_file.flush()
+            env = self.child_env()
+            env["MORVARID_RESTART_COUNT"] = str(r.restarts)  # the recorder opens a new split
+            r.proc = subprocess.Popen(
+                r.cmd,
+                stdout=r.log_file,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                env=env,
+                preexec_fn=_child_setup,
+                cwd=self.run_dir,
+            )
+            r.started_at = now
+            self.say(f"restarted {r.name} (restart {r.restarts}, pid {r.proc.pid})")
+
+    def restart_summary(self) -> str:
+        done = {r.name: r.restarts for r in self.running.values() if r.restarts}
+        return ", ".join(f"{n} {k}x" for n, k in done.items())
+
     def _on_signal(self, signum, _frame) -> None:
         self._signal = signum
 
@@ -350,6 +421,9 @@ class Launcher:
             return code
         finally:
             self.stop_all()
+            if self.restart_summary():
+                self.say(f"restarted during the run: {self.restart_summary()}")
+                self.reason += f" (restarted: {self.restart_summary()})"
             for s, h in old.items():
                 signal.signal(s, h)
             try:
@@ -373,8 +447,9 @@ class Launcher:
                     name = signal.Signals(self._signal).name
                     return self.end(128 + self._signal, f"{name} received: stopping every node")
                 r = self._exited()
-                if r is not None:
+                if r is not None and not (r.on_exit == "restart" and self._schedule_restart(r)):
                     return self._died(r)
+                self._restart_due()
                 now = time.monotonic()
                 elapsed = now - t0
                 watcher.spin(0.1)

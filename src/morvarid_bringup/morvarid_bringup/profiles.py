@@ -15,9 +15,21 @@ A profile is a YAML file in ``morvarid_bringup/profiles/``::
         set: {run_dir: $(run_dir), speedup: 10.0}         # parameter overrides
         remappings: {thrusters/port/thrust: thrusters/port/cmd}
         on_exit: fail             # fail (default) | shutdown (exit 0 ends the run) | ignore
+                                  # | restart (start it again, see below)
+        max_restarts: 5           # on_exit restart: restarts in a run before it fails
+        restart_delay: 0.5        # on_exit restart: s before the first restart, doubled
+                                  # for every restart of a node that ran < 30 s
         wait: true                # must appear in the ROS graph (default true)
         container: ""             # this node's process group: "" = a process of its own
                                   # (default: the profile's ``container``)
+
+``on_exit: restart`` is launch_ros's ``respawn`` with ``respawn_delay`` and a bound:
+for a node that is not critical to control (the recorder; see ``docs/interfaces.md``
+for which nodes are), its death is logged with the tail of its log and the node
+started again, up to ``max_restarts`` times, after which its death ends the run like
+``fail``. It applies to a process: a node in a container shares the container's fate
+(a container restarts only when every node in it has ``on_exit: restart``; otherwise
+a death in it ends the run), which is why ``--isolated`` matters for it.
 
 Nodes with the same ``container`` name run in one ``morvarid_container`` process
 (``morvarid_common.container``: one executor, Fast DDS delivery inside the process);
@@ -39,7 +51,7 @@ from typing import Any
 
 import yaml
 
-ON_EXIT = ("fail", "shutdown", "ignore")
+ON_EXIT = ("fail", "shutdown", "ignore", "restart")
 _SUBST = re.compile(r"\$\((\w+)(?:\s+([^)\s]+))?(?:\s+([^)]*))?\)")
 
 
@@ -59,6 +71,8 @@ class NodeSpec:
     wait: bool = True
     args: list[str] = field(default_factory=list)
     container: str | None = None  # None: the profile's ``container``; "": its own process
+    max_restarts: int = 5  # on_exit restart: restarts before a death ends the run
+    restart_delay: float = 0.5  # on_exit restart: s before a restart (doubled, see above)
 
 
 @dataclass
@@ -145,6 +159,11 @@ class Profile:
                     "wait": n.wait,
                     "args": list(n.args),
                     **({} if n.container is None else {"container": n.container}),
+                    **(
+                        {"max_restarts": n.max_restarts, "restart_delay": n.restart_delay}
+                        if n.on_exit == "restart"
+                        else {}
+                    ),
                 }
                 for n in self.nodes.values()
             },
@@ -190,6 +209,13 @@ def parse_profile(data: Any, source: str = "") -> Profile:
         on_exit = spec.get("on_exit", "fail")
         if on_exit not in ON_EXIT:
             raise ProfileError(f"{source}: node {name}: on_exit must be one of {ON_EXIT}")
+        try:
+            max_restarts = int(spec.get("max_restarts", 5))
+            restart_delay = float(spec.get("restart_delay", 0.5))
+        except (TypeError, ValueError) as exc:
+            raise ProfileError(f"{source}: node {name}: max_restarts/restart_delay: {exc}") from exc
+        if max_restarts < 0 or restart_delay < 0:
+            raise ProfileError(f"{source}: node {name}: max_restarts and restart_delay >= 0")
         nodes[name] = NodeSpec(
             name=name,
             package=str(spec["package"]),
@@ -201,6 +227,8 @@ def parse_profile(data: Any, source: str = "") -> Profile:
             wait=bool(spec.get("wait", True)),
             args=[str(x) for x in spec.get("args") or []],
             container=None if spec.get("container") is None else str(spec["container"]),
+            max_restarts=max_restarts,
+            restart_delay=restart_delay,
         )
     options: dict[str, OptionSpec] = {}
     for oname, ospec in (data.get("options") or {}).items():

@@ -24,6 +24,11 @@ least every ``flush_period`` of steady (wall) time, by a timer on the steady clo
 flush is about the process being killed, which happens in wall time even when the sim
 clock stops. After SIGKILL, ``morvarid bag repair`` recovers all closed chunks.
 
+Restarted by the launcher (``on_exit: restart``, ``$MORVARID_RESTART_COUNT`` > 0) or
+with ``resume:=true``, it adds a new split to the existing bag (``bag.BagWriter``
+``resume``): nothing is overwritten, and at close the earlier files are repaired and
+the gap written into ``metadata.yaml`` (``morvarid.gaps``).
+
 Labels (``custom_data``): ``morvarid.source`` is ``simulated`` when the parameter
 ``simulated`` is true or a ``sim/ground_truth`` topic appears in the graph, else
 ``source_label`` (default ``field``); ``custom_data`` adds ``key=value`` pairs.
@@ -77,6 +82,11 @@ class RecorderConfig:
     source_label: str = param("", "morvarid.source label when not simulated (default field)")
     custom_data: str = param("", "extra custom_data labels, key=value, comma separated")
     hold_limit: int = param(20000, "messages held while waiting for the first sim clock")
+    resume: bool = param(
+        False,
+        "add a new split to an existing bag instead of refusing it (also when the launcher "
+        "restarted this recorder: $MORVARID_RESTART_COUNT > 0)",
+    )
 
     def validate(self) -> None:
         if self.discovery_period <= 0 or self.flush_period <= 0 or self.chunk_interval <= 0:
@@ -149,6 +159,13 @@ class _Sub:
     durability: str
 
 
+def _restart_count() -> int:
+    try:
+        return max(0, int(os.environ.get("MORVARID_RESTART_COUNT", "0") or 0))
+    except ValueError:
+        return 0
+
+
 def message_class(msgtype: str):
     pkg, kind, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
@@ -172,8 +189,11 @@ class RecorderNode(Node):
             if self.cfg.simulated or custom.get(bagmod.SOURCE_KEY) == "simulated"
             else self.cfg.source_label or custom.get(bagmod.SOURCE_KEY) or "field"
         )
+        restart = _restart_count()
         self.writer = bagmod.BagWriter(
             out,
+            resume=self.cfg.resume or restart > 0,
+            resume_note=f"recorder restarted (restart {restart})" if restart else "resumed",
             chunk_interval=self.cfg.chunk_interval,
             chunk_size=self.cfg.chunk_size_kb * 1024,
             compression=self.cfg.compression,
@@ -212,7 +232,13 @@ class RecorderNode(Node):
                 JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None),
                 post_callback=self._on_clock_jump,
             )
-        self.get_logger().info(f"recording to {out}")
+        if self.writer.resumed_after:
+            self.get_logger().warning(
+                f"recording to {out}: new split {self.writer.files[0].path} after "
+                f"{self.writer.resumed_after} (restart {restart}); the gap is in the metadata"
+            )
+        else:
+            self.get_logger().info(f"recording to {out}")
         if self.cfg.presubscribe:
             self.presubscribe()
         self.discover()

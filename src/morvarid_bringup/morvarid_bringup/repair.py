@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import re
 import sys
@@ -187,6 +188,29 @@ def _summary_of_complete(path: Path) -> ScanResult:
     return res
 
 
+def gaps_of(scans: list[ScanResult], files: list) -> list[dict]:
+    """The recording's gaps: before each file a restarted recorder began (its
+    ``morvarid.resume`` record), from the last message before it to its first."""
+    gaps = []
+    for i in range(1, len(scans)):
+        resume = scans[i].metadata.get(bagmod.RESUME_RECORD)
+        if resume is None:
+            continue
+        before = [f for f in files[:i] if f.count]
+        start = max((f.end_ns for f in before), default=0)
+        end = files[i].start_ns if files[i].count else start
+        gaps.append(
+            {
+                "file": files[i].path,
+                "from_ns": int(start),
+                "to_ns": int(end),
+                "seconds": round(max(0, end - start) / 1e9, 3),
+                "why": str(resume.get("why", "recorder restarted")),
+            }
+        )
+    return gaps
+
+
 def repair(path, backup: bool = True, force: bool = False) -> dict:
     """Repair the bag at ``path`` in place; returns a summary of what was done."""
     p = bagmod.bag_dir(path)
@@ -262,6 +286,9 @@ def repair(path, backup: bool = True, force: bool = False) -> dict:
         )
 
     custom["morvarid.repaired"] = "true"
+    gaps = gaps_of(scans, files)
+    if gaps:
+        custom[bagmod.GAPS_KEY] = json.dumps(gaps)
     info = bagmod.build_metadata(topics.values(), files, custom)
     for s in scans:
         if s.complete:

@@ -1,6 +1,12 @@
 name: boat
 description: on the boat - the four drivers on the real serial ports, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
 use_sim_time: false
+# Which nodes are critical to control (docs/interfaces.md, "Critical and non-critical
+# nodes"): gnss, compass, imu, ekf, planner, guidance, mixer and mode_arbiter keep
+# on_exit: fail - a death ends the run, the launcher stops every node and the thrust
+# commands stop (the motor board's command time-out zeroes the thrusters); sonar too
+# (no depths, no survey). Not critical: the recorder and the shore link (the arbiter's
+# gui_timeout failsafe covers a lost link) restart, at most max_restarts times.
 nodes:
   gnss:
     package: morvarid_drivers
@@ -44,7 +50,13 @@ nodes:
     package: morvarid_control
     executable: shore_link_node
     parameters: [morvarid_control/config/shore_link.yaml]
+    on_exit: restart          # not critical to control; the office reconnects
+    max_restarts: 5
+    restart_delay: 1.0
   recorder:
     package: morvarid_bringup
     executable: recorder_node
     set: {output: $(run_dir)/bag}
+    on_exit: restart          # not critical: a restarted recorder adds a split to the bag
+    max_restarts: 5
+    restart_delay: 0.5

@@ -1,6 +1,10 @@
 name: sim
 description: simulated survey - simulated hull, the four real drivers on its ptys, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
 use_sim_time: true
+# Critical to control as on the boat (boat.yaml, docs/interfaces.md): every node but
+# the recorder fails the run when it dies. The recorder's on_exit: restart works with
+# --isolated (its own process); in the container a death ends the container, so the
+# run (a container restarts only when all of its nodes restart).
 # all nodes in one process (morvarid_container): about half the CPU of one process per
 # node (bench/bench_graph.py); --isolated gives each its own process again
 container: graph
@@ -64,6 +68,9 @@ nodes:
     package: morvarid_bringup
     executable: recorder_node
     set: {output: $(run_dir)/bag, simulated: true}
+    on_exit: restart          # not critical (with --isolated: a new split after a restart)
+    max_restarts: 5
+    restart_delay: 0.5
 options:
   mission:
     set: [planner.mission_file]
