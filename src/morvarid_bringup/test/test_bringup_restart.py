@@ -89,3 +89,77 @@ def test_restart_policy_in_profiles():
         for n in ("ekf", "guidance", "mixer", "mode_arbiter", "gnss", "compass", "imu"):
             if n in prof.nodes and not (name == "sim" and n == "guidance"):
                 assert prof.nodes[n].on_exit in ("fail", "shutdown"), (name, n)
+
+
+# ---------------------------------------------------------------------------------------
+# process tests: the launcher restarts a killed recorder
+# ---------------------------------------------------------------------------------------
+def _pid_of(run_dir, needle: str, timeout: float = 60.0, exclude=()) -> int:
+    import time
+
+    from morvarid_bringup.testing import processes_of_run
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        for p in processes_of_run(run_dir):
+            try:
+                if p.pid not in exclude and needle in " ".join(p.cmdline()):
+                    return p.pid
+            except Exception:
+                continue
+        time.sleep(0.05)
+    raise AssertionError(f"no process with {needle!r} in {run_dir}")
+
+
+def _wait_for(pred, timeout: float, step: float = 0.02) -> float | None:
+    """Monotonic time at which ``pred()`` held, None on time-out."""
+    import time
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return time.monotonic()
+        time.sleep(step)
+    return None
+
+
+def test_a_killed_recorder_is_restarted_into_a_new_split_until_the_bound(launch, tmp_path):
+    import os
+    import signal
+
+    import yaml
+
+    prof = {
+        "name": "rec_only",
+        "nodes": {
+            "recorder": {
+                "package": "morvarid_bringup",
+                "executable": "recorder_node",
+                "set": {"output": "$(run_dir)/bag"},
+                "on_exit": "restart",
+                "max_restarts": 1,
+                "restart_delay": 0.2,
+            }
+        },
+    }
+    path = tmp_path / "rec_only.yaml"
+    path.write_text(yaml.safe_dump(prof))
+    run = launch(str(path))
+    assert run.wait_for_output("all 1 nodes are up", timeout=90), run.output()
+    bagdir = run.run_dir / "bag"
+    assert _wait_for(lambda: (bagdir / "bag_0.mcap").exists(), 30)
+    first = _pid_of(run.run_dir, "__node:=recorder")
+    os.kill(first, signal.SIGKILL)
+    assert run.wait_for_output("restarted recorder (restart 1", timeout=30), run.output()
+    assert "node recorder died (killed by signal 9)" in run.output()
+    assert "restart 1 of 1" in run.output()
+    assert _wait_for(lambda: (bagdir / "bag_1.mcap").exists(), 30), run.output()
+    assert (bagdir / "bag_0.mcap").stat().st_size > 0  # the first split is still there
+    log_path = run.run_dir / "logs" / "recorder.log"
+    assert _wait_for(lambda: "new split bag_1.mcap" in log_path.read_text(), 30)
+    second = _pid_of(run.run_dir, "__node:=recorder", exclude=(first,))
+    os.kill(second, signal.SIGKILL)  # past the bound: the death ends the run
+    assert run.wait(timeout=30) == 3, run.output()
+    assert "node recorder died (killed by signal 9) after 1 restarts: giving up" in run.output()
+    assert "restarted during the run: recorder 1x" in run.output()
+    assert "--- restart 1 by the launcher ---" in log_path.read_text()
