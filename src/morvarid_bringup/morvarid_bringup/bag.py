@@ -58,6 +58,7 @@ SOURCE_KEY = "morvarid.source"
 CUSTOM_RECORD = "morvarid"
 RESUME_RECORD = "morvarid.resume"  # in the first file a restarted recorder writes
 GAPS_KEY = "morvarid.gaps"  # custom_data: JSON list of the recording's gaps (restarts)
+TOPICS_RECORD = "morvarid.topics"  # the channels in id order, top level (a cut file keeps it)
 INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807  # RMW_DURATION_INFINITE
 _INFINITE_NS = INFINITE_SEC * 1_000_000_000 + INFINITE_NSEC
 
@@ -439,11 +440,14 @@ class BagWriter:
     With ``resume`` (a recorder the launcher restarted, ``on_exit: restart``), an
     existing bag directory is not refused: the files in it are left as they are and
     this writer starts at the next file index (a new split, nothing overwritten), with a
-    ``morvarid.resume`` MCAP metadata record saying why (``resume_note``). ``close()``
-    then repairs the earlier files (the killed recorder's last one is cut short) and
-    rebuilds ``metadata.yaml`` over all of them, with the gap between the last message
-    before the restart and the first after it in ``custom_data`` ``morvarid.gaps``
-    (``repair.gaps_of``); ``morvarid bag info`` shows it.
+    ``morvarid.resume`` MCAP metadata record saying why (``resume_note``).
+    ``repair_earlier()`` rewrites the earlier files that were cut short (the killed
+    recorder's last one) in a child process at low priority, so the recording is not
+    held up; ``close()`` waits for it (``repair_wait`` s at most) and rebuilds
+    ``metadata.yaml`` over all files, with the gap between the last message before the
+    restart and the first after it in ``custom_data`` ``morvarid.gaps``
+    (``repair.gaps_of``); ``morvarid bag info`` shows it. Should the child not be done
+    (or the close be cut short), ``morvarid bag repair`` does the same later.
     """
 
     def __init__(
@@ -485,7 +489,16 @@ class BagWriter:
         self._file: _McapFile | None = None
         self.closed = False
         self.chunks_closed = 0
+        self._repairer = None
         self._open_file()
+        if self.resumed_after:
+            # the earlier channels first, in their order: rosbags reads a split bag's
+            # channels by id, so a topic must keep its id in every file
+            for name, msgtype, qos in topic_order(earlier[-1]):
+                try:
+                    self.add_topic(name, msgtype, qos)
+                except BagError:
+                    self.add_topic(name, msgtype, qos, msgdef="", type_hash="")
 
     # -- files -----------------------------------------------------------------------
     def _open_file(self) -> None:
@@ -502,6 +515,8 @@ class BagWriter:
             self._file.writer.add_metadata(CUSTOM_RECORD, dict(self.custom_data))
         for topic in self.topics.values():
             self._register(topic)
+        if self.topics:
+            self._write_topics_record()
         self._file.stream.flush()
 
     def _write_rosbag2_record(self) -> None:
@@ -571,7 +586,12 @@ class BagWriter:
         topic = TopicRecord(name, msgtype, list(offered_qos or []), self._defs[msgtype][1])
         self.topics[name] = topic
         self._register(topic)
+        self._write_topics_record()
         return topic
+
+    def _write_topics_record(self) -> None:
+        order = [[t.name, t.msgtype, t.offered_qos] for t in self.topics.values()]
+        self._file.writer.add_metadata(TOPICS_RECORD, {"order": json.dumps(order)})
 
     def has_topic(self, name: str) -> bool:
         return name in self.topics
@@ -652,13 +672,85 @@ class BagWriter:
         if self.resumed_after:  # metadata over the earlier files too, with the gap
             from .repair import repair
 
+            child, self._repairer = self._repairer, None
+            if child is not None:
+                import subprocess
+
+                try:
+                    child.wait(timeout=self.repair_wait)
+                except subprocess.TimeoutExpired:
+                    return  # still rewriting: ``morvarid bag repair`` finishes the job
             repair(self.path, force=True)
+
+    repair_wait = 3.0  # s close() waits for repair_earlier's child
+
+    def repair_earlier(self) -> list[str]:
+        """Rewrite the earlier cut-short files in a child process (nice 10); their
+        names. The child is in a session of its own, so the SIGINT that stops the
+        recorder's process group does not cut it short."""
+        if not self.resumed_after:
+            return []
+        names = [
+            m.name
+            for m in sorted(self.path.glob("*.mcap"), key=lambda m: _mcap_index(m.name))
+            if _mcap_index(m.name) < self.first_index and not mcap_is_complete(m)
+        ]
+        if names:
+            import subprocess
+
+            cmd = [sys.executable, "-m", "morvarid_bringup.repair", str(self.path)]
+            for n in names:
+                cmd += ["--only", n]
+            self._repairer = subprocess.Popen(
+                cmd,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                start_new_session=True,
+                preexec_fn=lambda: os.nice(10),
+            )
+        return names
 
     def __enter__(self) -> BagWriter:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def topic_order(path) -> list[tuple[str, str, list]]:
+    """The channels of an ``.mcap`` this module wrote, in id order (its last
+    ``morvarid.topics`` record), read from the top-level records only: chunks are
+    skipped unread, and a file cut short gives what it had up to the cut."""
+    import io
+
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Metadata
+
+    last = None
+    try:
+        with open(path, "rb") as f:
+            if f.read(8) != b"\x89MCAP0\r\n":
+                return []
+            while True:
+                head = f.read(9)
+                if len(head) < 9:
+                    break
+                op, length = head[0], int.from_bytes(head[1:], "little")
+                if op != 0x0C:  # not a metadata record
+                    f.seek(length, os.SEEK_CUR)
+                    continue
+                body = f.read(length)
+                if len(body) < length:
+                    break
+                md = Metadata.read(ReadDataStream(io.BytesIO(body)))
+                if md.name == TOPICS_RECORD:
+                    last = md.metadata.get("order")
+    except OSError:
+        return []
+    try:
+        return [(str(n), str(t), list(q or [])) for n, t, q in json.loads(last or "[]")]
+    except (ValueError, TypeError):
+        return []
 
 
 def _mcap_index(name: str) -> int:

@@ -233,9 +233,11 @@ class RecorderNode(Node):
                 post_callback=self._on_clock_jump,
             )
         if self.writer.resumed_after:
+            cut = self.writer.repair_earlier()
             self.get_logger().warning(
                 f"recording to {out}: new split {self.writer.files[0].path} after "
                 f"{self.writer.resumed_after} (restart {restart}); the gap is in the metadata"
+                + (f"; repairing {', '.join(cut)}" if cut else "")
             )
         else:
             self.get_logger().info(f"recording to {out}")

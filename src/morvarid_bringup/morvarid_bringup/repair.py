@@ -305,13 +305,53 @@ def repair(path, backup: bool = True, force: bool = False) -> dict:
     return summary
 
 
+def repair_files(path, names, backup: bool = True) -> list[str]:
+    """Rewrite the cut-short files ``names`` of the bag at ``path`` as finished MCAPs,
+    leaving ``metadata.yaml`` alone: what a restarted recorder has done to the files of
+    the recorder before it while it records into a new one (``bag.BagWriter``)."""
+    p = bagmod.bag_dir(path)
+    done = []
+    for name in names:
+        m = p / name
+        if not m.exists() or bagmod.mcap_is_complete(m):
+            continue
+        s = scan_mcap(m)
+        custom = bagmod._custom_from_mcap_records(s.metadata)
+        rec = bagmod.FileRecord(m.name, count=len(s.messages))
+        if s.messages:
+            rec.start_ns = min(x.log_time for x in s.messages)
+            rec.end_ns = max(x.log_time for x in s.messages)
+        tmp = m.with_suffix(".mcap.tmp")
+        rewrite(s, tmp, custom, bagmod.build_metadata([], [rec], custom))
+        if backup:
+            os.replace(m, m.with_suffix(".mcap.orig"))
+        os.replace(tmp, m)
+        done.append(name)
+    return done
+
+
 def main(argv=None) -> int:
     """``morvarid bag repair BAG``: make a cut-short bag readable again."""
     ap = argparse.ArgumentParser(prog="morvarid bag repair", description=main.__doc__)
     ap.add_argument("bag", help="bag directory")
     ap.add_argument("--no-backup", action="store_true", help="do not keep <file>.mcap.orig")
     ap.add_argument("--force", action="store_true", help="rebuild metadata.yaml even if whole")
+    ap.add_argument(
+        "--only",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="rewrite just this cut-short .mcap, not metadata.yaml (repeatable)",
+    )
     args = ap.parse_args(argv)
+    if args.only:
+        try:
+            done = repair_files(args.bag, args.only, backup=not args.no_backup)
+        except (bagmod.BagError, OSError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
+        print(f"rewrote {', '.join(done) if done else 'nothing'}")
+        return 0
     try:
         s = repair(args.bag, backup=not args.no_backup, force=args.force)
     except (bagmod.BagError, OSError) as exc:
@@ -336,3 +376,7 @@ def main(argv=None) -> int:
         + (f"; rewrote {', '.join(s['rewritten'])}" if s["rewritten"] else "")
     )
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

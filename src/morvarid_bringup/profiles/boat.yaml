@@ -59,4 +59,4 @@ nodes:
     set: {output: $(run_dir)/bag}
     on_exit: restart          # not critical: a restarted recorder adds a split to the bag
     max_restarts: 5
-    restart_delay: 0.2
+    restart_delay: 0.1

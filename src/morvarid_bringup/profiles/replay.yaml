@@ -39,7 +39,7 @@ nodes:
     set: {output: $(run_dir)/bag, custom_data: "morvarid.replay_of=$(arg bag)"}
     on_exit: restart          # not critical: a restarted recorder adds a split to the bag
     max_restarts: 5
-    restart_delay: 0.2
+    restart_delay: 0.1
 options:
   rate:
     set: [player.rate]

@@ -70,7 +70,7 @@ nodes:
     set: {output: $(run_dir)/bag, simulated: true}
     on_exit: restart          # not critical (with --isolated: a new split after a restart)
     max_restarts: 5
-    restart_delay: 0.2
+    restart_delay: 0.1
 options:
   mission:
     set: [planner.mission_file]

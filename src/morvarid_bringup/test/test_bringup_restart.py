@@ -13,20 +13,21 @@ from morvarid_bringup import bag, profiles, repair
 S = 1_000_000_000
 
 
-def _write(w: bag.BagWriter, t0: float, t1: float, rate: float = 10.0) -> int:
+def _write(w: bag.BagWriter, t0: float, t1: float, topic="/thrusters/port/thrust") -> int:
     from rclpy.serialization import serialize_message
 
-    w.add_topic("/thrusters/port/thrust", "std_msgs/msg/Float64")
-    n = round((t1 - t0) * rate)
+    w.add_topic(topic, "std_msgs/msg/Float64")
+    n = round((t1 - t0) * 10.0)
     for i in range(n):
-        t = t0 + i / rate
-        w.write("/thrusters/port/thrust", round(t * S), serialize_message(Float64(data=t)))
+        t = t0 + i / 10.0
+        w.write(topic, round(t * S), serialize_message(Float64(data=t)))
     return n
 
 
 def test_a_resumed_bag_gets_a_new_split_and_its_gap(tmp_path, capsys):
     path = tmp_path / "bag"
     first = bag.BagWriter(path, custom_data={"morvarid.source": "simulated"})
+    early = _write(first, 100.0, 101.0, topic="/early")  # only before the restart
     n1 = _write(first, 100.0, 110.0)
     first.flush()
     first._file.stream.close()  # SIGKILL: the file is cut after its last closed chunk
@@ -36,12 +37,15 @@ def test_a_resumed_bag_gets_a_new_split_and_its_gap(tmp_path, capsys):
         path, resume=True, resume_note="recorder restarted (restart 1)", custom_data={}
     )
     assert second.files[0].path == "bag_1.mcap"
+    assert second.repair_earlier() == ["bag_0.mcap"]  # in a child process, meanwhile
+    second.repair_wait = 120.0  # (a loaded machine: the recorder's runs end much later)
+    late = _write(second, 112.5, 113.0, topic="/late")  # only after it: a new channel id
     n2 = _write(second, 112.5, 120.0)
-    second.close()  # repairs bag_0.mcap, rebuilds metadata.yaml over both files
+    second.close()  # waits for that child, rebuilds metadata.yaml over both files
     assert bag.bag_health(path) == []
     info = bag.read_metadata(path)
     assert info["relative_file_paths"] == ["bag_0.mcap", "bag_1.mcap"]
-    assert info["message_count"] == n1 + n2
+    assert info["message_count"] == early + n1 + late + n2
     (gap,) = json.loads(info["custom_data"][bag.GAPS_KEY])
     assert gap["file"] == "bag_1.mcap" and gap["why"] == "recorder restarted (restart 1)"
     assert (gap["from_ns"], gap["to_ns"]) == (round(109.9 * S), round(112.5 * S))
@@ -49,6 +53,9 @@ def test_a_resumed_bag_gets_a_new_split_and_its_gap(tmp_path, capsys):
     assert info["custom_data"]["morvarid.source"] == "simulated"  # from the first file
     with bag.BagReader(path) as r:
         times = [t for _, t, _ in r.messages(["/thrusters/port/thrust"])]
+        # every topic keeps its channel id in both files: read across the split
+        assert len(list(r.messages(["/early"]))) == early
+        assert len(list(r.messages(["/late"]))) == late
     assert len(times) == n1 + n2 and times == sorted(times)
     assert bag.info_main([str(path)]) == 0
     out = capsys.readouterr().out
@@ -56,7 +63,7 @@ def test_a_resumed_bag_gets_a_new_split_and_its_gap(tmp_path, capsys):
     # bag repair, run again later, finds the same gap
     summary = repair.repair(path, force=True)
     assert json.loads(bag.read_metadata(path)["custom_data"][bag.GAPS_KEY]) == [gap]
-    assert summary["message_count"] == n1 + n2
+    assert summary["message_count"] == early + n1 + late + n2
 
 
 def test_restart_policy_in_profiles():
@@ -163,3 +170,126 @@ def test_a_killed_recorder_is_restarted_into_a_new_split_until_the_bound(launch,
     assert "node recorder died (killed by signal 9) after 1 restarts: giving up" in run.output()
     assert "restarted during the run: recorder 1x" in run.output()
     assert "--- restart 1 by the launcher ---" in log_path.read_text()
+
+
+def _boat_on_the_simulator(tmp_path, speedup: float):
+    """The boat profile with the simulated hull in place of the boat: its drivers on the
+    simulator's pseudo-terminals, sim time, auto armed (no office here to start it), the
+    short two-line test mission; the guidance ends the run at the mission's end."""
+    import yaml
+    from morvarid_common.paths import share_dir
+
+    pdir = share_dir("morvarid_bringup") / "profiles"
+    boat = yaml.safe_load((pdir / "boat.yaml").read_text())
+    sim = yaml.safe_load((pdir / "sim.yaml").read_text())
+    nodes = {"sim_hull": sim["nodes"]["sim_hull"], **boat["nodes"]}
+    for n in ("gnss", "compass", "imu", "sonar"):  # not boat_ports.yaml: the ptys
+        nodes[n]["parameters"] = nodes[n]["parameters"][:1]
+        nodes[n]["set"] = dict(sim["nodes"][n]["set"])
+    nodes["sim_hull"]["set"].update(
+        {"speedup": speedup, "x0": [-12.0, -3.0], "yaw0": 0.0}  # near the first line
+    )
+    nodes["planner"]["set"] = {"mission_file": str(MISSION)}
+    nodes["guidance"].update({"set": {"exit_when_complete": True}, "on_exit": "shutdown"})
+    nodes["mode_arbiter"]["set"]["auto_armed_at_start"] = True
+    nodes["shore_link"]["set"] = {"port": 0}
+    nodes["recorder"]["set"]["simulated"] = True
+    boat.update({"name": "boat_on_sim", "use_sim_time": True, "nodes": nodes})
+    path = tmp_path / "boat_on_sim.yaml"
+    path.write_text(yaml.safe_dump(boat, sort_keys=False))
+    return path
+
+
+MISSION = __import__("pathlib").Path(__file__).parent / "data" / "missions" / "short_box.yaml"
+
+
+def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
+    launch, tmp_path, ros_domain
+):
+    """Issue 21: SIGKILL to the recorder of the boat profile (against the simulator)
+    mid-survey: the survey goes on, a new split appears within 2 s, and the report over
+    both splits loses only the seconds around the kill."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from morvarid_common.testing import NodeTestContext
+    from rclpy.node import Node
+    from std_msgs.msg import String
+
+    speedup = 3.0
+    run = launch(str(_boat_on_the_simulator(tmp_path, speedup)))
+    bagdir = run.run_dir / "bag"
+    progress: list[tuple[float, dict]] = []
+    with NodeTestContext(domain_id=ros_domain) as ctx:
+        probe = Node("probe", context=ctx.context)
+        probe.create_subscription(
+            String,
+            "guidance/progress",
+            lambda m: progress.append((time.monotonic(), json.loads(m.data))),
+            10,
+        )
+        ctx.add(probe)
+
+        def surveying(frac: float) -> bool:
+            p = progress[-1][1] if progress else {}
+            return p.get("line") == 1 and float(p.get("fraction") or 0.0) >= frac
+
+        # mid-survey: a good way along the first line
+        assert ctx.spin_until(lambda: surveying(0.2) or run.proc.poll() is not None, 300)
+        assert run.proc.poll() is None, run.output()[-3000:]
+        assert (bagdir / "bag_0.mcap").exists() and not (bagdir / "bag_1.mcap").exists()
+        pid = _pid_of(run.run_dir, "__node:=recorder")
+        t_kill = time.monotonic()
+        os.kill(pid, signal.SIGKILL)
+        while not (bagdir / "bag_1.mcap").exists() and time.monotonic() - t_kill < 30:
+            ctx.spin_for(0.01)
+        t_split = time.monotonic()
+        new_split_s = t_split - t_kill
+        # the survey goes on meanwhile and after
+        assert ctx.spin_until(lambda: progress[-1][0] > t_split + 2.0, 30)
+        frac_then = float(progress[-1][1].get("fraction") or 0)
+        assert ctx.spin_until(
+            lambda: float(progress[-1][1].get("fraction") or 0) > frac_then + 0.02, 30
+        )
+    assert (bagdir / "bag_1.mcap").exists(), run.output()[-3000:]
+    # 2 s on a machine with a core to spare; a recorder process's cold start (Python
+    # imports, rclpy node, parameters) takes longer in proportion on an overloaded one
+    load = max(1.0, os.getloadavg()[0] / (os.cpu_count() or 1))
+    bound = 2.0 if load <= 1.5 else 2.0 * load
+    assert new_split_s <= bound, (
+        f"the new split appeared {new_split_s:.2f} s after the kill (load {load:.1f}/core)"
+    )
+    code = run.wait(timeout=400)
+    out = run.output()
+    assert code == 0, out[-4000:]
+    assert "node guidance finished (exit 0): ending the run" in out
+    assert "node recorder died (killed by signal 9)" in out and "restarted recorder" in out
+    info = bag.read_metadata(bagdir)
+    assert info["relative_file_paths"] == ["bag_0.mcap", "bag_1.mcap"]
+    (gap,) = json.loads(info["custom_data"][bag.GAPS_KEY])
+    # the seconds around the kill, in sim time: the restart time at the speed-up
+    assert gap["seconds"] <= speedup * new_split_s + 1.0, (gap, new_split_s)
+    with bag.BagReader(bagdir) as r:
+        odom = [t for _, t, _ in r.messages(["/odometry/filtered"])]
+    steps = sorted((b - a) / 1e9 for a, b in zip(odom, odom[1:], strict=False))
+    assert steps[-1] <= gap["seconds"] + 0.5  # the one hole is the gap
+    assert steps[-2] < 1.0  # and there is no other
+    rep = subprocess.run(
+        [sys.executable, "-m", "morvarid_bringup.cli", "report", str(bagdir), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert rep.returncode == 0, rep.stderr
+    lines = json.loads(rep.stdout)
+    assert [ln["direction"] for ln in lines] == ["W->E", "E->W"]
+    for ln in lines:
+        assert ln["simulated"] is True
+        assert ln["truth"]["n"] > 50 and ln["truth"]["sd"] < 0.5, ln
+    print(
+        f"load {load:.1f} per core: new split {new_split_s:.2f} s after the kill; gap {gap['seconds']:.2f} s of sim "
+        f"time at {speedup:g}x; per-line n {[ln['truth']['n'] for ln in lines]}"
+    )
