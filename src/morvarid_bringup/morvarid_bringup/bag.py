@@ -443,11 +443,12 @@ class BagWriter:
     ``morvarid.resume`` MCAP metadata record saying why (``resume_note``).
     ``repair_earlier()`` rewrites the earlier files that were cut short (the killed
     recorder's last one) in a child process at low priority, so the recording is not
-    held up; ``close()`` waits for it (``repair_wait`` s at most) and rebuilds
+    held up; ``close()`` waits for its rewrite (``repair_wait`` s at most) and rebuilds
     ``metadata.yaml`` over all files, with the gap between the last message before the
     restart and the first after it in ``custom_data`` ``morvarid.gaps``
     (``repair.gaps_of``); ``morvarid bag info`` shows it. Should the child not be done
-    (or the close be cut short), ``morvarid bag repair`` does the same later.
+    by then, it rebuilds the metadata itself once the recorder has exited (when every
+    file is whole); ``morvarid bag repair`` does the same at any time.
     """
 
     def __init__(
@@ -676,10 +677,11 @@ class BagWriter:
             if child is not None:
                 import subprocess
 
-                try:
-                    child.wait(timeout=self.repair_wait)
+                try:  # it rewrites the earlier files, then waits for this process
+                    _wait_for_output(child, self.repair_wait)
                 except subprocess.TimeoutExpired:
-                    return  # still rewriting: ``morvarid bag repair`` finishes the job
+                    return  # still rewriting: it rebuilds metadata.yaml once we exit
+                child.kill()  # done rewriting: the merge is ours
             repair(self.path, force=True)
 
     repair_wait = 3.0  # s close() waits for repair_earlier's child
@@ -701,10 +703,14 @@ class BagWriter:
             cmd = [sys.executable, "-m", "morvarid_bringup.repair", str(self.path)]
             for n in names:
                 cmd += ["--only", n]
+            cmd += ["--merge-after-pid", str(os.getpid())]
+            # not part of the run (it may finish the metadata after the recorder exits)
+            env = {k: v for k, v in os.environ.items() if not k.startswith("MORVARID_RUN")}
             self._repairer = subprocess.Popen(
                 cmd,
                 stdin=subprocess.DEVNULL,
-                stdout=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                env=env,
                 start_new_session=True,
                 preexec_fn=lambda: os.nice(10),
             )
@@ -715,6 +721,23 @@ class BagWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _wait_for_output(child, timeout: float) -> None:
+    """Until the repair child has printed its line (its files rewritten)."""
+    import selectors
+    import subprocess
+    import time
+
+    end = time.monotonic() + timeout
+    with selectors.DefaultSelector() as sel:
+        sel.register(child.stdout, selectors.EVENT_READ)
+        while True:
+            left = end - time.monotonic()
+            if left <= 0 or not sel.select(timeout=left):
+                raise subprocess.TimeoutExpired(child.args, timeout)
+            if child.stdout.readline() or child.poll() is not None:
+                return
 
 
 def topic_order(path) -> list[tuple[str, str, list]]:

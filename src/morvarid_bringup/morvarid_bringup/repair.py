@@ -330,6 +330,28 @@ def repair_files(path, names, backup: bool = True) -> list[str]:
     return done
 
 
+def merge_after_exit(path, pid: int, poll: float = 0.5) -> bool:
+    """Wait for process ``pid`` to exit, then rebuild ``metadata.yaml`` over every file
+    when all of them are whole (nothing cut short, no other recorder writing one)."""
+    import time
+
+    while True:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        except PermissionError:
+            pass
+        time.sleep(poll)
+    p = bagmod.bag_dir(path)
+    if not all(bagmod.mcap_is_complete(m) for m in p.glob("*.mcap")):
+        return False  # a file is being written or was cut: the next repair does it
+    if not bagmod.bag_health(p):
+        return False  # the recorder merged it itself
+    repair(p, force=True)
+    return True
+
+
 def main(argv=None) -> int:
     """``morvarid bag repair BAG``: make a cut-short bag readable again."""
     ap = argparse.ArgumentParser(prog="morvarid bag repair", description=main.__doc__)
@@ -343,14 +365,27 @@ def main(argv=None) -> int:
         metavar="FILE",
         help="rewrite just this cut-short .mcap, not metadata.yaml (repeatable)",
     )
+    ap.add_argument(
+        "--merge-after-pid",
+        type=int,
+        default=0,
+        metavar="PID",
+        help="with --only: once process PID (the recorder) has exited, rebuild "
+        "metadata.yaml over every file if all of them are whole",
+    )
     args = ap.parse_args(argv)
     if args.only:
         try:
             done = repair_files(args.bag, args.only, backup=not args.no_backup)
+            try:  # the recorder waits for this line (it may be gone: SIGKILL)
+                print(f"rewrote {', '.join(done) if done else 'nothing'}", flush=True)
+            except BrokenPipeError:
+                sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - for the exit flush
+            if args.merge_after_pid:
+                merge_after_exit(args.bag, args.merge_after_pid)
         except (bagmod.BagError, OSError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
-        print(f"rewrote {', '.join(done) if done else 'nothing'}")
         return 0
     try:
         s = repair(args.bag, backup=not args.no_backup, force=args.force)

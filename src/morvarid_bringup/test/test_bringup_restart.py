@@ -267,6 +267,9 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
     assert code == 0, out[-4000:]
     assert "node guidance finished (exit 0): ending the run" in out
     assert "node recorder died (killed by signal 9)" in out and "restarted recorder" in out
+    # the recorder's close, or on a loaded machine its repair child just after, rebuilds
+    # metadata.yaml over both files
+    assert _wait_for(lambda: not bag.bag_health(bagdir), 180, step=0.5), bag.bag_health(bagdir)
     info = bag.read_metadata(bagdir)
     assert info["relative_file_paths"] == ["bag_0.mcap", "bag_1.mcap"]
     (gap,) = json.loads(info["custom_data"][bag.GAPS_KEY])
