@@ -443,12 +443,12 @@ class BagWriter:
     ``morvarid.resume`` MCAP metadata record saying why (``resume_note``).
     ``repair_earlier()`` rewrites the earlier files that were cut short (the killed
     recorder's last one) in a child process at low priority, so the recording is not
-    held up; ``close()`` waits for its rewrite (``repair_wait`` s at most) and rebuilds
-    ``metadata.yaml`` over all files, with the gap between the last message before the
-    restart and the first after it in ``custom_data`` ``morvarid.gaps``
-    (``repair.gaps_of``); ``morvarid bag info`` shows it. Should the child not be done
-    by then, it rebuilds the metadata itself once the recorder has exited (when every
-    file is whole); ``morvarid bag repair`` does the same at any time.
+    held up, then waits: once ``close()`` has finished this writer's file (every file
+    of the bag whole) it rebuilds ``metadata.yaml`` over all of them, with the gap
+    between the last message before the restart and the first after it in
+    ``custom_data`` ``morvarid.gaps`` (``repair.gaps_of``); ``morvarid bag info`` shows
+    it. ``close()`` itself does no more than for a new bag (the launcher's SIGINT grace
+    is short); if the recorder is killed again, ``morvarid bag repair`` does the same.
     """
 
     def __init__(
@@ -670,26 +670,14 @@ class BagWriter:
         self._finish_file()
         write_metadata_file(self.path, self.metadata())
         self.closed = True
-        if self.resumed_after:  # metadata over the earlier files too, with the gap
-            from .repair import repair
-
-            child, self._repairer = self._repairer, None
-            if child is not None:
-                import subprocess
-
-                try:  # it rewrites the earlier files, then waits for this process
-                    _wait_for_output(child, self.repair_wait)
-                except subprocess.TimeoutExpired:
-                    return  # still rewriting: it rebuilds metadata.yaml once we exit
-                child.kill()  # done rewriting: the merge is ours
-            repair(self.path, force=True)
-
-    repair_wait = 3.0  # s close() waits for repair_earlier's child
+        # a resumed writer: its repair child rebuilds metadata.yaml over every file,
+        # with the gap, now that this file is whole (repair.merge_when_whole)
 
     def repair_earlier(self) -> list[str]:
-        """Rewrite the earlier cut-short files in a child process (nice 10); their
-        names. The child is in a session of its own, so the SIGINT that stops the
-        recorder's process group does not cut it short."""
+        """Rewrite the earlier cut-short files in a child process (nice 10), which then
+        rebuilds the metadata when this writer is closed; their names. The child is in
+        a session of its own, so the SIGINT that stops the recorder's process group
+        does not cut it short."""
         if not self.resumed_after:
             return []
         names = [
@@ -703,13 +691,13 @@ class BagWriter:
             cmd = [sys.executable, "-m", "morvarid_bringup.repair", str(self.path)]
             for n in names:
                 cmd += ["--only", n]
-            cmd += ["--merge-after-pid", str(os.getpid())]
+            cmd += ["--merge-when-whole", str(os.getpid())]
             # not part of the run (it may finish the metadata after the recorder exits)
             env = {k: v for k, v in os.environ.items() if not k.startswith("MORVARID_RUN")}
             self._repairer = subprocess.Popen(
                 cmd,
                 stdin=subprocess.DEVNULL,
-                stdout=subprocess.PIPE,
+                stdout=subprocess.DEVNULL,
                 env=env,
                 start_new_session=True,
                 preexec_fn=lambda: os.nice(10),
@@ -721,23 +709,6 @@ class BagWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-def _wait_for_output(child, timeout: float) -> None:
-    """Until the repair child has printed its line (its files rewritten)."""
-    import selectors
-    import subprocess
-    import time
-
-    end = time.monotonic() + timeout
-    with selectors.DefaultSelector() as sel:
-        sel.register(child.stdout, selectors.EVENT_READ)
-        while True:
-            left = end - time.monotonic()
-            if left <= 0 or not sel.select(timeout=left):
-                raise subprocess.TimeoutExpired(child.args, timeout)
-            if child.stdout.readline() or child.poll() is not None:
-                return
 
 
 def topic_order(path) -> list[tuple[str, str, list]]:

@@ -330,24 +330,23 @@ def repair_files(path, names, backup: bool = True) -> list[str]:
     return done
 
 
-def merge_after_exit(path, pid: int, poll: float = 0.5) -> bool:
-    """Wait for process ``pid`` to exit, then rebuild ``metadata.yaml`` over every file
-    when all of them are whole (nothing cut short, no other recorder writing one)."""
+def merge_when_whole(path, pid: int, poll: float = 0.2) -> bool:
+    """Wait until every ``.mcap`` of the bag is whole (the recorder ``pid`` closed its
+    file), then rebuild ``metadata.yaml`` over all of them; False when ``pid`` exits
+    first with a file still cut (killed again: the next repair does it)."""
     import time
 
-    while True:
+    p = bagmod.bag_dir(path)
+    while not all(bagmod.mcap_is_complete(m) for m in p.glob("*.mcap")):
         try:
             os.kill(pid, 0)
         except ProcessLookupError:
+            if not all(bagmod.mcap_is_complete(m) for m in p.glob("*.mcap")):
+                return False
             break
         except PermissionError:
             pass
         time.sleep(poll)
-    p = bagmod.bag_dir(path)
-    if not all(bagmod.mcap_is_complete(m) for m in p.glob("*.mcap")):
-        return False  # a file is being written or was cut: the next repair does it
-    if not bagmod.bag_health(p):
-        return False  # the recorder merged it itself
     repair(p, force=True)
     return True
 
@@ -366,23 +365,20 @@ def main(argv=None) -> int:
         help="rewrite just this cut-short .mcap, not metadata.yaml (repeatable)",
     )
     ap.add_argument(
-        "--merge-after-pid",
+        "--merge-when-whole",
         type=int,
         default=0,
         metavar="PID",
-        help="with --only: once process PID (the recorder) has exited, rebuild "
-        "metadata.yaml over every file if all of them are whole",
+        help="with --only: then wait until every file is whole (the recorder PID closed "
+        "its own) and rebuild metadata.yaml; give up if PID exits first",
     )
     args = ap.parse_args(argv)
     if args.only:
         try:
             done = repair_files(args.bag, args.only, backup=not args.no_backup)
-            try:  # the recorder waits for this line (it may be gone: SIGKILL)
-                print(f"rewrote {', '.join(done) if done else 'nothing'}", flush=True)
-            except BrokenPipeError:
-                sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - for the exit flush
-            if args.merge_after_pid:
-                merge_after_exit(args.bag, args.merge_after_pid)
+            print(f"rewrote {', '.join(done) if done else 'nothing'}", flush=True)
+            if args.merge_when_whole:
+                merge_when_whole(args.bag, args.merge_when_whole)
         except (bagmod.BagError, OSError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1

@@ -38,11 +38,10 @@ def test_a_resumed_bag_gets_a_new_split_and_its_gap(tmp_path, capsys):
     )
     assert second.files[0].path == "bag_1.mcap"
     assert second.repair_earlier() == ["bag_0.mcap"]  # in a child process, meanwhile
-    second.repair_wait = 120.0  # (a loaded machine: the recorder's runs end much later)
     late = _write(second, 112.5, 113.0, topic="/late")  # only after it: a new channel id
     n2 = _write(second, 112.5, 120.0)
-    second.close()  # waits for that child, rebuilds metadata.yaml over both files
-    assert bag.bag_health(path) == []
+    second.close()  # then that child rebuilds metadata.yaml over both files
+    assert _wait_for(lambda: not bag.bag_health(path), 120, step=0.2), bag.bag_health(path)
     info = bag.read_metadata(path)
     assert info["relative_file_paths"] == ["bag_0.mcap", "bag_1.mcap"]
     assert info["message_count"] == early + n1 + late + n2
