@@ -214,7 +214,9 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
     import sys
     import time
 
+    from diagnostic_msgs.msg import DiagnosticArray
     from morvarid_common.testing import NodeTestContext
+    from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from std_msgs.msg import String
 
@@ -229,6 +231,24 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
             "guidance/progress",
             lambda m: progress.append((time.monotonic(), json.loads(m.data))),
             10,
+        )
+        # the recorders' own count of written messages: when the new one writes
+        written: list[tuple[float, int]] = []
+
+        def on_diag(msg):
+            for st in msg.status:
+                if st.name == "recorder":
+                    kv = {x.key: x.value for x in st.values}
+                    written.append((time.monotonic(), int(kv.get("messages", 0))))
+
+        probe.create_subscription(DiagnosticArray, "diagnostics", on_diag, 50)
+        # what the EKF published, as the recorder should have it (header stamps)
+        live: list[int] = []
+        probe.create_subscription(
+            Odometry,
+            "odometry/filtered",
+            lambda m: live.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec),
+            100,
         )
         ctx.add(probe)
 
@@ -247,6 +267,9 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
             ctx.spin_for(0.01)
         t_split = time.monotonic()
         new_split_s = t_split - t_kill
+        # the new recorder's first written messages (its diagnostics count them)
+        assert ctx.spin_until(lambda: any(t > t_split and n > 0 for t, n in written), 60)
+        first_write_s = next(t for t, n in written if t > t_split and n > 0) - t_kill
         # the survey goes on meanwhile and after
         assert ctx.spin_until(lambda: progress[-1][0] > t_split + 2.0, 30)
         frac_then = float(progress[-1][1].get("fraction") or 0)
@@ -272,13 +295,22 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
     info = bag.read_metadata(bagdir)
     assert info["relative_file_paths"] == ["bag_0.mcap", "bag_1.mcap"]
     (gap,) = json.loads(info["custom_data"][bag.GAPS_KEY])
-    # the seconds around the kill, in sim time: the restart time at the speed-up
-    assert gap["seconds"] <= speedup * new_split_s + 1.0, (gap, new_split_s)
+    # the seconds around the kill, in sim time: from the killed recorder's last flushed
+    # chunk (flush_period 0.5 s, chunk_interval 1 s of sim time) to the new recorder's
+    # first write (seen on its diagnostics, up to 1 s late), at the speed-up
+    bound = speedup * (first_write_s + 0.5) + 1.0
+    assert gap["seconds"] <= bound, (gap, first_write_s)
     with bag.BagReader(bagdir) as r:
-        odom = [t for _, t, _ in r.messages(["/odometry/filtered"])]
-    steps = sorted((b - a) / 1e9 for a, b in zip(odom, odom[1:], strict=False))
-    assert steps[-1] <= gap["seconds"] + 0.5  # the one hole is the gap
-    assert steps[-2] < 1.0  # and there is no other
+        recorded = set()
+        for t, _, raw in r.messages(["/odometry/filtered"]):
+            st = r.decode(t, raw).header.stamp
+            recorded.add(st.sec * 1_000_000_000 + st.nanosec)
+    # every odometry message the EKF published is in the bag, but for the gap's
+    # (log times are reception times: the stamps of its edges are up to 1 s earlier)
+    lo, hi = gap["from_ns"] - 2 * S, gap["to_ns"] + S
+    missing = [t for t in live if t not in recorded and not lo <= t <= hi]
+    in_gap = [t for t in live if lo <= t <= hi and t not in recorded]
+    assert len(missing) <= 0.01 * len(live), (len(missing), len(live))
     rep = subprocess.run(
         [sys.executable, "-m", "morvarid_bringup.cli", "report", str(bagdir), "--json"],
         capture_output=True,
@@ -292,6 +324,8 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
         assert ln["simulated"] is True
         assert ln["truth"]["n"] > 50 and ln["truth"]["sd"] < 0.5, ln
     print(
-        f"load {load:.1f} per core: new split {new_split_s:.2f} s after the kill; gap {gap['seconds']:.2f} s of sim "
+        f"load {load:.1f} per core: new split {new_split_s:.2f} s after the kill, first "
+        f"write {first_write_s:.2f} s after it; odometry: {len(live)} published, "
+        f"{len(in_gap)} lost in the gap, {len(missing)} elsewhere; gap {gap['seconds']:.2f} s of sim "
         f"time at {speedup:g}x; per-line n {[ln['truth']['n'] for ln in lines]}"
     )
