@@ -56,6 +56,9 @@ ROS_DISTRO = "jazzy"
 ROSBAG2_VERSION = 9
 SOURCE_KEY = "morvarid.source"
 CUSTOM_RECORD = "morvarid"
+RESUME_RECORD = "morvarid.resume"  # in the first file a restarted recorder writes
+GAPS_KEY = "morvarid.gaps"  # custom_data: JSON list of the recording's gaps (restarts)
+TOPICS_RECORD = "morvarid.topics"  # the channels in id order, top level (a cut file keeps it)
 INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807  # RMW_DURATION_INFINITE
 _INFINITE_NS = INFINITE_SEC * 1_000_000_000 + INFINITE_NSEC
 
@@ -433,6 +436,19 @@ class BagWriter:
     killed with SIGKILL leaves every closed chunk readable for ``repair``. With
     ``split_size`` (bytes) or ``split_duration`` (s) > 0, a new file is started when the
     current one reaches either limit.
+
+    With ``resume`` (a recorder the launcher restarted, ``on_exit: restart``), an
+    existing bag directory is not refused: the files in it are left as they are and
+    this writer starts at the next file index (a new split, nothing overwritten), with a
+    ``morvarid.resume`` MCAP metadata record saying why (``resume_note``).
+    ``repair_earlier()`` rewrites the earlier files that were cut short (the killed
+    recorder's last one) in a child process at low priority, so the recording is not
+    held up, then waits: once ``close()`` has finished this writer's file (every file
+    of the bag whole) it rebuilds ``metadata.yaml`` over all of them, with the gap
+    between the last message before the restart and the first after it in
+    ``custom_data`` ``morvarid.gaps`` (``repair.gaps_of``); ``morvarid bag info`` shows
+    it. ``close()`` itself does no more than for a new bag (the launcher's SIGINT grace
+    is short); if the recorder is killed again, ``morvarid bag repair`` does the same.
     """
 
     def __init__(
@@ -446,9 +462,15 @@ class BagWriter:
         split_duration: float = 0.0,
         custom_data: dict | None = None,
         ros_distro: str = ROS_DISTRO,
+        resume: bool = False,
+        resume_note: str = "recorder restarted",
     ):
         self.path = Path(path)
-        if self.path.exists() and any(self.path.iterdir()):
+        earlier = sorted(self.path.glob("*.mcap"), key=lambda m: _mcap_index(m.name))
+        self.resumed_after = earlier[-1].name if resume and earlier else ""
+        self.first_index = _mcap_index(earlier[-1].name) + 1 if self.resumed_after else 0
+        self.resume_note = resume_note
+        if self.path.exists() and any(self.path.iterdir()) and not self.resumed_after:
             raise BagError(f"{self.path} exists and is not empty: not overwriting a bag")
         if compression not in ("zstd", "lz4", "none"):
             raise BagError(f"compression must be zstd, lz4 or none, not {compression!r}")
@@ -468,19 +490,34 @@ class BagWriter:
         self._file: _McapFile | None = None
         self.closed = False
         self.chunks_closed = 0
+        self._repairer = None
         self._open_file()
+        if self.resumed_after:
+            # the earlier channels first, in their order: rosbags reads a split bag's
+            # channels by id, so a topic must keep its id in every file
+            for name, msgtype, qos in topic_order(earlier[-1]):
+                try:
+                    self.add_topic(name, msgtype, qos)
+                except BagError:
+                    self.add_topic(name, msgtype, qos, msgdef="", type_hash="")
 
     # -- files -----------------------------------------------------------------------
     def _open_file(self) -> None:
-        index = len(self.files)
+        index = self.first_index + len(self.files)
         path = self.path / f"{self.path.name}_{index}.mcap"
         self._file = _McapFile(path, self.chunk_size, self.compression)
         self.files.append(self._file.record)
         self._write_rosbag2_record()
+        if self.resumed_after and len(self.files) == 1:
+            self._file.writer.add_metadata(
+                RESUME_RECORD, {"after": self.resumed_after, "why": self.resume_note}
+            )
         if self.custom_data:
             self._file.writer.add_metadata(CUSTOM_RECORD, dict(self.custom_data))
         for topic in self.topics.values():
             self._register(topic)
+        if self.topics:
+            self._write_topics_record()
         self._file.stream.flush()
 
     def _write_rosbag2_record(self) -> None:
@@ -550,7 +587,12 @@ class BagWriter:
         topic = TopicRecord(name, msgtype, list(offered_qos or []), self._defs[msgtype][1])
         self.topics[name] = topic
         self._register(topic)
+        self._write_topics_record()
         return topic
+
+    def _write_topics_record(self) -> None:
+        order = [[t.name, t.msgtype, t.offered_qos] for t in self.topics.values()]
+        self._file.writer.add_metadata(TOPICS_RECORD, {"order": json.dumps(order)})
 
     def has_topic(self, name: str) -> bool:
         return name in self.topics
@@ -628,12 +670,86 @@ class BagWriter:
         self._finish_file()
         write_metadata_file(self.path, self.metadata())
         self.closed = True
+        # a resumed writer: its repair child rebuilds metadata.yaml over every file,
+        # with the gap, now that this file is whole (repair.merge_when_whole)
+
+    def repair_earlier(self) -> list[str]:
+        """Rewrite the earlier cut-short files in a child process (nice 10), which then
+        rebuilds the metadata when this writer is closed; their names. The child is in
+        a session of its own, so the SIGINT that stops the recorder's process group
+        does not cut it short."""
+        if not self.resumed_after:
+            return []
+        names = [
+            m.name
+            for m in sorted(self.path.glob("*.mcap"), key=lambda m: _mcap_index(m.name))
+            if _mcap_index(m.name) < self.first_index and not mcap_is_complete(m)
+        ]
+        if names:
+            import subprocess
+
+            cmd = [sys.executable, "-m", "morvarid_bringup.repair", str(self.path)]
+            for n in names:
+                cmd += ["--only", n]
+            cmd += ["--merge-when-whole", str(os.getpid())]
+            # not part of the run (it may finish the metadata after the recorder exits)
+            env = {k: v for k, v in os.environ.items() if not k.startswith("MORVARID_RUN")}
+            self._repairer = subprocess.Popen(
+                cmd,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                env=env,
+                start_new_session=True,
+                preexec_fn=lambda: os.nice(10),
+            )
+        return names
 
     def __enter__(self) -> BagWriter:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def topic_order(path) -> list[tuple[str, str, list]]:
+    """The channels of an ``.mcap`` this module wrote, in id order (its last
+    ``morvarid.topics`` record), read from the top-level records only: chunks are
+    skipped unread, and a file cut short gives what it had up to the cut."""
+    import io
+
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Metadata
+
+    last = None
+    try:
+        with open(path, "rb") as f:
+            if f.read(8) != b"\x89MCAP0\r\n":
+                return []
+            while True:
+                head = f.read(9)
+                if len(head) < 9:
+                    break
+                op, length = head[0], int.from_bytes(head[1:], "little")
+                if op != 0x0C:  # not a metadata record
+                    f.seek(length, os.SEEK_CUR)
+                    continue
+                body = f.read(length)
+                if len(body) < length:
+                    break
+                md = Metadata.read(ReadDataStream(io.BytesIO(body)))
+                if md.name == TOPICS_RECORD:
+                    last = md.metadata.get("order")
+    except OSError:
+        return []
+    try:
+        return [(str(n), str(t), list(q or [])) for n, t, q in json.loads(last or "[]")]
+    except (ValueError, TypeError):
+        return []
+
+
+def _mcap_index(name: str) -> int:
+    m = re.search(r"_(\d+)\.mcap$", name)
+    return int(m.group(1)) if m else 0
 
 
 # ---------------------------------------------------------------------------------------
@@ -825,6 +941,22 @@ def mcap_is_complete(path) -> bool:
     return tail[-8:] == b"\x89MCAP0\r\n" and tail[0] == 0x02
 
 
+def gap_lines(custom: dict) -> list[str]:
+    """``morvarid bag info`` lines for the gaps in ``custom_data`` (recorder restarts)."""
+    try:
+        gaps = json.loads(custom.get(GAPS_KEY) or "[]")
+    except ValueError:
+        return [f"Gaps:              unreadable {GAPS_KEY}: {custom.get(GAPS_KEY)!r}"]
+    out = []
+    for i, g in enumerate(gaps):
+        prefix = "Gaps:              " if i == 0 else "                   "
+        out.append(
+            f"{prefix}{float(g['seconds']):.3f} s from {_fmt_time(int(g['from_ns']))} to "
+            f"{_fmt_time(int(g['to_ns']))} before {g['file']} ({g['why']})"
+        )
+    return out
+
+
 def info_main(argv=None) -> int:
     """``morvarid bag info BAG``: what ``ros2 bag info`` prints, plus the labels."""
     ap = argparse.ArgumentParser(prog="morvarid bag info", description=info_main.__doc__)
@@ -868,6 +1000,7 @@ def info_main(argv=None) -> int:
         f"End:               {_fmt_time(start + dur) if has_time else 'none (no messages)'}",
         f"Messages:          {info.get('message_count')}",
         f"Source:            {source}",
+        *gap_lines(custom),
     ]
     for i, t in enumerate(topics):
         md = t["topic_metadata"]

@@ -7,7 +7,9 @@ seconds of a run are not lost to discovery latency. Every ``discovery_period`` i
 the graph's topics (``get_topic_names_and_types``) and subscribes to each new one,
 requesting what the publishers offer (rosbag2's rule, ``bag.adapt_qos``: reliable and
 transient local only when every publisher offers it); an early subscription that
-cannot match a publisher's offer is recreated. All subscriptions are ``raw=True``: the
+cannot match a publisher's offer is recreated (the old one is destroyed at the next
+discovery; subscriptions carry no QoS event handlers, so the EventsExecutor never holds
+an event of a destroyed one: issue 21). All subscriptions are ``raw=True``: the
 serialised CDR bytes go to the bag untouched (no deserialise/serialise round trip). A
 topic enters the bag at its first message, with the publishers' offers as its
 ``offered_qos_profiles``.
@@ -21,6 +23,11 @@ Durability: a chunk is closed when its log-time span reaches ``chunk_interval`` 
 least every ``flush_period`` of steady (wall) time, by a timer on the steady clock: the
 flush is about the process being killed, which happens in wall time even when the sim
 clock stops. After SIGKILL, ``morvarid bag repair`` recovers all closed chunks.
+
+Restarted by the launcher (``on_exit: restart``, ``$MORVARID_RESTART_COUNT`` > 0) or
+with ``resume:=true``, it adds a new split to the existing bag (``bag.BagWriter``
+``resume``): nothing is overwritten, and at close the earlier files are repaired and
+the gap written into ``metadata.yaml`` (``morvarid.gaps``).
 
 Labels (``custom_data``): ``morvarid.source`` is ``simulated`` when the parameter
 ``simulated`` is true or a ``sim/ground_truth`` topic appears in the graph, else
@@ -37,6 +44,7 @@ from pathlib import Path
 
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from . import bag as bagmod
@@ -74,6 +82,11 @@ class RecorderConfig:
     source_label: str = param("", "morvarid.source label when not simulated (default field)")
     custom_data: str = param("", "extra custom_data labels, key=value, comma separated")
     hold_limit: int = param(20000, "messages held while waiting for the first sim clock")
+    resume: bool = param(
+        False,
+        "add a new split to an existing bag instead of refusing it (also when the launcher "
+        "restarted this recorder: $MORVARID_RESTART_COUNT > 0)",
+    )
 
     def validate(self) -> None:
         if self.discovery_period <= 0 or self.flush_period <= 0 or self.chunk_interval <= 0:
@@ -146,6 +159,13 @@ class _Sub:
     durability: str
 
 
+def _restart_count() -> int:
+    try:
+        return max(0, int(os.environ.get("MORVARID_RESTART_COUNT", "0") or 0))
+    except ValueError:
+        return 0
+
+
 def message_class(msgtype: str):
     pkg, kind, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
@@ -169,8 +189,11 @@ class RecorderNode(Node):
             if self.cfg.simulated or custom.get(bagmod.SOURCE_KEY) == "simulated"
             else self.cfg.source_label or custom.get(bagmod.SOURCE_KEY) or "field"
         )
+        restart = _restart_count()
         self.writer = bagmod.BagWriter(
             out,
+            resume=self.cfg.resume or restart > 0,
+            resume_note=f"recorder restarted (restart {restart})" if restart else "resumed",
             chunk_interval=self.cfg.chunk_interval,
             chunk_size=self.cfg.chunk_size_kb * 1024,
             compression=self.cfg.compression,
@@ -209,7 +232,15 @@ class RecorderNode(Node):
                 JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None),
                 post_callback=self._on_clock_jump,
             )
-        self.get_logger().info(f"recording to {out}")
+        if self.writer.resumed_after:
+            cut = self.writer.repair_earlier()
+            self.get_logger().warning(
+                f"recording to {out}: new split {self.writer.files[0].path} after "
+                f"{self.writer.resumed_after} (restart {restart}); the gap is in the metadata"
+                + (f"; repairing {', '.join(cut)}" if cut else "")
+            )
+        else:
+            self.get_logger().info(f"recording to {out}")
         if self.cfg.presubscribe:
             self.presubscribe()
         self.discover()
@@ -265,6 +296,12 @@ class RecorderNode(Node):
             lambda data, t=topic, b=box: self.on_message(t, data, b[0]),
             request_profile([want], self.cfg.queue_depth),
             raw=True,
+            # no QoS event handlers: rclpy's default ones (an incompatible-QoS warning)
+            # are waitables the EventsExecutor may still have an event queued for when
+            # this subscription is replaced and destroyed, and dispatching it raised
+            # InvalidHandle out of spin_once (issue 21). The recorder reads the offers
+            # itself at every discovery and matches them (``discover``).
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
         )
         box.append(handle)
         self.subs[topic] = _Sub(handle, msgtype, want["reliability"], want["durability"])

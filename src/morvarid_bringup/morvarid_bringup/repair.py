@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import re
 import sys
@@ -187,6 +188,29 @@ def _summary_of_complete(path: Path) -> ScanResult:
     return res
 
 
+def gaps_of(scans: list[ScanResult], files: list) -> list[dict]:
+    """The recording's gaps: before each file a restarted recorder began (its
+    ``morvarid.resume`` record), from the last message before it to its first."""
+    gaps = []
+    for i in range(1, len(scans)):
+        resume = scans[i].metadata.get(bagmod.RESUME_RECORD)
+        if resume is None:
+            continue
+        before = [f for f in files[:i] if f.count]
+        start = max((f.end_ns for f in before), default=0)
+        end = files[i].start_ns if files[i].count else start
+        gaps.append(
+            {
+                "file": files[i].path,
+                "from_ns": int(start),
+                "to_ns": int(end),
+                "seconds": round(max(0, end - start) / 1e9, 3),
+                "why": str(resume.get("why", "recorder restarted")),
+            }
+        )
+    return gaps
+
+
 def repair(path, backup: bool = True, force: bool = False) -> dict:
     """Repair the bag at ``path`` in place; returns a summary of what was done."""
     p = bagmod.bag_dir(path)
@@ -262,6 +286,9 @@ def repair(path, backup: bool = True, force: bool = False) -> dict:
         )
 
     custom["morvarid.repaired"] = "true"
+    gaps = gaps_of(scans, files)
+    if gaps:
+        custom[bagmod.GAPS_KEY] = json.dumps(gaps)
     info = bagmod.build_metadata(topics.values(), files, custom)
     for s in scans:
         if s.complete:
@@ -278,13 +305,84 @@ def repair(path, backup: bool = True, force: bool = False) -> dict:
     return summary
 
 
+def repair_files(path, names, backup: bool = True) -> list[str]:
+    """Rewrite the cut-short files ``names`` of the bag at ``path`` as finished MCAPs,
+    leaving ``metadata.yaml`` alone: what a restarted recorder has done to the files of
+    the recorder before it while it records into a new one (``bag.BagWriter``)."""
+    p = bagmod.bag_dir(path)
+    done = []
+    for name in names:
+        m = p / name
+        if not m.exists() or bagmod.mcap_is_complete(m):
+            continue
+        s = scan_mcap(m)
+        custom = bagmod._custom_from_mcap_records(s.metadata)
+        rec = bagmod.FileRecord(m.name, count=len(s.messages))
+        if s.messages:
+            rec.start_ns = min(x.log_time for x in s.messages)
+            rec.end_ns = max(x.log_time for x in s.messages)
+        tmp = m.with_suffix(".mcap.tmp")
+        rewrite(s, tmp, custom, bagmod.build_metadata([], [rec], custom))
+        if backup:
+            os.replace(m, m.with_suffix(".mcap.orig"))
+        os.replace(tmp, m)
+        done.append(name)
+    return done
+
+
+def merge_when_whole(path, pid: int, poll: float = 0.2) -> bool:
+    """Wait until every ``.mcap`` of the bag is whole (the recorder ``pid`` closed its
+    file), then rebuild ``metadata.yaml`` over all of them; False when ``pid`` exits
+    first with a file still cut (killed again: the next repair does it)."""
+    import time
+
+    p = bagmod.bag_dir(path)
+    while not all(bagmod.mcap_is_complete(m) for m in p.glob("*.mcap")):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            if not all(bagmod.mcap_is_complete(m) for m in p.glob("*.mcap")):
+                return False
+            break
+        except PermissionError:
+            pass
+        time.sleep(poll)
+    repair(p, force=True)
+    return True
+
+
 def main(argv=None) -> int:
     """``morvarid bag repair BAG``: make a cut-short bag readable again."""
     ap = argparse.ArgumentParser(prog="morvarid bag repair", description=main.__doc__)
     ap.add_argument("bag", help="bag directory")
     ap.add_argument("--no-backup", action="store_true", help="do not keep <file>.mcap.orig")
     ap.add_argument("--force", action="store_true", help="rebuild metadata.yaml even if whole")
+    ap.add_argument(
+        "--only",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="rewrite just this cut-short .mcap, not metadata.yaml (repeatable)",
+    )
+    ap.add_argument(
+        "--merge-when-whole",
+        type=int,
+        default=0,
+        metavar="PID",
+        help="with --only: then wait until every file is whole (the recorder PID closed "
+        "its own) and rebuild metadata.yaml; give up if PID exits first",
+    )
     args = ap.parse_args(argv)
+    if args.only:
+        try:
+            done = repair_files(args.bag, args.only, backup=not args.no_backup)
+            print(f"rewrote {', '.join(done) if done else 'nothing'}", flush=True)
+            if args.merge_when_whole:
+                merge_when_whole(args.bag, args.merge_when_whole)
+        except (bagmod.BagError, OSError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
+        return 0
     try:
         s = repair(args.bag, backup=not args.no_backup, force=args.force)
     except (bagmod.BagError, OSError) as exc:
@@ -309,3 +407,7 @@ def main(argv=None) -> int:
         + (f"; rewrote {', '.join(s['rewritten'])}" if s["rewritten"] else "")
     )
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
