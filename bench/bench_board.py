@@ -52,11 +52,10 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_graph as bg  # noqa: E402
+from morvarid_common import board_protocol as bp  # noqa: E402
 from morvarid_common.paths import config_file  # noqa: E402
 from morvarid_common.pwm import ThrusterCurve, default_calibration_path, load_calibration  # noqa: E402
 from morvarid_common.testing import NodeProcesses, allocate_domain_id  # noqa: E402
-
-from morvarid_common import board_protocol as bp  # noqa: E402
 
 
 def _reader(fd: int, stop: threading.Event, frames: list) -> None:

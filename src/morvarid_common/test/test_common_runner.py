@@ -17,9 +17,8 @@ import time
 
 import psutil
 import pytest
-from morvarid_common.testing import allocate_domain_id
-
 from morvarid_common import container, runner
+from morvarid_common.testing import allocate_domain_id
 
 NODE_SCRIPT = textwrap.dedent(
     """

@@ -41,12 +41,11 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from morvarid_common import board_protocol as bp
+from morvarid_common.config import param
 from morvarid_common.diagnostics import ERROR, OK, WARN, Status
 from morvarid_common.framing import LineAssembler
 from morvarid_common.pwm import ThrusterCurve, default_calibration_path, load_calibration
-
-from morvarid_common import board_protocol as bp
-from morvarid_common.config import param
 
 
 @dataclass(frozen=True)

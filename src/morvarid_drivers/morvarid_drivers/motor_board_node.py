@@ -12,14 +12,13 @@ protocol: docs/motor_board.md; parameters: ``board.MotorBoardConfig``.
 from __future__ import annotations
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import DiagnosticsTimer
 from morvarid_common.runner import run_node
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Bool, Float64, String
-
-from morvarid_common.config import declare_config
 
 from . import board
 from . import ros_convert as rc

@@ -21,6 +21,7 @@ import math
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from morvarid_common import board_protocol as bp
 from morvarid_common.diagnostics import ERROR, OK, WARN
 from morvarid_common.pwm import (
     Calibration,
@@ -29,7 +30,6 @@ from morvarid_common.pwm import (
     load_calibration,
 )
 
-from morvarid_common import board_protocol as bp
 from morvarid_drivers import board
 
 FUZZ = settings(

@@ -13,14 +13,13 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from morvarid_common import board_protocol as bp
 from morvarid_common.testing import NodeTestContext
 from morvarid_drivers.motor_board_node import MotorBoardNode
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Float64
-
-from morvarid_common import board_protocol as bp
 
 
 class BoardEnd:

@@ -33,10 +33,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from morvarid_common import board_protocol as bp
 from morvarid_common.framing import LineAssembler
 from morvarid_common.pwm import ThrusterCurve, default_calibration_path, load_calibration
-
-from morvarid_common import board_protocol as bp
 
 PWM_OUT = (1100, 1900)
 PERIODS = {"S": 0.1, "R": 0.05, "J": 0.05, "T": 0.1, "B": 1.0}

@@ -35,6 +35,7 @@ import os
 import tempfile
 
 from geometry_msgs.msg import Vector3Stamped
+from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp
@@ -45,8 +46,6 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Float64, String
-
-from morvarid_common.config import declare_config
 
 from . import board as sim_board
 from .config import DEVICES, SimConfig

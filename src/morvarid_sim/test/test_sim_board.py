@@ -5,9 +5,9 @@ tests, test_drivers_board_sim.py: this package must not depend on the drivers.)"
 from __future__ import annotations
 
 import pytest
+from morvarid_common import board_protocol as bp
 from morvarid_sim.board import make_sim_board
 
-from morvarid_common import board_protocol as bp
 from morvarid_sim.config import SimConfig
 
 
