@@ -9,8 +9,8 @@ setup:
 	@bash tools/setup_env.sh
 
 lint: setup
-	$(VENV)/bin/ruff check src bench tools
-	$(VENV)/bin/ruff format --check src bench tools
+	$(VENV)/bin/ruff check --no-cache src bench tools
+	$(VENV)/bin/ruff format --no-cache --check src bench tools
 
 test: setup lint
 	$(PY) -m pytest
