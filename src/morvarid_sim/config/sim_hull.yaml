@@ -10,6 +10,10 @@ sim_hull:
     ground_truth_rate: 50.0  # sim/ground_truth rate, Hz of sim time
     clock_rate: 100.0  # clock rate with use_sim_time, Hz of sim time
     battery_rate: 1.0  # battery message rate, Hz of sim time
+    lockstep: true  # with sim time, step only as fast as the control chain answers (lockstep.py)
+    lockstep_lead: 0.0  # lockstep: sim s allowed past the newest guidance answer (0 = off: fixes only)
+    lockstep_fix_lead: 0.01  # lockstep: sim s allowed past an unanswered fix
+    lockstep_timeout: 0.5  # lockstep: wall s a hold lasts before it is let go
     run_dir: ""  # run directory; '' = $MORVARID_RUN_DIR or a fresh temp dir
     device_symlinks: true  # make run_dir/dev/<name> symlinks to the pty slaves
     datum_lat: 36.856451  # map origin latitude, deg

@@ -80,6 +80,14 @@ class SimConfig:
     ground_truth_rate: float = param(50.0, "sim/ground_truth rate, Hz of sim time")
     clock_rate: float = param(100.0, "clock rate with use_sim_time, Hz of sim time")
     battery_rate: float = param(1.0, "battery message rate, Hz of sim time")
+    lockstep: bool = param(
+        True, "with sim time, step only as fast as the control chain answers (lockstep.py)"
+    )
+    lockstep_lead: float = param(
+        0.0, "lockstep: sim s allowed past the newest guidance answer (0 = off: fixes only)"
+    )
+    lockstep_fix_lead: float = param(0.01, "lockstep: sim s allowed past an unanswered fix")
+    lockstep_timeout: float = param(0.5, "lockstep: wall s a hold lasts before it is let go")
     # where the devices appear
     run_dir: str = param("", "run directory; '' = $MORVARID_RUN_DIR or a fresh temp dir")
     device_symlinks: bool = param(True, "make run_dir/dev/<name> symlinks to the pty slaves")
@@ -221,6 +229,10 @@ class SimConfig:
         for dev in self.fault_devices:
             if dev != "all" and dev not in DEVICES:
                 raise ValueError(f"fault_devices: unknown device {dev!r}")
+        if not (self.lockstep_lead >= 0 and self.lockstep_fix_lead >= 0):
+            raise ValueError("lockstep_lead must be >= 0 and lockstep_fix_lead >= 0")
+        if not self.lockstep_timeout > 0:
+            raise ValueError("lockstep_timeout must be > 0")
         parse_windows(self.gnss_outages)
         parse_dropouts(self.device_dropouts)
 

@@ -17,6 +17,14 @@ the clock topic it publishes, at ``speedup`` x real time (0 = as fast as possibl
 Results do not depend on the speed-up: the steps are fixed, only when commands arrive
 (in sim time) can shift. Without ``use_sim_time`` messages are stamped with the node
 clock (run at speedup 1 then).
+
+Lockstep (``lockstep``, default on with sim time; ``lockstep.Lockstep``): the pacer's
+steps are also held back until the control chain has answered, so sim time never
+outruns the graph: the simulator then also subscribes ``gnss/fix`` (the driver's
+stamp of each fix), ``guidance/cmd_wrench`` (the answer, stamped with the odometry it
+was computed from) and ``control_mode``. The speed-up actually reached is
+``speedup_achieved`` on diagnostics (WARN when below 90 % of the asked one while the
+lockstep held the simulator back).
 """
 
 from __future__ import annotations
@@ -25,6 +33,7 @@ import math
 import os
 import tempfile
 
+from geometry_msgs.msg import WrenchStamped
 from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
@@ -32,13 +41,14 @@ from morvarid_common.timeutil import fill_stamp
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import BatteryState
-from std_msgs.msg import Float64
+from sensor_msgs.msg import BatteryState, NavSatFix, NavSatStatus
+from std_msgs.msg import Float64, String
 
 from .config import DEVICES, SimConfig
 from .engine import SimEngine
+from .lockstep import Lockstep
 from .pacing import Pacer
 from .ptys import DeviceSet
 
@@ -84,6 +94,9 @@ class SimHullNode(Node):
         self.create_subscription(
             Float64, "thrusters/stbd/thrust", lambda m: self._on_cmd(1, m), reliable
         )
+        self.lock: Lockstep | None = None
+        if self.use_sim_time and cfg.lockstep:
+            self._setup_lockstep(cfg)
         if self.use_sim_time:
             diag_period = cfg.speedup if cfg.speedup > 1 else (10.0 if cfg.speedup == 0 else 1.0)
         else:
@@ -100,6 +113,38 @@ class SimHullNode(Node):
             + ", ".join(f"{k}={v}" for k, v in self.devices.paths().items())
         )
 
+    # ------------------------------------------------------------------ lockstep
+    def _setup_lockstep(self, cfg: SimConfig) -> None:
+        self.lock = Lockstep(
+            lead=cfg.lockstep_lead, fix_lead=cfg.lockstep_fix_lead, timeout=cfg.lockstep_timeout
+        )
+        self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, qos_profile_sensor_data)
+        self.create_subscription(
+            WrenchStamped, "guidance/cmd_wrench", self._on_answer, QoSProfile(depth=10)
+        )
+        latched = QoSProfile(depth=1)
+        latched.durability = DurabilityPolicy.TRANSIENT_LOCAL
+        self.create_subscription(String, "control_mode", self._on_mode, latched)
+
+    def _wake(self) -> None:
+        """Step at once when the answer the lockstep waited for came."""
+        if self.lock is not None and self.lock.holding:
+            self._tick()
+
+    def _on_fix(self, msg: NavSatFix) -> None:
+        st = msg.header.stamp
+        valid = msg.status.status >= NavSatStatus.STATUS_FIX and math.isfinite(msg.latitude)
+        self.lock.on_fix(st.sec + st.nanosec * 1e-9, valid)
+        self._wake()
+
+    def _on_answer(self, msg: WrenchStamped) -> None:
+        st = msg.header.stamp
+        self.lock.on_answer(st.sec + st.nanosec * 1e-9)
+        self._wake()
+
+    def _on_mode(self, msg: String) -> None:
+        self.lock.set_mode(msg.data)
+
     # ------------------------------------------------------------------ inputs
     def _on_cmd(self, side: int, msg: Float64) -> None:
         v = float(msg.data)
@@ -109,6 +154,9 @@ class SimHullNode(Node):
             v = 0.0
         self._cmd[side] = v
         self._cmd_t[side] = self.engine.t
+        if self.lock is not None:
+            self.lock.on_thrust(side)
+            self._wake()
 
     def _command(self, side: int, t: float) -> float:
         if t - self._cmd_t[side] > self.cfg.cmd_timeout:
@@ -123,8 +171,11 @@ class SimHullNode(Node):
     def _tick(self) -> None:
         eng, pacer = self.engine, self.pacer
         n = pacer.due(eng.sim.steps)
+        lock, dt = self.lock, self.cfg.dt
         i = 0
         while i < n:
+            if lock is not None and not lock.may_step(eng.t + dt):
+                break
             self._step()
             i += 1
             if (i & 7) == 0 and pacer.over_budget():
@@ -134,11 +185,17 @@ class SimHullNode(Node):
     def _step(self) -> None:
         eng = self.engine
         t = eng.t
+        gnss = eng.counters.devices["gnss"]
+        faults = gnss.corrupted + gnss.truncated
         out = eng.step(self._command(0, t), self._command(1, t))
         if eng.dropouts:
             self._sync_presence()
         for dev, data in out:
             self.devices.write(dev, data)
+            if dev == "gnss" and self.lock is not None:
+                # a position the chain will answer (not a no-fix epoch, nothing mangled)
+                if not eng.in_outage(eng.t) and gnss.corrupted + gnss.truncated == faults:
+                    self.lock.fix_epoch(eng.t)
         k = eng.sim.steps
         if self._clock_pub is not None and k % self._every_clock == 0:
             msg = ClockMsg()
@@ -203,12 +260,20 @@ class SimHullNode(Node):
     # ------------------------------------------------------------------ diagnostics
     def _status(self) -> list[Status]:
         eng = self.engine
+        level, message = OK, "simulated hull running"
+        slow = self.cfg.speedup > 0 and self.pacer.achieved < 0.9 * self.cfg.speedup
+        if self.lock is not None and slow and self.lock.held_wall > 0:
+            level = WARN
+            message = (
+                f"simulated hull running at {self.pacer.achieved:.1f}x of {self.cfg.speedup:g}x:"
+                " held back by the lockstep (the graph cannot keep up)"
+            )
+        if eng.battery.depleted:
+            level, message = ERROR, "simulated battery depleted: thrust cut"
         sim_status = Status(
             name="simulation",
-            level=ERROR if eng.battery.depleted else OK,
-            message="simulated hull running"
-            if not eng.battery.depleted
-            else "simulated battery depleted: thrust cut",
+            level=level,
+            message=message,
             values={
                 "sim_time": f"{eng.t:.2f}",
                 "steps": eng.sim.steps,
@@ -217,6 +282,7 @@ class SimHullNode(Node):
                 "lag_resets": self.pacer.lag_resets,
                 "battery_soc": f"{eng.battery.soc:.4f}",
                 **self.counts,
+                **(self.lock.stats() if self.lock is not None else {"lockstep_armed": False}),
                 "thruster_bad_commands": eng.sim.thrusters.bad_commands,
                 "gnss_outage_epochs": eng.counters.outage_epochs,
                 "run_dir": self.run_dir,

@@ -1,0 +1,204 @@
+"""Lockstep of the simulator with the control chain (pure; no rclpy).
+
+With sim time the simulator is the clock; left to its pacer it runs at the asked
+speed-up whether or not the graph keeps up, and a saturated graph then answers late in
+sim time: the boat steers on stale commands and the results depend on the machine. As
+Gazebo's lockstep does, ``Lockstep`` tells the simulator when it may take its next step:
+
+- Fix gate: after a GNSS epoch with a position is written, the simulator may run at
+  most ``fix_lead`` s of sim time past it until the control chain has answered that
+  fix: the driver's ``gnss/fix`` (its stamp, the driver's receive time) came back and
+  a ``guidance/cmd_wrench`` stamped with that stamp or later (the EKF stamps its
+  fix-driven odometry with the fix's stamp and the guidance stamps its wrench with the
+  odometry's) arrived, and then, in ``auto`` mode, the thrust pair the mixer made of it
+  (or ``thrust_grace`` wall s passed: the arbiter sends only what changed).
+  At real time the answer comes a few ms after the epoch, within the first step.
+- Lead gate (``lead`` > 0; off with 0, the default): the simulator may not run more
+  than ``lead`` s of sim time past the newest answer of any kind (a wrench from the
+  EKF's timer-driven odometry too). Off by default: those answers come from the
+  nodes' sim-time timers, which fired late after a hold (tried in the sim graph at
+  8x: lead 0.08 s and 0.25 s gave 78 and 58 half-second timeouts in 24 and 48 s of sim
+  time, 0.3-1.2x reached; the fix gate alone: no timeout, about 4x on the loaded
+  machine). The fix-driven answer is a pure event chain (fix -> EKF -> guidance ->
+  arbiter -> mixer) and needs no timer.
+- Neither gate blocks before the chain has answered once (start-up: drivers not yet
+  on their ptys, filter not initialised). A gate held longer than ``timeout`` wall
+  seconds is let go and counted (``timeouts``); after ``disarm_after`` of them in a
+  row the lockstep stands down (``armed`` False, counted in ``disarms``) until the
+  chain answers again, so a graph without guidance still runs.
+
+Wall time is read only for those timeouts, through the injectable ``clock``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+EPS = 1e-9
+
+
+class Lockstep:
+    def __init__(
+        self,
+        lead: float = 0.0,
+        fix_lead: float = 0.01,
+        timeout: float = 0.5,
+        thrust_grace: float = 0.05,
+        disarm_after: int = 3,
+        clock: Callable[[], float] = time.monotonic,
+    ):
+        if lead < 0 or fix_lead < 0 or timeout <= 0 or thrust_grace < 0 or disarm_after < 1:
+            raise ValueError("need lead >= 0, fix_lead >= 0, timeout > 0, disarm_after >= 1")
+        self.lead = float(lead)
+        self.fix_lead = float(fix_lead)
+        self.timeout = float(timeout)
+        self.thrust_grace = float(thrust_grace)
+        self.disarm_after = int(disarm_after)
+        self.clock = clock
+        self.armed = False
+        self.auto = False  # control mode auto: a fix's answer ends with the mixer's thrust
+        self.answered_until: float | None = None  # newest answer stamp, sim s
+        self._epoch: float | None = None  # sim time of the fix epoch waiting for its answer
+        self._fix_stamp: float | None = None  # gnss/fix stamp of that epoch
+        self._thrust_wait_since: float | None = None  # wall time the fix answer came
+        self._sides: set[int] = set()  # thrust sides heard since then
+        self._blocked_since: float | None = None  # wall time the current hold began
+        self._in_a_row = 0
+        self.holds = 0  # steps refused (each hold counted once)
+        self.timeouts = 0
+        self.disarms = 0
+        self.answers = 0
+        self.fix_answers = 0
+        self.held_wall = 0.0  # wall seconds spent holding
+        self.last_timeout = ""
+
+    # ------------------------------------------------------------------ events
+    def fix_epoch(self, t: float) -> None:
+        """A GNSS epoch with a position was written at sim time ``t``."""
+        # one outstanding at a time: while armed the gate has cleared the previous one
+        self._epoch = float(t)
+        self._fix_stamp = None
+        self._thrust_wait_since = None
+
+    def on_fix(self, stamp: float, valid: bool = True) -> None:
+        """The driver's ``gnss/fix`` came back (``valid`` False: no position in it)."""
+        if self._epoch is None or self._fix_stamp is not None:
+            return
+        if not valid:  # nothing for the chain to answer
+            self._clear_epoch()
+            return
+        self._fix_stamp = float(stamp)
+
+    def on_answer(self, stamp: float) -> None:
+        """A ``guidance/cmd_wrench`` stamped ``stamp`` (sim s) arrived."""
+        stamp = float(stamp)
+        if stamp <= 0.0:
+            return
+        self.answers += 1
+        if self.answered_until is None or stamp > self.answered_until:
+            self.answered_until = stamp
+        if not self.armed:
+            self.armed = True
+            self._in_a_row = 0
+        if (
+            self._fix_stamp is not None
+            and self._thrust_wait_since is None
+            and stamp >= self._fix_stamp - EPS
+        ):
+            self.fix_answers += 1
+            if self.auto:
+                self._thrust_wait_since = self.clock()
+                self._sides = set()
+            else:
+                self._clear_epoch()
+
+    def on_thrust(self, side: int) -> None:
+        """A thrust command for ``side`` (0 port, 1 starboard) reached the simulator."""
+        if self._thrust_wait_since is not None:
+            self._sides.add(side)
+            if len(self._sides) == 2:  # the mixer sends both: step on the pair
+                self._clear_epoch()
+
+    def set_mode(self, mode: str) -> None:
+        self.auto = mode == "auto"
+        if not self.auto and self._thrust_wait_since is not None:
+            self._clear_epoch()
+
+    def _clear_epoch(self) -> None:
+        self._epoch = None
+        self._fix_stamp = None
+        self._thrust_wait_since = None
+
+    # ------------------------------------------------------------------ gate
+    def limit(self) -> float | None:
+        """The latest sim time the simulator may step to now (None: no limit)."""
+        if not self.armed:
+            return None
+        lim = None
+        if self.lead > 0 and self.answered_until is not None:
+            lim = self.answered_until + self.lead
+        if self._epoch is not None:
+            if self._thrust_wait_since is not None:
+                if self.clock() - self._thrust_wait_since >= self.thrust_grace:
+                    self._clear_epoch()  # answered; no thrust came (nothing changed)
+                    return lim
+            f = self._epoch + self.fix_lead
+            lim = f if lim is None else min(lim, f)
+        return lim
+
+    def may_step(self, t_next: float) -> bool:
+        """May the simulator step to sim time ``t_next``? (Counts holds and timeouts.)"""
+        lim = self.limit()
+        now = None
+        if lim is None or t_next <= lim + EPS:
+            if self._blocked_since is not None:
+                now = self.clock()
+                self.held_wall += now - self._blocked_since
+                self._blocked_since = None
+                self._in_a_row = 0
+            return True
+        now = self.clock()
+        if self._blocked_since is None:
+            self._blocked_since = now
+            self.holds += 1
+            return False
+        if now - self._blocked_since < self.timeout:
+            return False
+        # the chain did not answer in time: let go, count it (and say what it waited for)
+        self.timeouts += 1
+        if self._epoch is None:
+            self.last_timeout = f"no answer after {self.answered_until:.2f} s"
+        elif self._fix_stamp is None:
+            self.last_timeout = f"no gnss/fix back for the epoch at {self._epoch:.2f} s"
+        elif self._thrust_wait_since is None:
+            self.last_timeout = (
+                f"no answer to the fix of {self._epoch:.2f} s (stamp {self._fix_stamp:.3f}; "
+                f"newest answer {self.answered_until})"
+            )
+        else:
+            self.last_timeout = f"no thrust pair after the fix of {self._epoch:.2f} s"
+        self._in_a_row += 1
+        self.held_wall += now - self._blocked_since
+        self._blocked_since = None
+        self._clear_epoch()
+        self.answered_until = t_next  # from here the lead counts again
+        if self._in_a_row >= self.disarm_after:
+            self.armed = False
+            self.disarms += 1
+        return True
+
+    @property
+    def holding(self) -> bool:
+        return self._blocked_since is not None
+
+    def stats(self) -> dict:
+        return {
+            "lockstep_armed": self.armed,
+            "lockstep_holds": self.holds,
+            "lockstep_timeouts": self.timeouts,
+            "lockstep_disarms": self.disarms,
+            "lockstep_fix_answers": self.fix_answers,
+            "lockstep_held_wall_s": round(self.held_wall, 2),
+            "lockstep_last_timeout": self.last_timeout,
+        }

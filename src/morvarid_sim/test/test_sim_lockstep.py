@@ -1,0 +1,125 @@
+"""Lockstep gate of the simulator (pure): holds after a fix until the chain answers."""
+
+from __future__ import annotations
+
+import pytest
+from morvarid_sim.lockstep import Lockstep
+
+
+class FakeWall:
+    def __init__(self):
+        self.t = 100.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def armed(**kw) -> tuple[Lockstep, FakeWall]:
+    wall = FakeWall()
+    lock = Lockstep(clock=wall, **kw)
+    lock.on_answer(0.5)  # the chain has answered once: the gate is live
+    assert lock.armed
+    return lock, wall
+
+
+def test_not_armed_before_the_first_answer():
+    lock = Lockstep(clock=FakeWall())
+    lock.fix_epoch(1.0)
+    assert lock.may_step(5.0)  # start-up: drivers not on their ptys yet
+    assert lock.holds == 0
+
+
+def test_holds_after_a_fix_until_its_answer_and_thrust_pair():
+    lock, wall = armed()
+    lock.set_mode("auto")
+    lock.fix_epoch(1.0)
+    assert lock.may_step(1.01)  # fix_lead: one step past the epoch
+    assert not lock.may_step(1.02)
+    assert lock.holding and lock.holds == 1
+    lock.on_fix(0.98)  # the driver's stamp (its clock lags a tick)
+    assert not lock.may_step(1.02)
+    lock.on_answer(0.96)  # an older (timer-driven) answer does not release
+    assert not lock.may_step(1.02)
+    lock.on_answer(0.98)  # the fix-driven wrench
+    assert not lock.may_step(1.02)  # ... the mixer's thrust pair still to come
+    lock.on_thrust(0)
+    assert not lock.may_step(1.02)  # one side is not the pair
+    lock.on_thrust(1)
+    wall.t += 0.003
+    assert lock.may_step(1.02)
+    assert not lock.holding
+    assert lock.fix_answers == 1 and lock.timeouts == 0
+    assert lock.held_wall == pytest.approx(0.003)
+
+
+def test_outside_auto_the_answer_alone_releases():
+    lock, _ = armed()
+    lock.set_mode("hold")  # the arbiter forwards nothing at once: no thrust to wait for
+    lock.fix_epoch(2.0)
+    lock.on_fix(2.0)
+    lock.on_answer(2.0)
+    assert lock.may_step(2.5)
+
+
+def test_thrust_grace_when_no_thrust_follows():
+    lock, wall = armed(thrust_grace=0.05)
+    lock.set_mode("auto")
+    lock.fix_epoch(1.0)
+    lock.on_fix(1.0)
+    lock.on_answer(1.0)
+    assert not lock.may_step(1.05)
+    wall.t += 0.06
+    assert lock.may_step(1.05)
+    assert lock.timeouts == 0
+
+
+def test_a_no_fix_epoch_is_not_waited_for():
+    lock, _ = armed()
+    lock.fix_epoch(1.0)
+    lock.on_fix(1.0, valid=False)
+    assert lock.may_step(1.5)
+
+
+def test_timeout_lets_go_counts_and_disarms_after_three_in_a_row():
+    lock, wall = armed(timeout=0.5, disarm_after=3)
+    for k in range(3):
+        t = 1.0 + k
+        lock.fix_epoch(t)
+        assert not lock.may_step(t + 0.02)
+        wall.t += 0.4
+        assert not lock.may_step(t + 0.02)
+        wall.t += 0.2
+        assert lock.may_step(t + 0.02)  # let go after 0.5 s wall
+        assert lock.timeouts == k + 1
+    assert not lock.armed and lock.disarms == 1
+    assert "no gnss/fix back" in lock.last_timeout
+    lock.fix_epoch(5.0)
+    assert lock.may_step(9.0)  # stood down: runs free
+    lock.on_answer(5.0)  # the chain is back: armed again
+    assert lock.armed
+    lock.fix_epoch(5.2)
+    assert not lock.may_step(5.3)
+
+
+def test_a_new_epoch_replaces_a_stale_one():
+    lock, _ = armed()
+    lock.fix_epoch(1.0)
+    lock.fix_epoch(1.2)
+    lock.on_fix(1.19)
+    lock.on_answer(1.19)
+    assert lock.may_step(1.25)
+
+
+def test_lead_gate_optional():
+    lock, _ = armed(lead=0.1)
+    assert lock.may_step(0.6)
+    assert not lock.may_step(0.61)  # 0.5 + 0.1
+    lock.on_answer(0.6)
+    assert lock.may_step(0.7)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError):
+        Lockstep(timeout=0.0)
+    with pytest.raises(ValueError):
+        Lockstep(lead=-1.0)
