@@ -74,6 +74,7 @@ from .laws import (
 )
 from .path import KIND_CODES, TrackPath
 from .planner import Plan
+from .time_left import TimeLeft, planned_left, time_table
 
 ALGORITHMS = ("search_ball", "los", "ilos", "alos")
 STRAIGHT_KINDS = ("transit", "lead_in", "line", "lead_out")
@@ -272,6 +273,8 @@ class Guidance:
         self._drift = np.zeros(2)  # world-frame drift velocity estimate, m/s
         self._cur_line = -2
         self._cur_straight_angle: float | None = None
+        self._eta = TimeLeft()
+        self._t_now = 0.0
         self.done = False
         self.last = GuidanceOutput()
 
@@ -330,6 +333,9 @@ class Guidance:
             plan.speed, c.turn_lat_accel, c.min_speed, c.decel, c.end_speed
         )
         self.state = "transit" if self._n_transit else "running"
+        # planned time to the end from each track vertex (turn speeds counted)
+        self._time_table = time_table(self.track.s, self._profile)
+        self._eta.reset()
 
     # ------------------------------------------------------------------ helpers
     def _law(self):
@@ -339,11 +345,15 @@ class Guidance:
         plan = self.plan
         n_lines = len(plan.lines)
         total = float(self._plan_s[-1])
+        left = None
         if self.state == "complete":
             frac, remaining, line = 1.0, 0.0, n_lines
+            left = 0.0
         elif proj is None:
             frac, remaining, line = 0.0, total, 1
         else:
+            planned = planned_left(self._time_table, proj.index, proj.t)
+            left = self._eta.update(self._t_now, planned)
             s_plan = float(self._plan_s[self._plan_start]) + max(0.0, proj.s - self._transit_len)
             frac = min(1.0, s_plan / total) if total > 0 else 1.0
             remaining = max(0.0, self.track.length - proj.s)
@@ -362,6 +372,7 @@ class Guidance:
             "cte": round(float(self.last.e), 3),
             "remaining_m": round(float(remaining), 2),
             "speed": round(float(u), 3),
+            **({} if left is None else {"time_left_s": round(float(left), 1)}),
         }
 
     def _crab_for(self, angle: float) -> float:
@@ -397,6 +408,7 @@ class Guidance:
         x, y, psi, u, v, r = (float(a) for a in state[:6])
         dt = 0.0 if self._t_prev is None else min(max(t - self._t_prev, 0.0), 0.5)
         self._t_prev = t
+        self._t_now = t
         if self.plan is None or self.track is None:
             self.state = "idle"
             self.last = GuidanceOutput(psi_d=psi)

@@ -39,7 +39,11 @@ def test_a_boat_on_the_first_line_starts_at_the_nearest_point():
         "cte",
         "remaining_m",
         "speed",
+        "time_left_s",
     }
+    # the planned time at the profile's speeds: slower than the mission speed in turns
+    rem = p["remaining_m"]
+    assert rem / 1.1 < p["time_left_s"] < rem / 0.3
     assert out.tau_r < 0  # 0.8 m to port: turn to starboard
     assert out.tau_u == pytest.approx(108.4, abs=1.0)  # the hull's damping at 1.1 m/s
 
