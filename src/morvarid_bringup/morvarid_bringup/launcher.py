@@ -40,6 +40,7 @@ from pathlib import Path
 import yaml
 
 from .profiles import Profile, ProfileError, node_parameters
+from .speedup import SpeedupMeter
 
 PR_SET_PDEATHSIG = 1
 EXIT_NODE_DIED = 3
@@ -148,6 +149,7 @@ class Launcher:
         self.reason = ""  # how the run ended, also written to <run_dir>/launch_result.txt
         self._progress: dict | None = None
         self._clock: float | None = None
+        self._speed: SpeedupMeter | None = None  # with sim time: the speed-up reached
 
     # ---------------------------------------------------------------- output
     def end(self, code: int, reason: str) -> int:
@@ -167,6 +169,10 @@ class Launcher:
         parts = [f"{up}/{len(self.profile.nodes)} nodes up", f"wall {elapsed:6.1f} s"]
         if self._clock is not None:
             parts.append(f"sim {self._clock:7.1f} s")
+            if self._speed is not None:
+                self._speed.add(elapsed, self._clock)
+                if self._speed.label():
+                    parts.append(self._speed.label())
         p = self._progress
         if p:
             parts.append(f"line {p.get('line', '?')} of {p.get('lines', '?')}")
@@ -174,12 +180,17 @@ class Launcher:
                 parts.append(f"{100.0 * float(p['fraction']):5.1f} % of path")
             if p.get("cte") is not None:
                 parts.append(f"xte {float(p['cte']):+6.2f} m")
-            if p.get("remaining_m") is not None and p.get("speed"):
+            if p.get("time_left_s") is not None:  # the guidance's smoothed estimate
+                parts.append(f"~{float(p['time_left_s']):5.0f} s left")
+            elif p.get("remaining_m") is not None and p.get("speed"):
                 left = float(p["remaining_m"]) / max(float(p["speed"]), 0.5)
                 parts.append(f"~{left:5.0f} s left")
             if p.get("state"):
                 parts.append(str(p["state"]))
         line = " | ".join(parts)
+        warning = self._speed.warning() if self._speed is not None else None
+        if warning:
+            self.say(warning)
         if self.out.isatty():
             self.out.write("\r\033[K" + line)
             self.out.flush()
@@ -198,6 +209,8 @@ class Launcher:
         commands: dict[str, list[str]] = {}
         for name, spec in self.profile.nodes.items():
             params = node_parameters(spec, self.profile, self.run_dir)
+            if self.profile.use_sim_time and "speedup" in params and self._speed is None:
+                self._speed = SpeedupMeter(float(params["speedup"] or 0.0))
             pfile = self.run_dir / "params" / f"{name}.yaml"
             pfile.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}, sort_keys=False))
             cmd = [find_executable(spec.package, spec.executable), *spec.args, "--ros-args"]
