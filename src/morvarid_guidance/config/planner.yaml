@@ -13,4 +13,5 @@ planner:
     min_edge: 0.5  # m, shorter edges make a degenerate quadrilateral
     turning_diameter: 10.0  # m, boat turning diameter: closer lines get bulb turns
     use_boat_position: true  # start at the path end nearest the boat (odometry)
+    boat_wait_s: 30.0  # s a mission waits for the first boat position (then planned, re-ordered once)
     geojson_file: ""  # write each accepted plan as GeoJSON here ('' = off)

@@ -27,7 +27,8 @@ Geometry (map frame ENU, metres):
 - Start: of the four ways to run the lines (from either side, first line either way),
   the planner picks the one whose first path point is nearest the boat (the paper's boat
   "first finds the nearest path point and goes to it"); with no boat position, the first
-  line starts at the longest edge's first corner.
+  line starts at the longest edge's first corner. The choice is in ``Plan.extra["start"]``
+  (the plan JSON's ``start``: first point, compass end, boat position, distance, text).
 
 Pure module (numpy, pymap3d through ``mission``); no rclpy.
 """
@@ -139,6 +140,8 @@ class Plan:
         }
         if self.area is not None:
             d["area"] = [[float(e), float(n)] for e, n in self.area]
+        if "start" in self.extra:
+            d["start"] = self.extra["start"]
         return d
 
     def to_json(self) -> str:
@@ -221,6 +224,7 @@ class Plan:
             name=str(d.get("name", "")),
             area=area,
             turn_radius=float(d.get("turn_radius", 0.0)),
+            extra={"start": d["start"]} if isinstance(d.get("start"), dict) else {},
         )
 
 
@@ -381,7 +385,7 @@ def plan_survey(
             dist = 0.0 if boat is None else float(np.hypot(*(p0 - np.asarray(boat, float))))
             if best is None or dist < best[0] - 1e-9:
                 best = (dist, seq, g0)
-    _, seq, g0 = best
+    best_dist, seq, g0 = best
 
     # along-coordinates of each line's start/end and the (aligned) lead-in/out ends
     nl = len(seq)
@@ -431,8 +435,9 @@ def plan_survey(
         first = len(pts) - 1
         pts.extend(p[1:])
         segments.append(Segment(kind, line, first, len(pts) - 1))
+    points = np.asarray(pts)
     return Plan(
-        points=np.asarray(pts),
+        points=points,
         lines=lines,
         segments=segments,
         speed=mission.speed,
@@ -442,7 +447,28 @@ def plan_survey(
         name=mission.name,
         area=c,
         turn_radius=radius,
+        extra={"start": start_choice(points[0], c, lines[0], boat, best_dist)},
     )
+
+
+def start_choice(first, area, line: SurveyLine, boat, dist: float) -> dict:
+    """Which path end the plan starts at, and why (the plan's ``start`` entry)."""
+    centre = np.asarray(area, float).mean(axis=0)
+    off = np.asarray(first, float) - centre
+    k = int(round((90.0 - math.degrees(math.atan2(off[1], off[0]))) / 45.0)) % 8
+    where = f"the {_COMPASS[k]} end of the area"
+    if boat is None:
+        reason = "no boat position: the longest edge's first corner"
+    else:
+        reason = f"the path end nearest the boat, {dist:.1f} m from it"
+    return {
+        "first_point": [round(float(first[0]), 3), round(float(first[1]), 3)],
+        "end": _COMPASS[k],
+        "first_line_direction": line.direction,
+        "boat": None if boat is None else [round(float(boat[0]), 3), round(float(boat[1]), 3)],
+        "distance_m": None if boat is None else round(float(dist), 3),
+        "text": f"starts at {where} ({reason}), first line {line.direction}",
+    }
 
 
 # ---------------------------------------------------------------------- export

@@ -13,7 +13,12 @@ Publishes (transient local, reliable): ``mission/path`` (nav_msgs/Path in
 ``frame_id``, one pose per path point, yaw along the path) and ``mission/plan``
 (std_msgs/String, the morvarid.plan/1 JSON of docs/interfaces.md); ``diagnostics``.
 Subscribes ``odometry/filtered`` for the boat position, so a plan starts at the path
-end nearest the boat. With ``geojson_file`` set, each accepted plan is also written as
+end nearest the boat where it is when the mission starts; the plan's ``start`` entry
+and the log say which end was chosen and why. A mission that comes before the first
+position (the ``mission_file`` at start-up, before the EKF has a fix) is checked at once
+(a bad one is refused then) and waits for the position up to ``boat_wait_s`` s of node
+time; after that it is planned from the longest edge's first corner and re-ordered
+once when the first position comes. With ``geojson_file`` set, each accepted plan is also written as
 GeoJSON there.
 """
 
@@ -56,6 +61,9 @@ class PlannerConfig:
     min_edge: float = param(0.5, "m, shorter edges make a degenerate quadrilateral")
     turning_diameter: float = param(10.0, "m, boat turning diameter: closer lines get bulb turns")
     use_boat_position: bool = param(True, "start at the path end nearest the boat (odometry)")
+    boat_wait_s: float = param(
+        30.0, "s a mission waits for the first boat position (then planned, re-ordered once)"
+    )
     geojson_file: str = param("", "write each accepted plan as GeoJSON here ('' = off)")
 
     def limits(self) -> MissionLimits:
@@ -71,6 +79,8 @@ class PlannerConfig:
         if not -90.0 <= self.datum_lat <= 90.0 or not -180.0 <= self.datum_lon <= 180.0:
             raise ValueError("datum_lat/datum_lon out of range")
         self.limits().validate()
+        if not (math.isfinite(self.boat_wait_s) and self.boat_wait_s >= 0):
+            raise ValueError(f"boat_wait_s must be >= 0, got {self.boat_wait_s}")
 
 
 def resolve_mission_file(name: str) -> Path:
@@ -114,6 +124,10 @@ class PlannerNode(Node):
         self.accepted = 0
         self.refused = 0
         self.last_reason = ""
+        # a mission waiting for the boat position: (mission, source, node time it came)
+        self._waiting: tuple | None = None
+        self._reorder: tuple | None = None  # (mission, source) planned without a position
+        self.reordered = 0
         self.pub_path = self.create_publisher(PathMsg, "mission/path", LATCHED)
         self.pub_plan = self.create_publisher(String, "mission/plan", LATCHED)
         self.pub_status = self.create_publisher(String, "mission/status", LATCHED)
@@ -121,6 +135,8 @@ class PlannerNode(Node):
         if self.cfg.use_boat_position:
             self.create_subscription(Odometry, "odometry/filtered", self._on_odom, 10)
         self.diagnostics = DiagnosticsTimer(self, self._status)
+        if self.cfg.use_boat_position:
+            self.create_timer(0.5, self._check_wait)
         if self.cfg.mission_file:
             try:
                 mission = load_mission(resolve_mission_file(self.cfg.mission_file))
@@ -133,7 +149,37 @@ class PlannerNode(Node):
     def _on_odom(self, msg: Odometry) -> None:
         p = msg.pose.pose.position
         if math.isfinite(p.x) and math.isfinite(p.y):
+            first = self.boat is None
             self.boat = (float(p.x), float(p.y))
+            if first and self._waiting is not None:
+                mission, source, _ = self._waiting
+                self._waiting = None
+                self._try(mission, source)
+            elif first and self._reorder is not None:
+                mission, source = self._reorder
+                self._reorder = None
+                self.reordered += 1
+                self._try(mission, f"{source} (re-ordered from the boat's first position)")
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _check_wait(self) -> None:
+        if self._waiting is None:
+            return
+        mission, source, since = self._waiting
+        now = self._now()
+        if since <= 0.0 < now:  # came before the clock (sim time 0): count from the clock
+            self._waiting = (mission, source, now)
+            return
+        if now - since >= self.cfg.boat_wait_s:
+            self._waiting = None
+            self.get_logger().warning(
+                f"no boat position within {self.cfg.boat_wait_s:g} s: planning "
+                f"{mission.name!r} without it (re-ordered once the position comes)"
+            )
+            self._reorder = (mission, source)
+            self._try(mission, source, wait=False)
 
     def _on_request(self, msg: String) -> None:
         try:
@@ -144,18 +190,37 @@ class PlannerNode(Node):
         self._try(mission, source="mission/request")
 
     # ------------------------------------------------------------------ planning
-    def _try(self, mission, source: str) -> None:
+    def _try(self, mission, source: str, wait: bool = True) -> None:
         try:
             plan = plan_survey(mission, self.datum, self.limits, self.boat)
         except MissionError as exc:
             self._answer(False, str(exc), 0)
             return
+        if self.cfg.use_boat_position and self.boat is None:
+            if wait and self.cfg.boat_wait_s > 0:
+                self._waiting = (mission, source, self._now())
+                self._reorder = None
+                self._answer(
+                    True,
+                    f"{source}: {plan.name or 'mission'} accepted; planned once the boat's "
+                    "position is known",
+                    len(plan.lines),
+                )
+                self.get_logger().info(
+                    f"mission {plan.name!r} waits for the boat's position to choose its start"
+                )
+                return
+            self._reorder = (mission, source)
+        else:
+            self._reorder = None
+        self._waiting = None
         self.plan = plan
         self._publish_plan(plan)
         self._answer(True, f"{source}: {plan.name or 'mission'} planned", len(plan.lines))
         self.get_logger().info(
             f"plan {plan.name!r}: {len(plan.lines)} lines, {len(plan.points)} points, "
-            f"{plan.length:.0f} m, turn radius {plan.turn_radius:.1f} m"
+            f"{plan.length:.0f} m, turn radius {plan.turn_radius:.1f} m; "
+            + plan.extra.get("start", {}).get("text", "")
         )
         if self.cfg.geojson_file:
             try:
@@ -186,7 +251,11 @@ class PlannerNode(Node):
             "last_reason": self.last_reason,
             "lines": len(self.plan.lines) if self.plan else 0,
             "points": len(self.plan.points) if self.plan else 0,
+            "start": self.plan.extra.get("start", {}).get("text", "") if self.plan else "",
+            "reordered": self.reordered,
         }
+        if self._waiting is not None:
+            return Status(WARN, "mission waiting for the boat's position", values)
         if self.plan is None:
             return Status(WARN, "no plan", values)
         return Status(OK, f"plan {self.plan.name!r}: {len(self.plan.lines)} lines", values)

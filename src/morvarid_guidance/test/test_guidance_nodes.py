@@ -97,7 +97,10 @@ def test_planner_node_publishes_plans_and_refuses_bad_missions():
     with NodeTestContext() as ctx:
         planner = PlannerNode(
             context=ctx.context,
-            parameter_overrides=[Parameter("mission_file", value="caspian_field.yaml")],
+            parameter_overrides=[
+                Parameter("mission_file", value="caspian_field.yaml"),
+                Parameter("boat_wait_s", value=0.0),  # no odometry here: plan at once
+            ],
         )
         helper = rclpy.create_node("helper", context=ctx.context)
         plans: list = []
