@@ -47,4 +47,6 @@ nodes:
   recorder:
     package: morvarid_bringup
     executable: recorder_node
-    set: {output: $(run_dir)/bag}
+    # one .mcap file per 30 min: the MCAP writer holds a chunk index per closed chunk
+    # (about 2.5 kB per second of log time) until its file is finished
+    set: {output: $(run_dir)/bag, split_duration: 1800.0}

@@ -63,7 +63,9 @@ nodes:
   recorder:
     package: morvarid_bringup
     executable: recorder_node
-    set: {output: $(run_dir)/bag, simulated: true}
+    # one .mcap file per 30 min of sim time: the MCAP writer holds a chunk index per
+    # closed chunk (about 2.5 kB per second of log time) until its file is finished
+    set: {output: $(run_dir)/bag, simulated: true, split_duration: 1800.0}
 options:
   mission:
     set: [planner.mission_file]
