@@ -14,7 +14,9 @@ between 7,600 s and 17,800 s from one second to the next. Here:
   planned), low-pass filtered with time constant ``tau``, so the estimate follows the
   planned time (continuous along the path) and a slowly varying pace. While the boat makes progress
   (the planned time left went down since the last update) the estimate may only fall;
-  when it makes none (holding, paused, blown back) it may rise.
+  when it makes none (holding, paused, blown back) it may rise. A boat slower than
+  planned therefore sees the estimate hold (stop counting down) until the paced
+  estimate has come below it, never a jump up.
 
 Pure module (numpy); no rclpy. Times in s of the caller's clock (sim time in a sim).
 """
