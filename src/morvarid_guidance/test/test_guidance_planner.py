@@ -208,3 +208,41 @@ def test_compass_direction_names():
     assert compass_direction(math.pi) == "E->W"
     assert compass_direction(math.pi / 2) == "S->N"
     assert compass_direction(math.radians(45)) == "SW->NE"
+
+
+# ---------------------------------------------------------------------- start near the boat
+AREA_NS = {  # a 400 m x 475 m area of one's own: lines North-South along the long edges
+    "frame": "enu",
+    "corners": [[0, 0], [400, 0], [400, 475], [0, 475]],
+    "line_spacing": 25.0,
+}
+
+
+def test_an_area_of_ones_own_starts_at_the_line_nearest_the_boat_and_says_so():
+    from morvarid_guidance.mission import mission_from_dict
+    from morvarid_guidance.planner import Plan, plan_survey
+
+    m = mission_from_dict(AREA_NS)
+    default = plan_survey(m)  # no position: the longest edge's first corner (East 400)
+    assert default.lines[0].start[0] == pytest.approx(400.0)
+    assert default.extra["start"]["boat"] is None
+    assert "no boat position" in default.extra["start"]["text"]
+    for boat, east, north_end in (
+        ((-20.0, -12.0), 0.0, "S"),  # beside the south-west corner
+        ((420.0, 490.0), 400.0, "N"),  # beside the north-east corner
+        ((-5.0, 480.0), 0.0, "N"),
+        ((410.0, -30.0), 400.0, "S"),
+    ):
+        plan = plan_survey(m, boat=boat)
+        first = plan.lines[0]
+        assert first.start[0] == pytest.approx(east), boat
+        assert first.direction == ("S->N" if north_end == "S" else "N->S")
+        st = plan.extra["start"]
+        # the first path point is the lead-in start, the nearest of the four candidates
+        d = float(np.hypot(*(plan.points[0] - np.asarray(boat))))
+        assert st["distance_m"] == pytest.approx(d, abs=1e-3)
+        assert d < 40.0
+        assert st["end"].startswith(north_end) and "nearest the boat" in st["text"]
+        # the plan JSON carries it (morvarid.plan/1 "start"), and it round-trips
+        back = Plan.from_json(plan.to_json())
+        assert back.extra["start"] == st

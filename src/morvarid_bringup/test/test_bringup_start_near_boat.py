@@ -1,0 +1,96 @@
+"""Process-level: an area of one's own, lines North-South, the boat at a corner.
+
+`morvarid launch sim` with `corner_ns.yaml` (two 50 m North-South lines, at East 0 and
+East 20; the boat starts at (-20, -12) m beside the south-west corner). The planner
+gets the mission file before the EKF has a position, waits for the first one and
+starts at the path end nearest the boat: the first surveyed line is the western one,
+run South to North, and the transit to it is no longer than the way to that line's
+run-up (not the 40 m to the eastern line's end the default order would start at).
+"""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+from morvarid_bringup.bag import BagReader
+
+MISSION = Path(__file__).parent / "data" / "missions" / "corner_ns.yaml"
+BOAT = (-20.0, -12.0)  # the sim profile's x0
+RUN_UP = 16.0  # guidance transit_run_up default
+
+
+def test_first_line_is_the_one_nearest_the_boat(launch):
+    run = launch(
+        "sim",
+        "--mission",
+        str(MISSION),
+        "--speedup",
+        "4",
+        "--shore-port",
+        "0",
+        "--duration",
+        "500",
+    )
+    code = run.wait(timeout=560)
+    out = run.output()
+    assert code == 0, out[-4000:]
+    assert "node guidance finished (exit 0): ending the run" in out
+    assert "waits for the boat's position" in out  # the mission came before the fix
+
+    bag = BagReader(run.run_dir / "bag")
+    plans = [bag.decode(t, raw).data for t, _, raw in bag.messages(["/mission/plan"])]
+    plan = json.loads(plans[-1])
+    first = plan["lines"][0]
+    assert abs(first["start"][0]) < 1e-6 and first["direction"] == "S->N", first
+    start = plan["start"]
+    assert "nearest the boat" in start["text"] and start["end"].startswith("S")
+    bx, by = start["boat"]
+    assert math.hypot(bx - BOAT[0], by - BOAT[1]) < 2.0  # the boat's position then
+    fx, fy = start["first_point"]
+    assert start["distance_m"] < 25.0
+
+    # ground truth from the start until the guidance first reports the survey path
+    first_on_path = None
+    for _, log_ns, raw in bag.messages(["/guidance/progress"]):
+        p = json.loads(bag.decode("/guidance/progress", raw).data)
+        if p.get("state") == "running" and p.get("segment") in ("lead_in", "line"):
+            first_on_path = log_ns
+            break
+    assert first_on_path is not None
+    travelled, prev = 0.0, None
+    for _, log_ns, raw in bag.messages(["/sim/ground_truth"]):
+        if log_ns > first_on_path:
+            break
+        q = bag.decode("/sim/ground_truth", raw).pose.pose.position
+        if prev is not None:
+            travelled += math.hypot(q.x - prev[0], q.y - prev[1])
+        prev = (q.x, q.y)
+    # the guidance's transit: to a point RUN_UP behind the first point, then along
+    # the line's direction (North) to it
+    leg = math.hypot(fx - bx, fy - RUN_UP - by) + RUN_UP
+    print(
+        f"transit: {travelled:.1f} m travelled, planned {leg:.1f} m, first point "
+        f"{start['distance_m']:.1f} m from the boat; the eastern line's start is "
+        f"{math.hypot(20.0 - bx, -10.0 - by):.1f} m away"
+    )
+    assert travelled <= leg + 5.0
+    assert travelled < math.hypot(20.0 - bx, -10.0 - by) + RUN_UP  # not the far line
+
+    rep = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "morvarid_bringup.cli",
+            "report",
+            str(run.run_dir / "bag"),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert rep.returncode == 0, rep.stderr
+    lines = json.loads(rep.stdout)
+    assert [ln["direction"] for ln in lines] == ["S->N", "N->S"]
