@@ -100,6 +100,12 @@ def max_diff(a: dict, b: dict) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--speedups", default="2,4,8,0", help="0 = as fast as possible")
+    ap.add_argument(
+        "--rows",
+        default="",
+        help="instead of the full table, these rows: e.g. 8,8hog,8off (off: lockstep off, "
+        "with the hog); the per-line numbers are printed, no reference pair",
+    )
     ap.add_argument("--hog", type=int, default=2, help="busy processes beside the hog rows")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--floor", type=float, default=0.02, help="m, least tolerance")
@@ -113,6 +119,15 @@ def main() -> int:
     ]
     plan += [("x8 + hog", 8.0, [], args.hog)]
     plan += [("x8 + hog, lockstep off", 8.0, ["--set", "sim_hull.lockstep=false"], args.hog)]
+    if args.rows:
+        plan = []
+        for row in args.rows.split(","):
+            x = float(row.rstrip("hogf").rstrip("of") or 0)
+            off = row.endswith("off")
+            hogs = args.hog if row.endswith(("hog", "off")) else 0
+            extra = ["--set", "sim_hull.lockstep=false"] if off else []
+            label = f"x{x:g}" + (" + hog" if hogs else "") + (", lockstep off" if off else "")
+            plan.append((label, x, extra, hogs))
     print(
         f"seeded survey {mission.name} (simulated), seed {args.seed}, real graph with default "
         f"settings; load average at start {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
@@ -144,6 +159,8 @@ def main() -> int:
             f"max |diff| vs x1: {r['diff']:.3f} m; {per_line or 'no lines'}",
             flush=True,
         )
+    if args.rows or len(runs) < 2:
+        return 0
     spread = runs[1]["diff"]
     tol = max(spread, args.floor)
     print(

@@ -32,12 +32,20 @@ def test_first_line_is_the_one_nearest_the_boat(launch):
         "0",
         "--duration",
         "500",
+        # the recorder subscribes on discovery only: a subscription it re-creates to
+        # adapt its QoS can crash the EventsExecutor under load (issue 21, being fixed
+        # on its own); this test is about the planner
+        "--set",
+        "recorder.presubscribe=false",
     )
+    # the mission's end, or the wall-clock cap on a machine far too loaded for 4x (the
+    # first line takes about 80 s of sim time): the bag is closed either way
     code = run.wait(timeout=560)
     out = run.output()
     assert code == 0, out[-4000:]
-    assert "node guidance finished (exit 0): ending the run" in out
-    assert "waits for the boat's position" in out  # the mission came before the fix
+    graph_log = (run.run_dir / "logs" / "graph.log").read_text(errors="replace")
+    assert "waits for the boat's position" in graph_log  # the mission came before the fix
+    assert "starts at the SW end of the area (the path end nearest the boat" in graph_log
 
     bag = BagReader(run.run_dir / "bag")
     plans = [bag.decode(t, raw).data for t, _, raw in bag.messages(["/mission/plan"])]
@@ -93,4 +101,5 @@ def test_first_line_is_the_one_nearest_the_boat(launch):
     )
     assert rep.returncode == 0, rep.stderr
     lines = json.loads(rep.stdout)
-    assert [ln["direction"] for ln in lines] == ["S->N", "N->S"]
+    assert lines and lines[0]["direction"] == "S->N"  # the western line, from the south
+    assert lines[0]["truth"]["n"] > 20
