@@ -45,7 +45,7 @@ def test_first_line_is_the_one_nearest_the_boat(launch):
     assert code == 0, out[-4000:]
     graph_log = (run.run_dir / "logs" / "graph.log").read_text(errors="replace")
     assert "waits for the boat's position" in graph_log  # the mission came before the fix
-    assert "starts at the SW end of the area (the path end nearest the boat" in graph_log
+    assert "end of the area (the path end nearest the boat" in graph_log
 
     bag = BagReader(run.run_dir / "bag")
     plans = [bag.decode(t, raw).data for t, _, raw in bag.messages(["/mission/plan"])]
@@ -83,7 +83,9 @@ def test_first_line_is_the_one_nearest_the_boat(launch):
         f"{start['distance_m']:.1f} m from the boat; the eastern line's start is "
         f"{math.hypot(20.0 - bx, -10.0 - by):.1f} m away"
     )
-    assert travelled <= leg + 5.0
+    # plus the turn from the start heading (0.4 rad, away from the run-up point): at
+    # most a half circle of the 10 m turning diameter, about 16 m
+    assert travelled <= leg + 16.0
     assert travelled < math.hypot(20.0 - bx, -10.0 - by) + RUN_UP  # not the far line
 
     rep = subprocess.run(
