@@ -60,7 +60,9 @@ nodes:
   recorder:
     package: morvarid_bringup
     executable: recorder_node
-    set: {output: $(run_dir)/bag}
+    # one .mcap file per 30 min: the MCAP writer holds a chunk index per closed chunk
+    # (about 2.5 kB per second of log time) until its file is finished
+    set: {output: $(run_dir)/bag, split_duration: 1800.0}
     on_exit: restart          # not critical: a restarted recorder adds a split to the bag
     max_restarts: 5
     restart_delay: 0.1

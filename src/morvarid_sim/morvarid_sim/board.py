@@ -63,6 +63,7 @@ class SimInputs:
 @dataclass
 class SimBoardCounters:
     rx_frames: int = 0
+    commands: int = 0  # thrust command frames among rx_frames
     rx_bad: int = 0
     rx_bad_reasons: dict = field(default_factory=dict)
     acks: int = 0
@@ -149,6 +150,7 @@ class SimBoard:
             self.counters.rx_frames += 1
             if isinstance(f, bp.Command):
                 self.commanded = (f.pwm_port, f.pwm_stbd)
+                self.counters.commands += 1
                 self.last_cmd_t = t
                 self.tripped = False
             else:

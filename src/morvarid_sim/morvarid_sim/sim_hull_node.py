@@ -25,6 +25,14 @@ the clock topic it publishes, at ``speedup`` x real time (0 = as fast as possibl
 Results do not depend on the speed-up: the steps are fixed, only when commands arrive
 (in sim time) can shift. Without ``use_sim_time`` messages are stamped with the node
 clock (run at speedup 1 then).
+
+Lockstep (``lockstep``, default on with sim time; ``lockstep.Lockstep``): the pacer's
+steps are also held back until the control chain has answered, so sim time never
+outruns the graph: the simulator then also subscribes ``gnss/fix`` (the driver's
+stamp of each fix), ``guidance/cmd_wrench`` (the answer, stamped with the odometry it
+was computed from) and ``control_mode``. The speed-up actually reached is
+``speedup_achieved`` on diagnostics (WARN when below 90 % of the asked one while the
+lockstep held the simulator back).
 """
 
 from __future__ import annotations
@@ -34,7 +42,7 @@ import math
 import os
 import tempfile
 
-from geometry_msgs.msg import Vector3Stamped
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
@@ -44,12 +52,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import BatteryState
+from sensor_msgs.msg import BatteryState, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64, String
 
 from . import board as sim_board
 from .config import DEVICES, SimConfig
 from .engine import SimEngine
+from .lockstep import Lockstep
 from .pacing import Pacer
 from .ptys import DeviceSet
 
@@ -110,6 +119,9 @@ class SimHullNode(Node):
             self._board_pub = self.create_publisher(Vector3Stamped, "sim/board/thrust", 50)
             self._board_state_pub = self.create_publisher(String, "sim/board/state", LATCHED)
             self._board_last = (None, None)
+        self.lock: Lockstep | None = None
+        if self.use_sim_time and cfg.lockstep:
+            self._setup_lockstep(cfg)
         if self.use_sim_time:
             diag_period = cfg.speedup if cfg.speedup > 1 else (10.0 if cfg.speedup == 0 else 1.0)
         else:
@@ -126,6 +138,38 @@ class SimHullNode(Node):
             + ", ".join(f"{k}={v}" for k, v in self.devices.paths().items())
         )
 
+    # ------------------------------------------------------------------ lockstep
+    def _setup_lockstep(self, cfg: SimConfig) -> None:
+        self.lock = Lockstep(
+            lead=cfg.lockstep_lead, fix_lead=cfg.lockstep_fix_lead, timeout=cfg.lockstep_timeout
+        )
+        self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, qos_profile_sensor_data)
+        self.create_subscription(
+            WrenchStamped, "guidance/cmd_wrench", self._on_answer, QoSProfile(depth=10)
+        )
+        latched = QoSProfile(depth=1)
+        latched.durability = DurabilityPolicy.TRANSIENT_LOCAL
+        self.create_subscription(String, "control_mode", self._on_mode, latched)
+
+    def _wake(self) -> None:
+        """Step at once when the answer the lockstep waited for came."""
+        if self.lock is not None and self.lock.holding:
+            self._tick()
+
+    def _on_fix(self, msg: NavSatFix) -> None:
+        st = msg.header.stamp
+        valid = msg.status.status >= NavSatStatus.STATUS_FIX and math.isfinite(msg.latitude)
+        self.lock.on_fix(st.sec + st.nanosec * 1e-9, valid)
+        self._wake()
+
+    def _on_answer(self, msg: WrenchStamped) -> None:
+        st = msg.header.stamp
+        self.lock.on_answer(st.sec + st.nanosec * 1e-9)
+        self._wake()
+
+    def _on_mode(self, msg: String) -> None:
+        self.lock.set_mode(msg.data)
+
     # ------------------------------------------------------------------ inputs
     def _on_cmd(self, side: int, msg: Float64) -> None:
         v = float(msg.data)
@@ -135,6 +179,9 @@ class SimHullNode(Node):
             v = 0.0
         self._cmd[side] = v
         self._cmd_t[side] = self.engine.t
+        if self.lock is not None and self.board is None:  # else the board's frame counts
+            self.lock.on_thrust(side)
+            self._wake()
 
     def _on_board_input(self, msg: String) -> None:
         """Simulated RC transmitter, joystick, e-stop button, unplugging (JSON object)."""
@@ -168,11 +215,26 @@ class SimHullNode(Node):
         return self._cmd[side]
 
     # ------------------------------------------------------------------ stepping
+    def _board_exchange(self, t: float) -> tuple[float, float]:
+        """The board's pty read at sim time ``t``; with the lockstep, a new command frame
+        is the thrust answer it waits for (what the motors get, not the mixer's topic)."""
+        before = self.board.board.counters.commands
+        thrust = self.board.exchange(self.devices, t)
+        if self.lock is not None and self.board.board.counters.commands != before:
+            self.lock.on_thrust(0)
+            self.lock.on_thrust(1)
+        return thrust
+
     def _tick(self) -> None:
         eng, pacer = self.engine, self.pacer
+        if self.board is not None and self.lock is not None and self.lock.holding:
+            self._board_exchange(eng.t)  # a held step waits for the board's frame
         n = pacer.due(eng.sim.steps)
+        lock, dt = self.lock, self.cfg.dt
         i = 0
         while i < n:
+            if lock is not None and not lock.may_step(eng.t + dt):
+                break
             self._step()
             i += 1
             if (i & 7) == 0 and pacer.over_budget():
@@ -182,8 +244,10 @@ class SimHullNode(Node):
     def _step(self) -> None:
         eng = self.engine
         t = eng.t
+        gnss = eng.counters.devices["gnss"]
+        faults = gnss.corrupted + gnss.truncated
         if self.board is not None:
-            thrust = self.board.exchange(self.devices, t)
+            thrust = self._board_exchange(t)
             out = eng.step(*thrust)
             self.board.after_step(self.devices, eng.t, eng.battery)
             self._board_report(t, thrust)
@@ -193,6 +257,10 @@ class SimHullNode(Node):
             self._sync_presence()
         for dev, data in out:
             self.devices.write(dev, data)
+            if dev == "gnss" and self.lock is not None:
+                # a position the chain will answer (not a no-fix epoch, nothing mangled)
+                if not eng.in_outage(eng.t) and gnss.corrupted + gnss.truncated == faults:
+                    self.lock.fix_epoch(eng.t)
         k = eng.sim.steps
         if self._clock_pub is not None and k % self._every_clock == 0:
             msg = ClockMsg()
@@ -257,12 +325,20 @@ class SimHullNode(Node):
     # ------------------------------------------------------------------ diagnostics
     def _status(self) -> list[Status]:
         eng = self.engine
+        level, message = OK, "simulated hull running"
+        slow = self.cfg.speedup > 0 and self.pacer.achieved < 0.9 * self.cfg.speedup
+        if self.lock is not None and slow and self.lock.held_wall > 0:
+            level = WARN
+            message = (
+                f"simulated hull running at {self.pacer.achieved:.1f}x of {self.cfg.speedup:g}x:"
+                " held back by the lockstep (the graph cannot keep up)"
+            )
+        if eng.battery.depleted:
+            level, message = ERROR, "simulated battery depleted: thrust cut"
         sim_status = Status(
             name="simulation",
-            level=ERROR if eng.battery.depleted else OK,
-            message="simulated hull running"
-            if not eng.battery.depleted
-            else "simulated battery depleted: thrust cut",
+            level=level,
+            message=message,
             values={
                 "sim_time": f"{eng.t:.2f}",
                 "steps": eng.sim.steps,
@@ -271,6 +347,7 @@ class SimHullNode(Node):
                 "lag_resets": self.pacer.lag_resets,
                 "battery_soc": f"{eng.battery.soc:.4f}",
                 **self.counts,
+                **(self.lock.stats() if self.lock is not None else {"lockstep_armed": False}),
                 "thruster_bad_commands": eng.sim.thrusters.bad_commands,
                 "gnss_outage_epochs": eng.counters.outage_epochs,
                 "run_dir": self.run_dir,
