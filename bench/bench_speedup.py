@@ -49,9 +49,6 @@ def run_survey(speedup: float, seed: int, mission: Path, extra: list[str], domai
     args += ["--set", f"sim_hull.noise_seed={seed}", "--set", f"sim_hull.env_seed={seed}"]
     args += ["--duration", f"{cap:.0f}", "--run-dir", str(run_dir), "--domain-id", str(domain)]
     args += ["--shore-port", "0"]  # any free port: other runs may share the machine
-    # the recorder subscribes on discovery only: its re-created subscriptions (a QoS
-    # adapted to the publishers) crash the EventsExecutor under load (issue 21)
-    args += ["--set", "recorder.presubscribe=false"]
     args += extra
     t0 = time.monotonic()
     proc = subprocess.run(args, capture_output=True, text=True, timeout=cap + 120)

@@ -194,9 +194,7 @@ def moving(probe, since: float) -> bool:
 
 
 def test_boat_profile_drives_the_simulated_board(launch, tmp_path, ros_domain):
-    # without the recorder: it can die at start-up when the probe's topics appear (an
-    # event handler of a subscription it re-created, issue 21, fixed on its own branch)
-    run = launch(str(boat_on_the_simulator(tmp_path)), "--without", "recorder")
+    run = launch(str(boat_on_the_simulator(tmp_path)))
     assert run.wait_for_output("nodes are up after", timeout=180), run.output()[-3000:]
     probe = Probe(ros_domain)
     try:

@@ -32,11 +32,6 @@ def test_first_line_is_the_one_nearest_the_boat(launch):
         "0",
         "--duration",
         "500",
-        # the recorder subscribes on discovery only: a subscription it re-creates to
-        # adapt its QoS can crash the EventsExecutor under load (issue 21, being fixed
-        # on its own); this test is about the planner
-        "--set",
-        "recorder.presubscribe=false",
     )
     # the mission's end, or the wall-clock cap on a machine far too loaded for 4x (the
     # first line takes about 80 s of sim time): the bag is closed either way

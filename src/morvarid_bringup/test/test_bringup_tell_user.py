@@ -2,9 +2,8 @@
 
 Each test runs the real command lines (the ``launch`` fixture: its own ROS_DOMAIN_ID,
 every process stopped and checked at teardown) and asserts on what the user sees: the
-launcher's output and exit code, and `morvarid shore`'s. The recorder is left out
-(``--without recorder``) where the bag is not what is tested: its start-up crash is
-issue 21's and would make these tests fail for a reason of its own. Simulated.
+launcher's output and exit code, and `morvarid shore`'s. The whole profile runs,
+recorder included. Simulated.
 """
 
 from __future__ import annotations
@@ -75,7 +74,7 @@ def test_a_mission_refused_at_launch_fails_at_once_with_the_planners_reason(laun
     reason = _planner_reason(bad)
     assert reason == "a mission needs exactly 4 corners, got 2"
     t0 = time.monotonic()
-    run = launch("sim", "--mission", str(bad), "--without", "recorder")
+    run = launch("sim", "--mission", str(bad))
     code = run.wait(timeout=120)
     out = run.output()
     assert code == 2, out
@@ -93,7 +92,7 @@ def test_a_healthy_sim_shows_its_health_logs_no_error_and_serves_observers_and_r
     and a generated secret, a read-only observer kept past the 10 s auth time-out, and a
     mission refused over the shore link shown by the launcher."""
     # the default mission (three lines, about 9 minutes): the run does not end by itself
-    run = launch("sim", "--speedup", "2", "--without", "recorder", "--status", "--duration", "300")
+    run = launch("sim", "--speedup", "2", "--status", "--duration", "300")
     assert run.wait_for_output("nodes are up after", timeout=150), run.output()[-3000:]
     assert run.wait_for_output("shore link on 127.0.0.1:", timeout=60), run.output()[-3000:]
     m = re.search(r"shore link on 127\.0\.0\.1:(\d+): morvarid shore (\S+)", run.output())
@@ -149,7 +148,7 @@ def test_a_healthy_sim_shows_its_health_logs_no_error_and_serves_observers_and_r
 
 
 def test_boat_without_serial_devices_says_every_port_is_missing(launch):
-    run = launch("boat", "--without", "recorder", "--duration", "120")
+    run = launch("boat", "--duration", "120")
     assert run.wait_for_output("every device port is missing", timeout=120), run.output()[-3000:]
     run.signal(signal.SIGINT)
     run.wait(timeout=60)
@@ -169,7 +168,7 @@ def test_two_simulated_runs_at_once_both_complete(launch, tmp_path):
     lease = allocate_domain_id()
     other = LaunchFactory(lease.domain_id, tmp_path / "second")
     try:
-        args = ("--without", "recorder", "--speedup", "2", "--duration", "70")
+        args = ("--speedup", "2", "--duration", "70")
         runs = [launch("sim", *args), other("sim", *args)]
         codes = [r.wait(timeout=200) for r in runs]
         outs = [r.output() for r in runs]
