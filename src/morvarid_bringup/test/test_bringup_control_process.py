@@ -166,8 +166,12 @@ def test_mission_sent_by_morvarid_shore_is_planned_and_surveyed(launch, tmp_path
 def test_rc_gui_loss_and_guidance_kill_in_the_simulated_graph(launch, tmp_path, ros_domain):
     port = _free_port()
     path, _ = control_profile(tmp_path, port, guidance_on_exit="ignore")
-    # one process per node: the test kills the guidance's process alone
-    run = launch(str(path), "--isolated")
+    # one process per node: the test kills the guidance's process alone. The simulator's
+    # lockstep off: the failsafes are timed here in wall time, as on the boat, and a
+    # lockstep waiting for the killed guidance's answer holds sim time (so the arbiter's
+    # sim-time auto_timeout) for up to its 0.5 s timeout first; the simulated hull does
+    # not move while held, but a wall-clock bound would count the hold
+    run = launch(str(path), "--isolated", "--set", "sim_hull.lockstep=false")
     client = connect(port, run)
     reader = MessageCollector(client)
     ctx = rclpy.context.Context()

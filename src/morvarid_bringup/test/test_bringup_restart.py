@@ -182,7 +182,9 @@ def _boat_on_the_simulator(tmp_path, speedup: float):
     boat = yaml.safe_load((pdir / "boat.yaml").read_text())
     sim = yaml.safe_load((pdir / "sim.yaml").read_text())
     nodes = {"sim_hull": sim["nodes"]["sim_hull"], **boat["nodes"]}
-    for n in ("gnss", "compass", "imu", "sonar"):  # not boat_ports.yaml: the ptys
+    # not boat_ports.yaml: the simulator's ptys, the motor board's too (the sim profile's
+    # hull takes its thrust from the simulated board)
+    for n in ("gnss", "compass", "imu", "sonar", "motor_board"):
         nodes[n]["parameters"] = nodes[n]["parameters"][:1]
         nodes[n]["set"] = dict(sim["nodes"][n]["set"])
     nodes["sim_hull"]["set"].update(

@@ -100,7 +100,10 @@ def test_a_healthy_sim_shows_its_health_logs_no_error_and_serves_observers_and_r
     shore_json = yaml.safe_load((run.run_dir / "shore.json").read_text())
     assert shore_json["port"] == int(m.group(1)) and len(shore_json["secret"]) == 64
     # the status line carries every device, the fix, the EKF, the mode and failsafes
-    want = "compass ok, gnss ok, imu ok, sonar ok | fix GPS | ekf ok | mode auto | failsafes none"
+    want = (
+        "compass ok, gnss ok, imu ok, motor_board ok, sonar ok | fix GPS | ekf ok | mode auto "
+        "| failsafes none"
+    )
     assert run.wait_for_output(want, timeout=90), run.output()[-3000:]
 
     # a read-only observer: no secret, telemetry for longer than the 10 s auth time-out
@@ -160,7 +163,10 @@ def test_boat_without_serial_devices_says_every_port_is_missing(launch):
     for node in ("gnss", "compass", "imu"):  # each driver's ERROR, once, with its node
         assert len(_lines(out, f"ERROR {node}: {node}: port not open")) == 1, out[-3000:]
     (end,) = _lines(out, "health at the end:")
-    assert "compass no port, gnss no port, imu no port, sonar no port | fix none" in end
+    assert (
+        "compass no port, gnss no port, imu no port, motor_board no port, sonar no port "
+        "| fix none" in end
+    )
 
 
 def test_two_simulated_runs_at_once_both_complete(launch, tmp_path):

@@ -36,13 +36,14 @@ class Probe:
             Odometry,
             "sim/ground_truth",
             lambda m: self.gt.append((stamp_to_sec(m.header.stamp), m)),
-            100,
+            # deep reader queues: at 20-25x a tick's burst must wait for a busy executor
+            10000,
         )
         self.node.create_subscription(
             Clock,
             "clock",
             lambda m: self.clock.append(stamp_to_sec(m.clock)),
-            QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT),
+            QoSProfile(depth=10000, reliability=ReliabilityPolicy.BEST_EFFORT),
         )
         self.node.create_subscription(
             BatteryState, "battery", self.battery.append, qos_profile_sensor_data
