@@ -19,7 +19,8 @@ ekf:
     thruster_deadband: 0.0  # command deadband, N
     thruster_misalignment: 0.0  # thrust line yaw, rad (+ CCW)
     max_predict_dt: 0.05  # longest Euler sub-step of the prediction, s
-    water_current: false  # augment the state with the ENU water current
+    water_current: true  # augment the state with the ENU water current
+    thrust_bias: true  # augment with thrust-line bias states per N of total thrust: surge gain error, side force (misalignment) and yaw moment arm (unequal thrusters)
     disturbance_states: true  # augment with Gauss-Markov body accelerations for the unmodelled tau_w
     gnss_bias_mode: "estimate"  # GNSS Gauss-Markov bias: estimate (augmented states), consider (Schmidt consider states) or white (folded into R: overconfident, for comparison)
     use_accelerometer: true  # use the IMU accelerations (else yaw rate only)
@@ -42,10 +43,12 @@ ekf:
     disturbance_sigma: [0.0075, 0.0035, 0.0025]  # Gauss-Markov sigma of tau_w/M: surge, sway m/s^2, yaw rad/s^2
     disturbance_tau: [1.0, 1.0, 1.0]  # Gauss-Markov time constants of the disturbance states, s
     q_current: 1.0e-06  # water current random walk, (m/s)^2/s
+    q_thrust_bias: [1.0e-08, 1.0e-08, 1.0e-08]  # thrust-line bias random walk: k_u, k_v (1/s), k_r (m^2/s)
     init_position_sigma: 100.0  # prior position sigma before the first fix, m
     init_speed_sigma: 1.0  # initial surge/sway sigma without GNSS velocity, m/s
     init_yaw_rate_sigma: 0.1  # initial yaw-rate sigma without a gyro, rad/s
     init_current_sigma: 0.3  # initial water current sigma per axis, m/s
+    init_thrust_bias_sigma: [0.05, 0.05, 0.05]  # initial thrust-line bias sigma: k_u (gain), k_v (sin of the misalignment), k_r (m)
     init_sync_s: 0.5  # heading/velocity older than this is not used to init, s
     gate_gnss: 13.82  # chi-square gate of GNSS position (2 dof)
     gate_gnss_vel: 13.82  # chi-square gate of GNSS velocity (2 dof)

@@ -54,7 +54,12 @@ class EkfConfig:
     thruster_misalignment: float = param(0.0, "thrust line yaw, rad (+ CCW)")
     max_predict_dt: float = param(0.05, "longest Euler sub-step of the prediction, s")
     # ---------------------------------------------------------------- options
-    water_current: bool = param(False, "augment the state with the ENU water current")
+    water_current: bool = param(True, "augment the state with the ENU water current")
+    thrust_bias: bool = param(
+        True,
+        "augment with thrust-line bias states per N of total thrust: surge gain error, "
+        "side force (misalignment) and yaw moment arm (unequal thrusters)",
+    )
     disturbance_states: bool = param(
         True, "augment with Gauss-Markov body accelerations for the unmodelled tau_w"
     )
@@ -97,11 +102,18 @@ class EkfConfig:
         [1.0, 1.0, 1.0], "Gauss-Markov time constants of the disturbance states, s"
     )
     q_current: float = param(1e-6, "water current random walk, (m/s)^2/s")
+    q_thrust_bias: list[float] = param(
+        [1e-8, 1e-8, 1e-8], "thrust-line bias random walk: k_u, k_v (1/s), k_r (m^2/s)"
+    )
     # ---------------------------------------------------------------- initialisation
     init_position_sigma: float = param(100.0, "prior position sigma before the first fix, m")
     init_speed_sigma: float = param(1.0, "initial surge/sway sigma without GNSS velocity, m/s")
     init_yaw_rate_sigma: float = param(0.1, "initial yaw-rate sigma without a gyro, rad/s")
     init_current_sigma: float = param(0.3, "initial water current sigma per axis, m/s")
+    init_thrust_bias_sigma: list[float] = param(
+        [0.05, 0.05, 0.05],
+        "initial thrust-line bias sigma: k_u (gain), k_v (sin of the misalignment), k_r (m)",
+    )
     init_sync_s: float = param(0.5, "heading/velocity older than this is not used to init, s")
     # ---------------------------------------------------------------- gating
     gate_gnss: float = param(13.82, "chi-square gate of GNSS position (2 dof)")
@@ -193,10 +205,13 @@ class EkfConfig:
             raise ValueError(f"gnss_bias_mode must be one of {GNSS_BIAS_MODES}")
         if self.hull not in HULLS:
             raise ValueError(f"hull must be one of {sorted(HULLS)}, got {self.hull!r}")
-        for name in ("disturbance_sigma", "disturbance_tau"):
+        for name in ("disturbance_sigma", "disturbance_tau", "init_thrust_bias_sigma"):
             v = list(getattr(self, name))
             if len(v) != 3 or not all(math.isfinite(x) and x > 0 for x in v):
                 raise ValueError(f"{name} must be 3 finite numbers > 0, got {v}")
+        v = list(self.q_thrust_bias)
+        if len(v) != 3 or not all(math.isfinite(x) and x >= 0 for x in v):
+            raise ValueError(f"q_thrust_bias must be 3 finite numbers >= 0, got {v}")
         for name in ("gnss_reinit_after", "compass_reinit_after"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1")

@@ -183,7 +183,9 @@ class HullEkf:
         cfg.validate()
         self.cfg = cfg
         bias = cfg.gnss_bias_mode in ("estimate", "consider")
-        self.layout = StateLayout(cfg.disturbance_states, bias, cfg.water_current)
+        self.layout = StateLayout(
+            cfg.disturbance_states, bias, cfg.water_current, cfg.thrust_bias
+        )
         self.hull = HULLS[cfg.hull]
         lay = self.layout
         self.model = ProcessModel(
@@ -197,6 +199,7 @@ class HullEkf:
             bias_sigma=cfg.gnss_bias_sigma,
             bias_tau=cfg.gnss_bias_tau,
             q_current=cfg.q_current,
+            q_thrust_bias=tuple(cfg.q_thrust_bias),
         )
         self.thruster_params = ThrusterParams(
             max_thrust=cfg.thruster_max,
@@ -278,6 +281,8 @@ class HullEkf:
             var[lay.b : lay.b + 2] = self._bias_var
         if lay.c >= 0:
             var[lay.c : lay.c + 2] = cfg.init_current_sigma**2
+        if lay.k >= 0:
+            var[lay.k : lay.k + 3] = np.array(cfg.init_thrust_bias_sigma) ** 2
         return x, np.diag(var)
 
     def snapshot(self) -> tuple:
@@ -305,13 +310,20 @@ class HullEkf:
         """Thrust commands (N) held from the filter time on (the VRX convention)."""
         self.cmd = (float(port), float(stbd))
 
-    def _tau(self, tp: float, ts: float) -> tuple[float, float, float]:
-        """Eq 4 with ENU signs and the configured misalignment (``thrust_to_tau``)."""
+    def _tau(self, tp: float, ts: float) -> tuple[float, float, float, float]:
+        """Eq 4 with ENU signs and the configured misalignment (``thrust_to_tau``),
+        and the total thrust T_p + T_s as a fourth element (the thrust-line bias
+        states act in proportion to it, ``model.ProcessModel``)."""
         total = tp + ts
         tv = total * self._sm
-        return (total * self._cm, tv, (ts - tp) * self._half_b * self._cm + self._xt * tv)
+        return (
+            total * self._cm,
+            tv,
+            (ts - tp) * self._half_b * self._cm + self._xt * tv,
+            total,
+        )
 
-    def tau_now(self) -> tuple[float, float, float]:
+    def tau_now(self) -> tuple[float, float, float, float]:
         """Force of the thrusters' actual (lagged) thrust at the filter time."""
         return self._tau(self.thrusters.t_port, self.thrusters.t_stbd)
 

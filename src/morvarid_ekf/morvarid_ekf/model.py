@@ -7,13 +7,20 @@ State layout (``StateLayout``), always starting with the paper's x_k (eq 8):
                                   accelerations (m/s^2, m/s^2, rad/s^2)
     [b_e, b_n]                    optional: GNSS position bias (first-order Gauss-Markov)
     [c_e, c_n]                    optional: water current, ENU m/s (random walk)
+    [k_u, k_v, k_r]               optional: thrust-line bias per N of total thrust
+                                  T = T_p + T_s (random walk): a surge gain error
+                                  (tau_u += k_u T), a side force (tau_v += k_v T, k_v =
+                                  sin of the misalignment, with its moment x_t k_v T)
+                                  and a yaw moment arm (tau_r += k_r T, m: unequal
+                                  thrusters, (g_s - g_p) B / 4)
 
 Continuous model (``morvarid_model.dynamics.f``, Fossen 2011 eq 10.1-10.3 for the
 current, Do et al. 2004 for C(nu)):
 
     eta' = R(psi) nu                                                   (eq 2)
     nu'  = f_nu(psi, nu, tau, c) + d                                   (eq 5 + d)
-    d'   = -d / tau_d + w_d,   b' = -b / tau_b + w_b,   c' = w_c
+    d'   = -d / tau_d + w_d,   b' = -b / tau_b + w_b,   c' = w_c,   k' = w_k
+    tau  = eq 4 (T_p, T_s) + T [k_u, k_v, k_r + x_t k_v]     (with the k states)
 
 Discretisation (the paper's eq 8, ``x_k = x_{k-1} + T f(x_{k-1}, u_k)``): an explicit
 Euler step of length h <= ``max_predict_dt`` for eta and nu, and the exact solution
@@ -60,9 +67,15 @@ X, Y, PSI, U, V, R = range(6)
 class StateLayout:
     """Indices of the optional state blocks (-1 when a block is absent)."""
 
-    def __init__(self, disturbance: bool = True, bias: bool = True, current: bool = False):
+    def __init__(
+        self,
+        disturbance: bool = True,
+        bias: bool = True,
+        current: bool = False,
+        thrust_bias: bool = False,
+    ):
         n = 6
-        self.d = self.b = self.c = -1
+        self.d = self.b = self.c = self.k = -1
         names = ["x", "y", "psi", "u", "v", "r"]
         if disturbance:
             self.d = n
@@ -76,6 +89,10 @@ class StateLayout:
             self.c = n
             n += 2
             names += ["c_e", "c_n"]
+        if thrust_bias:
+            self.k = n
+            n += 3
+            names += ["k_u", "k_v", "k_r"]
         self.n = n
         self.names = tuple(names)
 
@@ -220,6 +237,7 @@ class ProcessModel:
         bias_sigma: float = 0.2,
         bias_tau: float = 600.0,
         q_current: float = 1e-6,
+        q_thrust_bias=(0.0, 0.0, 0.0),
     ):
         self.hull = hull
         self.layout = layout
@@ -233,6 +251,16 @@ class ProcessModel:
         self._btau = float(bias_tau)
         self._qcur = float(q_current)
         self._has_c = layout.c >= 0
+        self._qk = tuple(float(q) for q in q_thrust_bias)
+        self._has_k = layout.k >= 0
+        kk = layout.k
+        self._xt = float(hull.thruster_x)
+        # F entries of the thrust-line states: u' by k_u, v' by k_v, r' by k_v and k_r
+        self._k_idx = (
+            np.array([U * n + kk, V * n + kk + 1, R * n + kk + 1, R * n + kk + 2], dtype=np.intp)
+            if self._has_k
+            else None
+        )
         self._qdiag = np.zeros(n)
         self._gm: tuple[float, ...] = ()  # e^{-h/tau} of the GM states (d then b)
         # window of h the cached constants are valid for (empty until the first step)
@@ -285,6 +313,8 @@ class ProcessModel:
             gm.append(a)
         if lay.c >= 0:
             q[lay.c] = q[lay.c + 1] = self._qcur * h
+        if lay.k >= 0:
+            q[lay.k : lay.k + 3] = np.array(self._qk) * h
         F0.flat[self._const_idx] = h
         self._F0 = F0
         self._qdiag = q
@@ -313,6 +343,8 @@ class ProcessModel:
         lay = self.layout
         new = x.tolist()  # a fresh list: becomes x+
         psi, u, v, r = new[2], new[3], new[4], new[5]
+        if self._has_k:
+            tau, _ = self._biased_tau(new, tau)
         if self._has_c:
             ce, cn = new[lay.c], new[lay.c + 1]
             xd, yd, ud, vd, rd, Ju, Jv, Jr = rates(
@@ -365,7 +397,29 @@ class ProcessModel:
         hs = h * s
         F = self._F0.copy()
         F.put(self._idx, [-h * yd, hc, -hs, h * xd, hs, hc, *hJ])
+        if self._has_k:
+            total = tau[3]
+            im11, im22, im33 = self.k[0], self.k[1], self.k[2]
+            ht = h * total
+            F.put(self._k_idx, [ht * im11, ht * im22, ht * self._xt * im33, ht * im33])
         return np.array(new), F, self._Q
+
+    def _biased_tau(self, xs: list, tau):
+        """tau plus the thrust-line bias states' force, (tu, tv, tr, T) and T.
+
+        ``tau`` must carry the total thrust T = T_p + T_s as its fourth element
+        (``filter.HullEkf._tau`` does).
+        """
+        kk = self.layout.k
+        total = tau[3]
+        ku, kv, kr = xs[kk], xs[kk + 1], xs[kk + 2]
+        tv = total * kv
+        return (
+            tau[0] + total * ku,
+            tau[1] + tv,
+            tau[2] + self._xt * tv + total * kr,
+            total,
+        ), total
 
     def body_accel(self, x: np.ndarray, tau):
         """Specific force of the IMU in the body (FLU) plane and its Jacobian rows.
@@ -379,6 +433,8 @@ class ProcessModel:
         lay = self.layout
         xs = x.tolist()
         psi, u, v, r = xs[2], xs[3], xs[4], xs[5]
+        if self._has_k:
+            tau, _ = self._biased_tau(xs, tau)
         if self._has_c:
             ce, cn = xs[lay.c], xs[lay.c + 1]
             _, _, ud, vd, _, Ju, Jv, _ = rates(psi, u, v, r, tau[0], tau[1], tau[2], ce, cn, self.k)
@@ -394,4 +450,8 @@ class ProcessModel:
             vd += xs[lay.d + 1]
         H = self._H_imu.copy()
         H.put(self._imu_idx, vals)
+        if self._has_k:
+            kk = lay.k
+            H[1, kk] = tau[3] * self.k[0]
+            H[2, kk + 1] = tau[3] * self.k[1]
         return ud - r * v, vd + r * u, H

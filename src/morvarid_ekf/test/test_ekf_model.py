@@ -20,6 +20,8 @@ LAYOUTS = [
     StateLayout(True, True, False),
     StateLayout(True, True, True),
     StateLayout(False, False, True),
+    StateLayout(True, True, True, True),
+    StateLayout(False, False, False, True),
 ]
 
 
@@ -39,7 +41,16 @@ def _random_state(rng, lay: StateLayout) -> np.ndarray:
         x[lay.b : lay.b + 2] = rng.normal(0, 0.2, 2)
     if lay.c >= 0:
         x[lay.c : lay.c + 2] = rng.normal(0, 0.3, 2)
+    if lay.k >= 0:
+        x[lay.k : lay.k + 3] = rng.normal(0, 0.05, 3)
     return x
+
+
+def _tau(rng, lay: StateLayout) -> np.ndarray:
+    """A random (tau_u, tau_v, tau_r), with the total thrust the thrust-line bias
+    states act on as a fourth element when the layout has them."""
+    tau = rng.uniform(-150, 150, 3)
+    return np.append(tau, rng.uniform(-100, 300)) if lay.k >= 0 else tau
 
 
 @pytest.mark.parametrize("hull", [MORVARID, MUSKE_2008], ids=lambda h: h.name)
@@ -82,7 +93,7 @@ def test_ekf_transition_matrix_is_the_jacobian_of_the_discrete_step(lay):
     for h in (0.02, 0.05):
         for _ in range(20):
             x = _random_state(rng, lay)
-            tau = rng.uniform(-150, 150, 3)
+            tau = _tau(rng, lay)
             _, F, _ = model.step(x, tau, h)
             fd = np.zeros_like(F)
             for j in range(lay.n):
@@ -94,13 +105,15 @@ def test_ekf_transition_matrix_is_the_jacobian_of_the_discrete_step(lay):
             np.testing.assert_allclose(F, fd, rtol=1e-6, atol=1e-8)
 
 
-@pytest.mark.parametrize("lay", LAYOUTS[1:3], ids=["bias", "current"])
+@pytest.mark.parametrize(
+    "lay", LAYOUTS[1:3] + LAYOUTS[4:], ids=["bias", "current", "thrust_bias", "thrust_only"]
+)
 def test_ekf_imu_jacobian_against_finite_differences(lay):
     model = ProcessModel(MORVARID, lay)
     rng = np.random.default_rng(4)
     for _ in range(20):
         x = _random_state(rng, lay)
-        tau = rng.uniform(-150, 150, 3)
+        tau = _tau(rng, lay)
         ax, ay, H = model.body_accel(x, tau)
         for j in range(lay.n):
             e = 1e-6 * max(1.0, abs(x[j]))
@@ -113,7 +126,11 @@ def test_ekf_imu_jacobian_against_finite_differences(lay):
         # the accelerometer model is the hull's acceleration seen in the rotating frame
         s = x[:6]
         cur = x[lay.c : lay.c + 2] if lay.c >= 0 else (0.0, 0.0)
-        f = dynamics.f(s, tau, MORVARID, cur)
+        tau_h = tau[:3].copy()
+        if lay.k >= 0:  # the bias states' force: T [k_u, k_v, k_r + x_t k_v]
+            ku, kv, kr = x[lay.k : lay.k + 3]
+            tau_h += tau[3] * np.array([ku, kv, kr + MORVARID.thruster_x * kv])
+        f = dynamics.f(s, tau_h, MORVARID, cur)
         d = x[lay.d : lay.d + 2] if lay.d >= 0 else (0.0, 0.0)
         assert ax == pytest.approx(f[3] + d[0] - s[5] * s[4], abs=1e-12)
         assert ay == pytest.approx(f[4] + d[1] + s[5] * s[3], abs=1e-12)
@@ -158,7 +175,14 @@ def test_ekf_euler_discretisation_error_is_centimetres_over_30_s():
     metres a 30 s GNSS outage is allowed.
     """
     sim = HullSimulator(x0=[0, 0, 0, 1.1, 0, 0])
-    ekf = HullEkf(EkfConfig(disturbance_states=False, gnss_bias_mode="white"))
+    ekf = HullEkf(
+        EkfConfig(
+            disturbance_states=False,
+            gnss_bias_mode="white",
+            water_current=False,
+            thrust_bias=False,
+        )
+    )
     assert ekf.n == 6
     ekf.initialize(0.0, np.array([0, 0, 0, 1.1, 0, 0.0]), np.eye(6))
     cmd = (40.0, 80.0)  # a steady turn: where Euler's error shows most

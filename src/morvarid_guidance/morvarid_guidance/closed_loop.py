@@ -3,8 +3,10 @@
 ``run_closed_loop(plan, algorithm, ...)`` steps ``morvarid_model.hull_sim.HullSimulator``
 (3-DOF eq 2/4/5 with thruster lag, saturation and misalignment, water current) at
 ``dt`` and runs guidance and the mixer every ``control_dt`` (10 Hz by default, the node
-rate), feeding the guidance the simulated truth state, optionally with white
-measurement noise. It records the trajectory and the guidance outputs for
+rate), feeding the guidance either the simulated truth state (optionally with white
+measurement noise: "truth-fed") or, with ``estimator=``, the real EKF's estimate from
+simulated sensors (``morvarid_ekf.in_loop.LoopEstimator``: the sensors' errors of
+``sim_hull_node``, the estimator ``ekf_node`` runs), as the graph does. It records the trajectory and the guidance outputs for
 ``line_stats``. Used by the guidance tests, ``bench/bench_guidance.py`` and the bringup
 package. Everything here is simulated.
 """
@@ -47,6 +49,7 @@ class ClosedLoopResult:
     algorithm: str
     t: np.ndarray
     states: np.ndarray  # (n, 6) truth [x, y, psi, u, v, r]
+    estimates: np.ndarray  # (n, 6) what the guidance was fed (truth-fed: the truth)
     e: np.ndarray  # guidance cross-track error (+ port)
     psi_d: np.ndarray
     u_d: np.ndarray
@@ -58,6 +61,7 @@ class ClosedLoopResult:
     done_time: float | None
     guidance_step_us: float  # mean wall-clock cost of one guidance update
     guidance: Guidance
+    estimator: object | None = None
 
     @property
     def xy(self) -> np.ndarray:
@@ -95,8 +99,16 @@ def run_closed_loop(
     noise: Noise | None = None,
     seed: int = 0,
     stop_when_done: bool = True,
+    estimator=None,
 ) -> ClosedLoopResult:
-    """Run the simulated closed loop until the mission is done or ``t_max``."""
+    """Run the simulated closed loop until the mission is done or ``t_max``.
+
+    ``estimator``: None feeds the guidance the truth (plus ``noise``); else an object
+    with ``observe(sim)`` (called before every simulator step), ``command(t, port,
+    stbd)`` and ``state(t)`` (None until it has one: the thrusters then stay at zero),
+    such as ``morvarid_ekf.in_loop.LoopEstimator``; ``dt`` must then be short enough
+    for its sensor rates (0.02 s for a 50 Hz IMU).
+    """
     gcfg = replace(guidance_config or GuidanceConfig(), algorithm=algorithm)
     thr = thrusters or ThrusterParams()
     mcfg = mixer_config or MixerConfig(
@@ -117,28 +129,42 @@ def run_closed_loop(
     if t_max is None:
         t_max = 2.5 * guidance.track.length / plan.speed + 180.0
     rows: dict[str, list] = {
-        k: [] for k in ("t", "s", "e", "psi_d", "u_d", "w", "th", "st", "seg", "line")
+        k: [] for k in ("t", "s", "m", "e", "psi_d", "u_d", "w", "th", "st", "seg", "line")
     }
     cost = 0.0
     calls = 0
     done_time = None
     while sim.t <= t_max:
         s = sim.state
-        meas = s.copy()
-        if noise is not None:
+        t = sim.t
+        if estimator is not None:
+            estimator.observe(sim)
+            meas = estimator.state(t)
+            if meas is None:
+                estimator.command(t, 0.0, 0.0)
+                for i in range(n_sub):
+                    sim.step(0.0, 0.0)
+                    if i + 1 < n_sub:
+                        estimator.observe(sim)
+                continue
+        else:
+            meas = s.copy()
+        if noise is not None and estimator is None:
             meas[:2] += rng.normal(0.0, noise.position, 2)
             meas[2] += rng.normal(0.0, noise.heading)
             meas[3:5] += rng.normal(0.0, noise.velocity, 2)
             meas[5] += rng.normal(0.0, noise.yaw_rate)
-        t = sim.t
         c0 = time.perf_counter()
         out = guidance.update(t, meas)
         cost += time.perf_counter() - c0
         calls += 1
         mixer.command(out.tau_u, out.tau_r, t)
         tp, ts = mixer.update(t)
+        if estimator is not None:
+            estimator.command(t, tp, ts)
         rows["t"].append(t)
         rows["s"].append(s)
+        rows["m"].append(meas)
         rows["e"].append(out.e)
         rows["psi_d"].append(out.psi_d)
         rows["u_d"].append(out.u_d)
@@ -151,13 +177,16 @@ def run_closed_loop(
             done_time = t
             if stop_when_done:
                 break
-        for _ in range(n_sub):
+        for i in range(n_sub):
             sim.step(tp, ts)
+            if estimator is not None and i + 1 < n_sub:
+                estimator.observe(sim)
     return ClosedLoopResult(
         plan=plan,
         algorithm=algorithm,
         t=np.asarray(rows["t"]),
         states=np.asarray(rows["s"]),
+        estimates=np.asarray(rows["m"]),
         e=np.asarray(rows["e"]),
         psi_d=np.asarray(rows["psi_d"]),
         u_d=np.asarray(rows["u_d"]),
@@ -169,4 +198,5 @@ def run_closed_loop(
         done_time=done_time,
         guidance_step_us=1e6 * cost / max(calls, 1),
         guidance=guidance,
+        estimator=estimator,
     )
