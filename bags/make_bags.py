@@ -125,6 +125,10 @@ class Run:
 # - the EKF's water-current states on: a crew surveying in a known set turns them on;
 #   without them the EKF cannot explain the boat's crab angle into the current (up to
 #   20 deg here) and its position leaves the truth by metres (2.8 m RMS in a trial);
+# - the EKF's thrust-line bias states off: the bags were made before those states existed
+#   (and became a default, issue 12); pinned so that this script and a replay with the
+#   bag's replay_sets give the filter that made them (regenerating all four with the
+#   new default did not fit in that change; when they are regenerated, drop this);
 # - rates lowered so that a bag stays under 5 MB: the estimate at 10 Hz (default 20)
 #   and only from the EKF's timer (publish_on_gnss off), the IMU at 10 Hz (default 50),
 #   the truth at 5 Hz (default 50), the thrust from the mixer's 20 Hz timer only
@@ -132,7 +136,12 @@ class Run:
 # - large MCAP chunks (better compression).
 # A replay must run the EKF with the same EKF settings: they are in the bag's
 # custom_data as morvarid.replay_sets (``;``-separated ``--set`` items).
-EKF_SETS = ("ekf.water_current=true", "ekf.rate=10.0", "ekf.publish_on_gnss=false")
+EKF_SETS = (
+    "ekf.water_current=true",
+    "ekf.rate=10.0",
+    "ekf.publish_on_gnss=false",
+    "ekf.thrust_bias=false",
+)
 COMMON_SETS = (
     *EKF_SETS,
     "sim_hull.imu_rate=10.0",
