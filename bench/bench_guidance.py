@@ -161,7 +161,10 @@ def main() -> None:
             jobs += [(a, *c, 0, True) for c in scen.values() for a in ALGORITHMS]
         out = run_all(jobs, args.jobs)
         for name, c in scen.items():
-            res = {a: [o for o in out if o["job"][:4] == (a, *c) and not o["job"][5]] for a in ALGORITHMS}
+            res = {
+                a: [o for o in out if o["job"][:4] == (a, *c) and not o["job"][5]]
+                for a in ALGORITHMS
+            }
             tr = {a: o for o in out for a in ALGORITHMS if o["job"][:4] == (a, *c) and o["job"][5]}
             scenario_table(name, res, tr or None, seeds)
     else:

@@ -170,7 +170,8 @@ def main() -> int:
     print(
         f"\nSIMULATED runs through the real graph (morvarid launch sim, default settings), "
         f"current {args.current} m/s, misalignment {args.misalignment:g} deg, speedup "
-        f"{args.speedup:g}" + (f", --set {args.set}" if args.set else "")
+        f"{args.speedup:g}"
+        + (f", --set {args.set}" if args.set else "")
         + f"; recorder: {RECORDER_SETS[0]}"
     )
     print(
@@ -199,7 +200,11 @@ def main() -> int:
             )
     print("\nsummary over the seeds (worst line of each run)")
     worst = {
-        law: [max(x["true_rmse"] for x in results[(law, s)]["lines"]) for s in seeds if (law, s) in results]
+        law: [
+            max(x["true_rmse"] for x in results[(law, s)]["lines"])
+            for s in seeds
+            if (law, s) in results
+        ]
         for law in laws
     }
     for law in laws:
@@ -216,9 +221,14 @@ def main() -> int:
         if "search_ball" in worst and worst["search_ball"] and law != "search_ball":
             common = [s for s in seeds if (law, s) in results and ("search_ball", s) in results]
             if common:
-                a = np.mean([max(x["true_rmse"] for x in results[(law, s)]["lines"]) for s in common])
+                a = np.mean(
+                    [max(x["true_rmse"] for x in results[(law, s)]["lines"]) for s in common]
+                )
                 b = np.mean(
-                    [max(x["true_rmse"] for x in results[("search_ball", s)]["lines"]) for s in common]
+                    [
+                        max(x["true_rmse"] for x in results[("search_ball", s)]["lines"])
+                        for s in common
+                    ]
                 )
                 line += f", {a / b:.2f}x search_ball's worst line (mean over {len(common)} common seeds)"
         print(line)

@@ -26,6 +26,7 @@
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>morvarid_sim</test_depend>
   <test_depend>morvarid_drivers</test_depend>
+  <test_depend>morvarid_guidance</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -183,9 +183,7 @@ class HullEkf:
         cfg.validate()
         self.cfg = cfg
         bias = cfg.gnss_bias_mode in ("estimate", "consider")
-        self.layout = StateLayout(
-            cfg.disturbance_states, bias, cfg.water_current, cfg.thrust_bias
-        )
+        self.layout = StateLayout(cfg.disturbance_states, bias, cfg.water_current, cfg.thrust_bias)
         self.hull = HULLS[cfg.hull]
         lay = self.layout
         self.model = ProcessModel(

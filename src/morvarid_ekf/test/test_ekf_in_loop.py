@@ -1,0 +1,67 @@
+"""The real EKF inside the pure closed loop, in a current with a misaligned thruster pair.
+
+SIMULATED: ``morvarid_guidance.closed_loop`` with ``in_loop.LoopEstimator`` (the sensors'
+errors of ``sim_hull_node``), the field mission, ILOS, 0.2 m/s across the lines (North)
+and 2 deg of thruster misalignment: the scenario of issue 12.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from morvarid_ekf.config import EkfConfig
+from morvarid_ekf.in_loop import LoopEstimator
+from morvarid_guidance.closed_loop import run_closed_loop
+from morvarid_guidance.line_stats import line_statistics
+from morvarid_guidance.mission import load_mission
+from morvarid_guidance.planner import plan_survey
+from morvarid_guidance.planner_node import resolve_mission_file
+from morvarid_model.environment import EnvironmentParams
+from morvarid_model.thrusters import ThrusterParams
+
+MIS = math.radians(2.0)
+
+
+def _run(cfg: EkfConfig, seed: int = 2):
+    plan = plan_survey(load_mission(resolve_mission_file("caspian_field.yaml")))
+    est = LoopEstimator(cfg, seed=seed)
+    r = run_closed_loop(
+        plan,
+        "ilos",
+        env=EnvironmentParams(current_north=0.2, seed=seed),
+        thrusters=ThrusterParams(misalignment=MIS),
+        dt=0.02,
+        estimator=est,
+    )
+    lines = np.where(r.segment_code == 2, r.line, -1)
+    true = line_statistics(r.xy, plan, lines)
+    on = r.segment_code == 2
+    pe = r.estimates[on, :2] - r.xy[on]
+    ekf_rms = float(np.sqrt(np.mean(np.sum(pe * pe, axis=1))))
+    return r, est, true, ekf_rms
+
+
+def test_default_ekf_holds_the_lines_in_a_current_with_a_misaligned_pair():
+    r, est, true, ekf_rms = _run(EkfConfig())
+    assert r.done_time is not None
+    assert len(true) == 3
+    for s in true:
+        assert s.rmse < 0.4, s
+    # better than the raw receiver by more than 2x, in the same run
+    assert ekf_rms < 0.5 * est.raw_fix_rms, (ekf_rms, est.raw_fix_rms)
+    x = est.full_state()
+    lay = est.est.layout
+    # the filter found the current (earth frame) and the misalignment (body frame)
+    assert x[lay.c + 1] == pytest.approx(0.2, abs=0.02)
+    assert x[lay.c] == pytest.approx(0.0, abs=0.02)
+    assert x[lay.k + 1] == pytest.approx(math.sin(MIS), abs=0.005)
+    assert est.est.pd_repairs == 0
+
+
+def test_without_the_current_states_the_same_run_loses_the_line():
+    """The configuration that was the default before issue 12: metres off the line."""
+    _, _, true, ekf_rms = _run(EkfConfig(water_current=False, thrust_bias=False))
+    assert max(s.rmse for s in true) > 2.0
+    assert ekf_rms > 2.0
