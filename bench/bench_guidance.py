@@ -34,7 +34,6 @@ import multiprocessing as mp
 import time
 
 import numpy as np
-from morvarid_ekf.config import EkfConfig
 from morvarid_ekf.in_loop import LoopEstimator
 from morvarid_guidance.closed_loop import run_closed_loop
 from morvarid_guidance.line_stats import line_statistics
@@ -43,6 +42,8 @@ from morvarid_guidance.planner import plan_survey
 from morvarid_guidance.planner_node import resolve_mission_file
 from morvarid_model.environment import EnvironmentParams
 from morvarid_model.thrusters import ThrusterParams
+
+from morvarid_ekf.config import EkfConfig
 
 ALGORITHMS = ("search_ball", "los", "ilos", "alos")
 SKIP_START = 10.0  # m left out at each line start (the report's lead-in)

@@ -34,10 +34,11 @@ class LoopEstimator:
     def __init__(
         self,
         cfg: EkfConfig | None = None,
-        sensors: SensorErrorModel = SensorErrorModel(),
+        sensors: SensorErrorModel | None = None,
         seed: int = 0,
         compass_bias: float = 0.0,
     ):
+        sensors = sensors or SensorErrorModel()
         self.cfg = cfg or EkfConfig()
         self.est = Estimator(self.cfg)
         self.sensors = SimulatedSensors(sensors, seed)

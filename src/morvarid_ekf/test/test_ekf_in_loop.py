@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 import pytest
-from morvarid_ekf.config import EkfConfig
 from morvarid_ekf.in_loop import LoopEstimator
 from morvarid_guidance.closed_loop import run_closed_loop
 from morvarid_guidance.line_stats import line_statistics
@@ -20,6 +19,8 @@ from morvarid_guidance.planner import plan_survey
 from morvarid_guidance.planner_node import resolve_mission_file
 from morvarid_model.environment import EnvironmentParams
 from morvarid_model.thrusters import ThrusterParams
+
+from morvarid_ekf.config import EkfConfig
 
 MIS = math.radians(2.0)
 
