@@ -233,11 +233,18 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=120.0, help="simulated survey, s")
     ap.add_argument("--repeat", type=int, default=7, help="timing repeats (best is kept)")
     ap.add_argument("--current", action="store_true", help="water-current states on")
+    ap.add_argument(
+        "--thrust-bias",
+        action="store_true",
+        help="thrust-line bias states on (the default filter has both)",
+    )
     args = ap.parse_args()
 
     env = EnvironmentParams(gust_force=10, gust_moment=5, wave_force=10, wave_moment=5, seed=0)
     run = simulate_survey(args.duration, env=env, seed=0)
-    base = EkfConfig(water_current=args.current)
+    # the 11-state filter by default (the README's figures); the node's default has the
+    # current and thrust-line states too (16 states): --current --thrust-bias
+    base = EkfConfig(water_current=args.current, thrust_bias=args.thrust_bias)
     open_gates = replace(base, gate_gnss=1e12, gate_gnss_vel=1e12, gate_compass=1e12, gate_imu=1e12)
     n_states = HullEkf(base).n
     print(f"simulated survey: {args.duration:.0f} s, {len(run.events)} events, {n_states} states")
