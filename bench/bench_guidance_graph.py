@@ -121,9 +121,16 @@ def analyse_run(run_dir: Path) -> dict:
                 "fixed_mean": ln.truth.mean * fixed_sign(rep.run.lines, rep.run.lines[ln.index]),
             }
         )
+    # the EKF's error with the run's mean raw-fix error (the receiver's slow bias, which
+    # no filter can see) taken out: what the filter itself adds
+    est, tr = rep.run.est, rep.run.truth
+    sel = (est.t >= tr.t[0] + 30.0) & (est.t <= tr.t[-1])
+    de = est.x[sel] - np.interp(est.t[sel], tr.t, tr.x) - raw["mean_e"]
+    dn = est.y[sel] - np.interp(est.t[sel], tr.t, tr.y) - raw["mean_n"]
     return {
         "lines": lines,
         "ekf_pos_rms": rep.position_error.rms,
+        "ekf_pos_rms_unbiased": float(math.sqrt(np.mean(de * de + dn * dn))),
         "raw": raw,
     }
 
@@ -178,7 +185,7 @@ def main() -> int:
     print(
         f"{'law':>11s} {'seed':>4s} | {'est RMSE per line':>20s} | {'true RMSE':>20s} | "
         f"{'true mean (port)':>23s} | {'fixed mean +N':>23s} | EKF pos / raw = ratio | "
-        "raw mean E,N"
+        "raw mean E,N | EKF pos without it"
     )
     for law in laws:
         for seed in seeds:
@@ -198,6 +205,7 @@ def main() -> int:
                 + " ".join(f"{x['fixed_mean']:+7.3f}" for x in ls)
                 + f" | {r['ekf_pos_rms']:.3f} / {raw['rms']:.3f} = "
                 f"{r['ekf_pos_rms'] / raw['rms']:.2f} | {raw['mean_e']:+.2f},{raw['mean_n']:+.2f}"
+                f" | {r['ekf_pos_rms_unbiased']:.3f}"
             )
     print("\nsummary over the seeds (worst line of each run)")
     worst = {
