@@ -147,6 +147,7 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2, help="processes")
     ap.add_argument("--sweep", action="store_true", help="the full grid of issue 12")
     ap.add_argument("--no-truth", action="store_true", help="leave out the truth-fed runs")
+    ap.add_argument("--only-misaligned", action="store_true", help="sweep: only the 2 deg rows")
     args = ap.parse_args()
     seeds = list(range(1, args.seeds + 1))
     p = plan()
@@ -173,20 +174,27 @@ def main() -> None:
         for sp in (0.1, 0.2, 0.3):
             conds += [(0.0, sp), (sp, 0.0)]
         grid = [(ce, cn, mis) for ce, cn in conds for mis in (0.0, 2.0)]
-        jobs = [(a, *g, s, False) for g in grid for a in ALGORITHMS for s in seeds]
-        out = run_all(jobs, args.jobs)
+        if args.only_misaligned:
+            grid = [g for g in grid if g[2] > 0]
         print(
             f"\nsweep: EKF in the loop, {len(seeds)} seeds per row; worst line over the "
             "seeds (true RMSE, estimate RMSE, |fixed-frame true mean|), mean over seeds "
             "of the worst line, EKF position RMS / raw fixes (worst seed), worst true "
-            "RMSE / search_ball's in the same condition"
+            "RMSE / search_ball's in the same condition",
+            flush=True,
         )
         print(
             f"{'current':>16s} {'mis':>4s} {'law':>11s} {'true max':>8s} {'true avg':>8s} "
-            f"{'est max':>8s} {'|mean|':>7s} {'EKF/raw':>7s} {'/sb':>5s}"
+            f"{'est max':>8s} {'|mean|':>7s} {'EKF/raw':>7s} {'/sb':>5s}",
+            flush=True,
         )
-        for ce, cn, mis in grid:
-            sel = {a: [o for o in out if o["job"][:4] == (a, ce, cn, mis)] for a in ALGORITHMS}
+        out = []
+        for ce, cn, mis in grid:  # one condition at a time: rows appear as they are done
+            part = run_all(
+                [(a, ce, cn, mis, s, False) for a in ALGORITHMS for s in seeds], args.jobs
+            )
+            out += part
+            sel = {a: [o for o in part if o["job"][0] == a] for a in ALGORITHMS}
             sb = max(max(o["true_rmse"]) for o in sel["search_ball"])
             cur = "0" if ce == cn == 0 else (f"{cn:.1f} across" if cn else f"{ce:.1f} along")
             for a in ALGORITHMS:
@@ -197,7 +205,8 @@ def main() -> None:
                 ratio = max(o["ekf_pos"] / o["raw_pos"] for o in rs)
                 print(
                     f"{cur:>16s} {mis:4.0f} {a:>11s} {tr.max():8.3f} {tr.max(1).mean():8.3f} "
-                    f"{er.max():8.3f} {np.abs(fm).max():7.3f} {ratio:7.2f} {tr.max() / sb:5.2f}"
+                    f"{er.max():8.3f} {np.abs(fm).max():7.3f} {ratio:7.2f} {tr.max() / sb:5.2f}",
+                    flush=True,
                 )
     walls = [o["wall"] for o in out]
     print(
