@@ -150,6 +150,7 @@ def main() -> int:
     ap.add_argument("--retries", type=int, default=3, help="re-runs of a graph that died")
     ap.add_argument("--analyse-only", action="store_true", help="no new runs")
     ap.add_argument("--json", help="write the numbers here")
+    ap.add_argument("--markdown", action="store_true", help="also print a markdown table")
     args = ap.parse_args()
     laws = args.laws.split(",")
     seeds = seeds_arg(args.seeds)
@@ -241,6 +242,30 @@ def main() -> int:
                 )
                 line += f", {a / b:.2f}x search_ball's worst line (mean over {len(common)} common seeds)"
         print(line)
+    if args.markdown:
+        print(
+            "\n| law | seed | estimate RMSE | true RMSE | true mean (port) | true mean (+N) "
+            "| EKF pos RMS / raw fixes | raw fixes' mean E, N |"
+        )
+        print("|---|---|---|---|---|---|---|---|")
+        for law in laws:
+            for seed in seeds:
+                r = results.get((law, seed))
+                if r is None:
+                    continue
+                ls = r["lines"]
+                raw = r["raw"]
+
+                def col(key, fmt="{:.2f}", ls=ls):
+                    return " / ".join(fmt.format(x[key]) for x in ls)
+
+                print(
+                    f"| {law} | {seed} | {col('est_rmse')} | {col('true_rmse')} | "
+                    f"{col('true_mean', '{:+.2f}')} | {col('fixed_mean', '{:+.2f}')} | "
+                    f"{r['ekf_pos_rms']:.2f} / {raw['rms']:.2f} = "
+                    f"{r['ekf_pos_rms'] / raw['rms']:.2f}x | "
+                    f"{raw['mean_e']:+.2f}, {raw['mean_n']:+.2f} |"
+                )
     if args.json:
         Path(args.json).write_text(
             json.dumps({f"{k[0]}:{k[1]}": v for k, v in results.items()}, indent=1)
