@@ -173,8 +173,7 @@ def main() -> int:
     print(
         f"\nSIMULATED runs through the real graph (morvarid launch sim, default settings), "
         f"current {args.current} m/s, misalignment {args.misalignment:g} deg, speedup "
-        f"{args.speedup:g}"
-        + (f", --set {args.set}" if args.set else "")
+        f"{args.speedup:g}" + (f", --set {args.set}" if args.set else "")
     )
     print(
         f"{'law':>11s} {'seed':>4s} | {'est RMSE per line':>20s} | {'true RMSE':>20s} | "
