@@ -309,8 +309,11 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
             recorded.add(st.sec * 1_000_000_000 + st.nanosec)
     # every odometry message the EKF published is in the bag, but for the gap's
     # (log times are reception times: the stamps of its edges are up to 1 s earlier)
+    # (and but for what the EKF published before the first recorder had subscribed: the
+    # probe may start a few odometry messages earlier)
     lo, hi = gap["from_ns"] - 2 * S, gap["to_ns"] + S
-    missing = [t for t in live if t not in recorded and not lo <= t <= hi]
+    first = min(recorded)
+    missing = [t for t in live if t >= first and t not in recorded and not lo <= t <= hi]
     in_gap = [t for t in live if lo <= t <= hi and t not in recorded]
     assert len(missing) <= 0.01 * len(live), (len(missing), len(live))
     rep = subprocess.run(
