@@ -13,8 +13,10 @@ between 7,600 s and 17,800 s from one second to the next. Here:
   scales the planned time left (a current or a weak motor makes the boat slower than
   planned), low-pass filtered with time constant ``tau``, so the estimate follows the
   planned time (continuous along the path) and a slowly varying pace. While the boat makes progress
-  (the planned time left went down since the last update) the estimate may only fall;
-  when it makes none (holding, paused, blown back) it may rise. A boat slower than
+  (the planned time left went down within the last ``stall`` s) the estimate may only
+  fall; when it has made none for ``stall`` s (holding, paused, blown back) it may rise.
+  (Not "since the last update": updates come faster than the foot point moves, and a
+  pace still being learnt then raised the estimate between them, 579 -> 729 s in a demo.) A boat slower than
   planned therefore sees the estimate hold (stop counting down) until the paced
   estimate has come below it, never a jump up.
 
@@ -58,9 +60,11 @@ class TimeLeft:
         min_planned: float = 20.0,
         pace_bounds: tuple[float, float] = (0.5, 4.0),
         max_samples: int = 4096,
+        stall: float = 10.0,
     ):
-        if window <= 0 or tau <= 0 or min_planned <= 0:
-            raise ValueError("window, tau and min_planned must be > 0")
+        if window <= 0 or tau <= 0 or min_planned <= 0 or stall <= 0:
+            raise ValueError("window, tau, min_planned and stall must be > 0")
+        self.stall = float(stall)
         if not 0 < pace_bounds[0] <= 1.0 <= pace_bounds[1]:
             raise ValueError("pace_bounds must bracket 1")
         self.window = float(window)
@@ -77,6 +81,7 @@ class TimeLeft:
         self.estimate: float | None = None
         self._t: float | None = None
         self._planned: float | None = None
+        self._progress_t: float | None = None  # when the planned time left last fell
 
     def _measured_pace(self, t: float, planned: float) -> float | None:
         s = self._samples
@@ -98,7 +103,7 @@ class TimeLeft:
             return self.estimate if self.estimate is not None else planned
         if self._t is None or t < self._t:  # first call, or the clock went back: restart
             self.reset()
-            self._t, self._planned = t, planned
+            self._t, self._planned, self._progress_t = t, planned, t
             self._samples.append((t, planned))
             self.estimate = planned
             return planned
@@ -110,7 +115,9 @@ class TimeLeft:
         if measured is not None:
             self.pace += a * (measured - self.pace)
         cand = planned * self.pace
-        if planned < self._planned:  # progress: the estimate may only fall
+        if planned < self._planned:
+            self._progress_t = t
+        if t - self._progress_t < self.stall:  # progressing: the estimate may only fall
             cand = min(self.estimate, cand)
         if planned <= 0.0:
             cand = 0.0

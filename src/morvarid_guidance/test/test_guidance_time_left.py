@@ -46,6 +46,20 @@ def test_a_slower_boat_gets_a_longer_estimate_that_never_rises():
     assert est == pytest.approx(2.0 * (3000.0 - 0.5 * 4999), rel=0.1)
 
 
+def test_updates_faster_than_the_progress_never_raise_it():
+    """10 Hz updates, the planned time left falling only every 5th one (the foot point
+    moves in steps), a boat slower than planned while the pace is learnt: never up."""
+    eta = TimeLeft(tau=5.0, window=60.0, min_planned=5.0)
+    prev = None
+    for k in range(3000):
+        t = 0.1 * k
+        est = eta.update(t, 600.0 - 0.35 * (t // 0.5) * 0.5)
+        if prev is not None:
+            assert est <= prev + 1e-9, (t, est, prev)
+        prev = est
+    assert eta.pace > 1.5  # the slowness is learnt, shown as a held estimate
+
+
 def test_without_progress_it_may_rise_and_ends_at_zero():
     eta = TimeLeft(tau=5.0, window=60.0, min_planned=5.0)
     for k in range(100):
