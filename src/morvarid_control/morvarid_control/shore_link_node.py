@@ -477,22 +477,20 @@ class ShoreLinkNode(Node):
     def _diagnostics(self) -> Status:
         st = self.server.stats()
         rss = rss_bytes()
-        level, message = (
-            OK,
-            (
-                f"{st['clients']} clients, {st['authenticated']} authenticated, "
-                f"{st['observers']} observing"
-            ),
-        )
+        # every condition that holds is said: one warning must not hide another
+        warnings = []
         if self.secret is None:
-            level, message = WARN, f"commands disabled: {self.secret_reason}"
+            warnings.append(f"commands disabled: {self.secret_reason}")
         if rss > self.cfg.max_rss_mb * 1e6:
-            level, message = (
-                WARN,
-                f"resident memory {rss / 1e6:.0f} MB > {self.cfg.max_rss_mb:g} MB",
-            )
+            warnings.append(f"resident memory {rss / 1e6:.0f} MB > {self.cfg.max_rss_mb:g} MB")
+        level, message = OK, (
+            f"{st['clients']} clients, {st['authenticated']} authenticated, "
+            f"{st['observers']} observing"
+        )
+        if warnings:
+            level, message = WARN, "; ".join(warnings)
         if not self.server.alive:
-            level, message = ERROR, "the socket thread has stopped"
+            level, message = ERROR, "; ".join(["the socket thread has stopped"] + warnings)
         values = dict(st)
         values.update(self.counters)
         values["rss_mb"] = round(rss / 1e6, 1)

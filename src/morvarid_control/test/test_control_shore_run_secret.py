@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import threading
 
-from morvarid_common.diagnostics import OK
+from morvarid_common.diagnostics import WARN
 from morvarid_common.testing import NodeTestContext
 from morvarid_control.shore_client import ShoreClient
 from morvarid_control.shore_link_node import ShoreLinkNode
@@ -43,7 +43,7 @@ def test_a_generated_secret_is_written_with_the_free_port_and_works(tmp_path, mo
         assert "generated for this run" in info["secret_source"]
         assert (info_file.stat().st_mode & 0o077) == 0
         status = node._diagnostics()
-        assert status.level == OK, status.message  # no "commands disabled" warning
+        assert "commands disabled" not in status.message, status.message
         stop, th = _spin_in_thread(ctx)
         try:
             with ShoreClient("127.0.0.1", node.port) as c:
@@ -74,3 +74,13 @@ def test_without_generate_secret_there_is_still_no_secret(tmp_path, monkeypatch)
         ctx.add(node)
         assert node.secret is None  # the boat's default: commands refused, said why
         assert "no shared secret" in node._diagnostics().message
+
+
+def test_a_memory_warning_does_not_hide_that_commands_are_disabled(monkeypatch):
+    monkeypatch.delenv(P.ENV_SECRET, raising=False)
+    with NodeTestContext() as ctx:
+        node = _node(ctx, max_rss_mb=1.0)  # any test process is above 1 MB
+        ctx.add(node)
+        status = node._diagnostics()
+        assert status.level == WARN
+        assert "no shared secret" in status.message and "resident memory" in status.message

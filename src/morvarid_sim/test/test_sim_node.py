@@ -56,9 +56,23 @@ class Probe:
         self.stbd.publish(Float64(data=stbd))
 
 
+def drain(ctx, sim, probe, wall=60.0) -> None:
+    """Stop the simulator's timers and take what it already sent: on a loaded machine the
+    probe's queue lags the hull by many seconds of sim time (one callback per spin)."""
+    ctx.executor.remove_node(sim)
+    t_end = sim.engine.t
+    assert ctx.spin_until(
+        lambda: probe.gt and probe.gt[-1][0] >= t_end - 0.021, timeout=wall
+    ), f"ground truth stuck at {probe.gt[-1][0] if probe.gt else None} < {t_end}"
+    ctx.spin_for(0.1)
+    ctx.executor.add_node(sim)  # so that the context destroys it
+
+
 def test_node_runs_publishes_and_writes_valid_nmea(tmp_path):
     with NodeTestContext() as ctx:
-        sim = make_node(ctx, tmp_path, speedup=20.0, cmd_timeout=0.5)
+        # cmd_timeout 3 s of sim time is 150 ms of wall time at 20x: the loop below
+        # re-sends the command every spin, which a loaded machine can delay past 25 ms
+        sim = make_node(ctx, tmp_path, speedup=20.0, cmd_timeout=3.0)
         probe = Probe(ctx)
         ctx.add(sim, probe.node)
         gnss = serial.Serial(str(tmp_path / "dev" / "gnss"), timeout=0)
@@ -79,8 +93,10 @@ def test_node_runs_publishes_and_writes_valid_nmea(tmp_path):
             spin_until_sim(40.0, cmd=(60.0, 60.0))
             u_run = sim.engine.sim.state[3]
             t_stop = sim.engine.t
-            spin_until_sim(t_stop + 15.0)  # no more commands: timeout -> zero thrust
-            ctx.spin_for(0.2)
+            spin_until_sim(t_stop + 18.0)  # no more commands: timeout -> zero thrust
+            drain(ctx, sim, probe)
+            data["gnss"] += gnss.read(65536)
+            data["imu"] += imu.read(65536)
         finally:
             gnss.close()
             imu.close()
@@ -125,7 +141,7 @@ def _ground_truth_at_speedup(tmp_path, speedup: float) -> dict[float, tuple]:
         probe = Probe(ctx)
         ctx.add(sim, probe.node)
         assert ctx.spin_until(lambda: sim.engine.t >= 5.0, timeout=60.0)
-        ctx.spin_for(0.2)
+        drain(ctx, sim, probe)
         return {
             round(t, 3): (m.pose.pose.position.x, m.pose.pose.position.y, m.twist.twist.linear.x)
             for t, m in probe.gt
