@@ -63,6 +63,8 @@ def run_graph(run_dir: Path, law: str, seed: int, args) -> float:
     cmd += ["--shore-port", str(args.shore_port), "--no-status", "--run-dir", str(run_dir)]
     for s in args.set or []:
         cmd += ["--set", s]
+    if args.thrust == "topics":  # the mixer's topics straight into the simulator (issue 20)
+        cmd += ["--without", "motor_board", "--set", "sim_hull.thrust_source=topics"]
     log_path = run_dir.parent / (run_dir.name + ".log")
     for attempt in range(args.retries + 1):
         if run_dir.exists():
@@ -139,6 +141,12 @@ def main() -> int:
     ap.add_argument("--domain-id", type=int, default=140)
     ap.add_argument("--shore-port", type=int, default=17140)
     ap.add_argument("--set", action="append", help="passed on to morvarid launch (not default!)")
+    ap.add_argument(
+        "--thrust",
+        choices=("board", "topics"),
+        default="board",
+        help="the sim profile's path through the simulated motor board, or the topics",
+    )
     ap.add_argument("--runs", default="runs/bench-guidance-graph", help="run directories here")
     ap.add_argument("--reuse", action="store_true", help="analyse finished runs again")
     ap.add_argument("--retries", type=int, default=3, help="re-runs of a graph that died")
@@ -151,6 +159,8 @@ def main() -> int:
     root = Path(args.runs)
     root.mkdir(parents=True, exist_ok=True)
     tag = f"c{args.current.replace(',', '_')}_m{args.misalignment:g}"
+    if args.thrust == "topics":
+        tag += "_topics"
     results: dict = {}
     for seed in seeds:
         for law in laws:

@@ -1,4 +1,4 @@
-# A survey area of one's own for the long run (bench/bench_speedup.py --long): a
+# A survey area of one's own for the long run (issue 23; memory by tools/rss_watch.py): a
 # 600 m x 700 m ENU rectangle from the map origin, 25 m spacing, lines North-South
 # along the longest edge (25 lines of 700 m, about 4.4 h at 1.1 m/s with the turns).
 # The sim profile's boat starts at (-20, -12) m, beside the south-west corner.

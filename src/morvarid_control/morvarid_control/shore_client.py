@@ -60,6 +60,21 @@ class ShoreClient:
     def send_raw(self, data: bytes) -> None:
         self.sock.sendall(data)
 
+    def recv_until(self, pred, timeout: float = 5.0) -> tuple[dict | None, list[dict]]:
+        """The first message ``pred`` accepts within ``timeout`` s (None if none came or
+        the server closed), with every message read on the way."""
+        end = time.monotonic() + timeout
+        seen: list[dict] = []
+        while time.monotonic() < end:
+            try:
+                m = self.recv(timeout=max(0.01, end - time.monotonic()))
+            except (TimeoutError, ConnectionError):
+                break
+            seen.append(m)
+            if pred(m):
+                return m, seen
+        return None, seen
+
     def recv(self, timeout: float | None = None) -> dict:
         """The next message (socket.timeout when none comes in time)."""
         if timeout is not None:

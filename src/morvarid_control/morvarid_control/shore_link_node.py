@@ -483,9 +483,12 @@ class ShoreLinkNode(Node):
             warnings.append(f"commands disabled: {self.secret_reason}")
         if rss > self.cfg.max_rss_mb * 1e6:
             warnings.append(f"resident memory {rss / 1e6:.0f} MB > {self.cfg.max_rss_mb:g} MB")
-        level, message = OK, (
-            f"{st['clients']} clients, {st['authenticated']} authenticated, "
-            f"{st['observers']} observing"
+        level, message = (
+            OK,
+            (
+                f"{st['clients']} clients, {st['authenticated']} authenticated, "
+                f"{st['observers']} observing"
+            ),
         )
         if warnings:
             level, message = WARN, "; ".join(warnings)

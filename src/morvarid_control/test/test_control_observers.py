@@ -7,40 +7,12 @@ import stat
 import time
 
 import pytest
-from morvarid_control.server import ServerLimits, ShoreServer
 from morvarid_control.shore_client import ShoreClient
 from morvarid_control.shore_info import connect_address, read_info, write_info
 
 from morvarid_control import protocol as P
 
 SECRET = b"observer-test-secret-0123456789"
-
-
-@pytest.fixture
-def server_factory():
-    servers = []
-
-    def make(secret=SECRET, **limits):
-        s = ShoreServer(ServerLimits(**limits), secret, "test secret")
-        s.start("127.0.0.1", 0)
-        servers.append(s)
-        return s
-
-    yield make
-    for s in servers:
-        s.stop()
-
-
-def recv_until(client, pred, timeout=5.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        try:
-            m = client.recv(timeout=max(0.01, end - time.monotonic()))
-        except (TimeoutError, ConnectionError):
-            return None
-        if pred(m):
-            return m
-    return None
 
 
 def test_an_observer_gets_telemetry_and_the_path_is_not_timed_out_and_cannot_command(
@@ -52,18 +24,18 @@ def test_an_observer_gets_telemetry_and_the_path_is_not_timed_out_and_cannot_com
         assert c.hello["observers"] is True
         ok = c.observe()
         assert ok["type"] == "observe_ok" and ok["max_observers"] == 4
-        assert recv_until(c, lambda m: m["type"] == "path") is not None
+        assert c.recv_until(lambda m: m["type"] == "path")[0] is not None
         time.sleep(1.0)  # > auth_timeout: an unauthenticated client would be gone
         for k in range(3):
             srv.broadcast_telemetry(P.telemetry_message(k, 0.1 * k, lat=36.8))
-        tel = recv_until(c, lambda m: m["type"] == "telemetry")
+        tel = c.recv_until(lambda m: m["type"] == "telemetry")[0]
         assert tel is not None and tel["lat"] == 36.8
         srv.broadcast({"schema": P.SCHEMA, "type": "event", "event": "mission_status"})
-        assert recv_until(c, lambda m: m["type"] == "event") is not None
+        assert c.recv_until(lambda m: m["type"] == "event")[0] is not None
         # a command (even with a well-formed body) is refused and never reaches ROS
         c.send({"schema": P.SCHEMA, "type": "cmd", "body": '{"cmd":"abort","seq":1,"id":7}',
                 "mac": "0" * 64})  # fmt: skip
-        ack = recv_until(c, lambda m: m["type"] == "ack")
+        ack = c.recv_until(lambda m: m["type"] == "ack")[0]
         assert ack is not None and not ack["ok"] and ack["id"] == 7
         assert "read-only observer" in ack["reason"]
         assert srv.inbound.qsize() == 0

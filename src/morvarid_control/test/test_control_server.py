@@ -7,27 +7,11 @@ import threading
 import time
 
 import pytest
-from morvarid_control.server import ServerLimits, ShoreServer
 from morvarid_control.shore_client import ShoreClient
 
 from morvarid_control import protocol as P
 
 SECRET = b"server-test-secret-0123456789"
-
-
-@pytest.fixture
-def server_factory():
-    servers = []
-
-    def make(secret=SECRET, **limits):
-        s = ShoreServer(ServerLimits(**limits), secret, "no secret for this test")
-        s.start("127.0.0.1", 0)
-        servers.append(s)
-        return s
-
-    yield make
-    for s in servers:
-        s.stop()
 
 
 def wait(pred, timeout=10.0):
@@ -39,27 +23,13 @@ def wait(pred, timeout=10.0):
     return bool(pred())
 
 
-def recv_until(client: ShoreClient, pred, timeout=5.0):
-    end = time.monotonic() + timeout
-    seen = []
-    while time.monotonic() < end:
-        try:
-            m = client.recv(timeout=max(0.01, end - time.monotonic()))
-        except (TimeoutError, ConnectionError):
-            break
-        seen.append(m)
-        if pred(m):
-            return m, seen
-    return None, seen
-
-
 def test_authenticated_command_reaches_inbound_and_unauthenticated_does_not(server_factory):
     srv = server_factory()
     with ShoreClient("127.0.0.1", srv.port) as bad:
         bad.send(
             {"schema": P.SCHEMA, "type": "cmd", "body": '{"cmd":"start","seq":1}', "mac": "0" * 64}
         )
-        ack, _ = recv_until(bad, lambda m: m["type"] == "ack")
+        ack, _ = bad.recv_until(lambda m: m["type"] == "ack")
         assert ack and not ack["ok"] and "not authenticated" in ack["reason"]
     with ShoreClient("127.0.0.1", srv.port) as good:
         good.authenticate(SECRET)
@@ -88,11 +58,11 @@ def test_without_secret_every_command_is_refused_with_the_reason(server_factory)
         with pytest.raises(P.ProtocolError, match="no shared secret"):
             c.authenticate(SECRET)
         c.send({"schema": P.SCHEMA, "type": "cmd", "body": "{}", "mac": "0" * 64})
-        ack, _ = recv_until(c, lambda m: m["type"] == "ack")
+        ack, _ = c.recv_until(lambda m: m["type"] == "ack")
         assert ack and not ack["ok"] and "no secret" in ack["reason"]
         # read-only telemetry still flows
         srv.broadcast_telemetry(P.telemetry_message(1, 0.0))
-        tel, _ = recv_until(c, lambda m: m["type"] == "telemetry")
+        tel, _ = c.recv_until(lambda m: m["type"] == "telemetry")
         assert tel and tel["seq"] == 1
     assert srv.inbound.qsize() == 0
 
@@ -101,15 +71,15 @@ def test_overlong_lines_and_floods_are_answered_and_bounded(server_factory):
     srv = server_factory(max_line_bytes=1024, message_rate=5.0, message_burst=10.0)
     with ShoreClient("127.0.0.1", srv.port) as c:
         c.send_raw(b"x" * 5000 + b"\n" + b'{"type": "ping"}\n')
-        err, seen = recv_until(c, lambda m: m["type"] == "error")
+        err, seen = c.recv_until(lambda m: m["type"] == "error")
         assert err and "longer than 1024" in err["reason"]
-        pong, _ = recv_until(c, lambda m: m["type"] == "pong")
+        pong, _ = c.recv_until(lambda m: m["type"] == "pong")
         assert pong is not None  # the line after the long one is read normally
         c.send_raw(b"garbage\n" * 500)
         assert wait(lambda: srv.stats()["malformed"] + srv.stats()["rate_limited"] >= 500)
         st = srv.stats()
         assert st["rate_limited"] >= 480 and st["malformed"] <= 20 and st["too_long"] == 1
-        err, _ = recv_until(c, lambda m: "rate limit" in m.get("reason", ""))
+        err, _ = c.recv_until(lambda m: "rate limit" in m.get("reason", ""))
         assert err is not None
 
 
@@ -131,7 +101,7 @@ def test_slow_client_is_dropped_and_never_stalls_the_others(server_factory):
         for k in range(100):  # 2 MB to each client: the slow one cannot take it
             srv.broadcast({**big, "k": k})
             srv.broadcast_telemetry(P.telemetry_message(k, k * 0.1))
-            m, _ = recv_until(fast, lambda m, k=k: m["type"] == "telemetry" and m["seq"] == k)
+            m, _ = fast.recv_until(lambda m, k=k: m["type"] == "telemetry" and m["seq"] == k)
             got += m is not None
         assert got == 100  # the reading client got every telemetry message
         assert wait(lambda: srv.stats()["slow_dropped"] == 1)
@@ -156,7 +126,7 @@ def test_pending_connections_are_bounded_by_evicting_the_oldest(server_factory):
             assert st["evicted"] == 16 and st["authenticated"] == 1
             # the authenticated client is still served
             srv.broadcast_telemetry(P.telemetry_message(5, 0.5))
-            m, _ = recv_until(good, lambda m: m["type"] == "telemetry")
+            m, _ = good.recv_until(lambda m: m["type"] == "telemetry")
             assert m and m["seq"] == 5
         finally:
             for s in socks:
@@ -183,7 +153,7 @@ def test_max_clients_refuses_with_a_reason(server_factory):
 def test_unauthenticated_connection_times_out(server_factory):
     srv = server_factory(auth_timeout=0.3)
     with ShoreClient("127.0.0.1", srv.port) as c:
-        err, _ = recv_until(c, lambda m: m["type"] == "error", timeout=5.0)
+        err, _ = c.recv_until(lambda m: m["type"] == "error", timeout=5.0)
         assert err and "not authenticated within" in err["reason"]
     assert wait(lambda: srv.stats()["auth_timeouts"] == 1)
 
