@@ -107,9 +107,18 @@ def tail(path: Path, lines: int = 15) -> str:
     return "\n".join(text.splitlines()[-lines:])
 
 
-def stop_process(r: Running, sigint_timeout: float = 5.0, sigterm_timeout: float = 3.0) -> None:
-    """SIGINT to the node's group, then SIGTERM, then SIGKILL; reap it."""
-    for sig, timeout in ((signal.SIGINT, sigint_timeout), (signal.SIGTERM, sigterm_timeout)):
+# s a node has to stop after SIGINT before SIGTERM: a loaded 2-core machine took over 5 s
+# to close a container of 12 nodes and its bag (issue 21's start-up loops)
+STOP_GRACE = 10.0
+
+
+def stop_process(
+    r: Running, sigint_timeout: float = 5.0, sigterm_timeout: float = 3.0, sigint: bool = True
+) -> None:
+    """SIGINT to the node's group (unless ``sigint`` is False: it had one), then SIGTERM,
+    then SIGKILL; reap it."""
+    steps = [(signal.SIGINT, sigint_timeout)] if sigint else []
+    for sig, timeout in steps + [(signal.SIGTERM, sigterm_timeout)]:
         if r.proc.poll() is not None:
             break
         try:
@@ -559,14 +568,14 @@ class Launcher:
                 os.killpg(r.proc.pid, signal.SIGINT)
             except ProcessLookupError:
                 pass
-        deadline = time.monotonic() + 5.0
+        deadline = time.monotonic() + STOP_GRACE
         for r in alive:
             try:
                 r.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 pass
-        for r in self.running.values():
-            stop_process(r, sigint_timeout=0.0, sigterm_timeout=3.0)
+        for r in self.running.values():  # still closing after the grace: SIGTERM, not
+            stop_process(r, sigint=False, sigterm_timeout=3.0)  # a second SIGINT
         if alive:
             codes = ", ".join(f"{r.name}={r.proc.returncode}" for r in self.running.values())
             self.say(f"stopped ({codes})")

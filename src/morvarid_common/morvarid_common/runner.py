@@ -52,7 +52,8 @@ def run_node(node_factory, args=None) -> int:
     """Create the node with ``node_factory()`` and spin it until shutdown.
 
     SIGINT and SIGTERM shut the context down (rclpy's signal handlers), which ends the
-    spin; the node is destroyed and rclpy shut down in every case. Returns the process
+    spin; the node is destroyed and rclpy shut down in every case, with further SIGINTs
+    ignored while that runs (SIGTERM still ends the process). Returns the process
     exit code: 0 on a requested shutdown, 1 when the node failed to start or raised.
     """
     return run_nodes([("", node_factory)], args)
@@ -137,10 +138,32 @@ def run_nodes(factories, args=None, on_done=None, fault_limit=FAULT_LIMIT) -> in
             traceback.print_exc()
             code = 1
     finally:
-        for node in reversed(nodes):
-            _close(node)
-        rclpy.try_shutdown()
+        # the stop was asked: a second Ctrl-C (or the launcher's) must not cut the close
+        # short (a recorder finishing its bag); SIGTERM and SIGKILL still end it
+        previous = _ignore_sigint()
+        try:
+            for node in reversed(nodes):
+                _close(node)
+            rclpy.try_shutdown()
+        finally:
+            _restore_sigint(previous)
     return code
+
+
+def _ignore_sigint():
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _restore_sigint(previous) -> None:
+    import signal
+
+    if previous is not None:
+        signal.signal(signal.SIGINT, previous)
 
 
 def describe_failed_entity(exc: BaseException, nodes) -> tuple[str, str]:

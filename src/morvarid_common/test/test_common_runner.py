@@ -293,3 +293,55 @@ def test_a_storm_of_dispatch_errors_still_ends_the_process_with_an_error(tmp_pat
     assert code == 1, out
     assert "more than 5 executor dispatch errors within 60 s: stopping" in out
     assert out.count("executor dispatched an event") == 6
+
+
+SLOW_CLOSE_SCRIPT = textwrap.dedent(
+    """
+    import sys, time
+    from rclpy.node import Node
+    from morvarid_common.runner import run_nodes
+
+    class SlowClose(Node):
+        def __init__(self):
+            super().__init__("slow_close")
+            self.create_timer(0.05, lambda: print("up", flush=True))
+
+        def close(self):  # a recorder finishing its bag
+            print("closing", flush=True)
+            time.sleep(1.5)
+            print("closed", flush=True)
+
+    sys.exit(run_nodes([("a", SlowClose)]))
+    """
+)
+
+
+def test_a_second_sigint_does_not_cut_the_close_short(tmp_path):
+    script = tmp_path / "slow.py"
+    script.write_text(SLOW_CLOSE_SCRIPT)
+    lease = allocate_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
+    proc = subprocess.Popen(
+        [sys.executable, str(script)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        env=env,
+        start_new_session=True,
+        text=True,
+    )
+    try:
+        assert proc.stdout.readline().strip() == "up"
+        os.kill(proc.pid, signal.SIGINT)
+        for line in proc.stdout:
+            if line.strip() == "closing":
+                break
+        os.kill(proc.pid, signal.SIGINT)  # the launcher's, or an impatient Ctrl-C
+        out = proc.stdout.read()
+        code = proc.wait(timeout=20)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        lease.close()
+    assert "closed" in out and "KeyboardInterrupt" not in out, out
+    assert code == 0

@@ -61,9 +61,9 @@ def drain(ctx, sim, probe, wall=60.0) -> None:
     probe's queue lags the hull by many seconds of sim time (one callback per spin)."""
     ctx.executor.remove_node(sim)
     t_end = sim.engine.t
-    assert ctx.spin_until(
-        lambda: probe.gt and probe.gt[-1][0] >= t_end - 0.021, timeout=wall
-    ), f"ground truth stuck at {probe.gt[-1][0] if probe.gt else None} < {t_end}"
+    assert ctx.spin_until(lambda: probe.gt and probe.gt[-1][0] >= t_end - 0.021, timeout=wall), (
+        f"ground truth stuck at {probe.gt[-1][0] if probe.gt else None} < {t_end}"
+    )
     ctx.spin_for(0.1)
     ctx.executor.add_node(sim)  # so that the context destroys it
 
