@@ -44,6 +44,9 @@ DATA = yaml.safe_load((TEST_DIR / "data" / "rosdep_keys.yaml").read_text())
 KEYS: dict[str, dict] = DATA["rosdep_keys"]
 ROS_PACKAGES: dict[str, dict] = DATA["ros_packages"]
 NOT_USABLE: dict[str, str] = DATA["not_usable"]
+# imports with no rosdep key at all: pip-installed by docker/Dockerfile instead
+NO_KEY: dict[str, dict] = DATA.get("no_rosdep_key") or {}
+NO_KEY_IMPORTS = {imp for spec in NO_KEY.values() for imp in spec["imports"]}
 
 DEP_TAGS = (
     "depend",
@@ -150,7 +153,7 @@ def required_keys(pkg: str, files: list[Path]) -> tuple[dict[str, set[str]], lis
     unknown = []
     for f in files:
         for name in imported_names(f):
-            if name in STDLIB or name == pkg:
+            if name in STDLIB or name == pkg or name in NO_KEY_IMPORTS:
                 continue
             if name in PACKAGES or name in ROS_PACKAGES:
                 key = name
@@ -491,6 +494,7 @@ def test_dockerfile_pip_installs_exactly_the_declared_pip_keys_pinned_to_the_loc
     for key in sorted(skip - set(declared)):
         problems.append(f"MORVARID_PIP_KEYS has {key}, which no package.xml declares")
     wanted = {_norm(d) for key in declared for d in KEYS[key]["noble"]["pip"]}
+    wanted |= {_norm(d) for spec in NO_KEY.values() for d in spec["pip"]}  # no rosdep key
     for dist in sorted(wanted - set(pins)):
         problems.append(f"MORVARID_PIP_PACKAGES lacks {dist} (a declared pip key needs it)")
     for dist in sorted(set(pins) - wanted):

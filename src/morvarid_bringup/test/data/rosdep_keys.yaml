@@ -58,6 +58,19 @@ rosdep_keys:
     note: >-
       added by ros/rosdistro#36164 (2023-02). The older key pymap3d-pip is null for
       ubuntu '*' (only bionic/focal resolve), so it must not be used.
+  python3-pyproj:
+    file: rosdep/python.yaml
+    rule: "debian: [python3-pyproj], ubuntu: [python3-pyproj]"
+    noble: {apt: [python3-pyproj]}
+    imports: [pyproj]
+  python3-rasterio:
+    file: rosdep/python.yaml
+    rule: "debian: [python3-rasterio], ubuntu: [python3-rasterio], osx: pip packages [rasterio]"
+    noble: {apt: [python3-rasterio]}
+    imports: [rasterio]
+    note: >-
+      apt's rasterio uses the system GDAL, which has the BAG driver when built with
+      HDF5 (Debian/Ubuntu's is); morvarid_bathy checks for the driver and says so.
   python3-yaml:
     file: rosdep/python.yaml
     rule: "ubuntu: [python3-yaml]"
@@ -119,6 +132,20 @@ rosdep_keys:
     rule: "'*': pip packages [filterpy]  (an OS-level wildcard rule: needs a current rosdep)"
     noble: {pip: [filterpy]}
     imports: [filterpy]
+
+# Python dependencies rosdep has no key for (looked for in rosdep/python.yaml at the
+# read_at commit above). A package.xml cannot name them (rosdep install would stop at
+# an unknown key), so they are listed here with the imports they provide, and
+# docker/Dockerfile pip-installs them pinned to requirements.lock
+# (MORVARID_PIP_PACKAGES); test_bringup_layout checks both.
+no_rosdep_key:
+  gsw:
+    pip: [gsw]
+    imports: [gsw]
+    used_by: [morvarid_bathy]
+    looked_for: >-
+      no python3-gsw or python3-gsw-pip rule in rosdep/python.yaml; Debian and Ubuntu
+      package it as python3-gsw, so a rosdistro pull request could add the key.
 
 # ROS 2 Jazzy packages released in jazzy/distribution.yaml: rosdep resolves them to
 # ros-jazzy-<name with dashes>. The PyPI wheels this venv uses provide the same ones.

@@ -1,0 +1,84 @@
+# Vessel configuration of the SIMULATED Morvarid boat (morvarid_sim's geometry), read by
+# morvarid_bathy.vessel (its docstring defines every key, frame and sign). It matches
+# morvarid_sim/config.py: sonar_port_xy [0, 0.6], sonar_center_xy [0, 0],
+# sonar_stbd_xy [0, -0.6], sonar_transducer_depth 0.3, the GNSS fix at the base_link
+# origin, and morvarid_drivers/config/sonar.yaml (offsets 0.3: the published depth is
+# below the surface). NOT the real boat's survey: measure the lever arms, drafts and
+# latencies on the boat and write a file of its own.
+vessel:
+  name: Morvarid (simulated boat)
+  simulated: true
+  # base_link: REP 103 (x forward, y left, z up), origin on the centreline at the
+  # static waterline
+  waterline_z: 0.0
+  # odometry/filtered is the GNSS antenna's position (the EKF applies no lever arm)
+  position_reference: antenna
+
+gnss_antenna:
+  lever_arm: [0.0, 0.0, 0.0]  # the simulator measures the base_link origin
+
+transducers:
+  port:
+    lever_arm: [0.0, 0.6, -0.3]
+    draft: 0.3               # m below the waterline
+    published_offset: 0.3    # sonar_node offsets[port]: already added to the range
+    latency: 0.0             # s; the simulated sounder has none (a later step adds one)
+    set_sound_speed: 1500.0  # m/s
+    beam_width_deg: 8.0
+    sigma_a: 0.03            # m, the simulator's sonar_noise
+    sigma_b: 0.001
+    min_range: 0.3
+    max_range: 100.0
+  center:
+    lever_arm: [0.0, 0.0, -0.3]
+    draft: 0.3
+    published_offset: 0.3
+    latency: 0.0
+    set_sound_speed: 1500.0
+    beam_width_deg: 8.0
+    sigma_a: 0.03
+    sigma_b: 0.001
+    min_range: 0.3
+    max_range: 100.0
+  stbd:
+    lever_arm: [0.0, -0.6, -0.3]
+    draft: 0.3
+    published_offset: 0.3
+    latency: 0.0
+    set_sound_speed: 1500.0
+    beam_width_deg: 8.0
+    sigma_a: 0.03
+    sigma_b: 0.001
+    min_range: 0.3
+    max_range: 100.0
+
+# transducer sinkage with speed through the water (m, + down); the 3-DOF simulator has
+# none
+squat:
+  speeds: [0.0, 2.0]
+  values: [0.0, 0.0]
+
+sound_speed:
+  # The simulated sounders report geometric depth (no sound-speed error yet), so no
+  # correction: 'set'. A real survey uses 'mtw' (the sounders' water temperature and
+  # the salinity below, TEOS-10) or 'profile' (a cast, CSV depth_m,sound_speed_mps).
+  source: set
+  salinity_psu: 12.8         # Caspian Sea surface water
+  profile_file: ""
+  sigma_sound_speed: 0.5
+
+water_level:
+  datum: water level at survey time (simulated; no tide, no reduction)
+  source: constant
+  constant: 0.0
+  gauge_file: ""
+  sigma: 0.02
+
+budget:
+  draft: 0.02
+  squat: 0.01
+  heave: 0.02
+  latency: 0.005
+  lever_arm: 0.01
+  horizontal_position: 1.0
+  heading: 0.01
