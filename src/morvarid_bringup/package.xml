@@ -14,6 +14,7 @@
   <exec_depend>morvarid_ekf</exec_depend>
   <exec_depend>morvarid_guidance</exec_depend>
   <exec_depend>morvarid_control</exec_depend>
+  <exec_depend>morvarid_bathy</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>

@@ -45,8 +45,7 @@ class GridSpec:
         x0 = (math.floor(float(np.min(x)) / r) - pad) * r
         y1 = (math.floor(float(np.max(y)) / r) + 1 + pad) * r
         ncols = int(math.floor((float(np.max(x)) - x0) / r)) + 1 + pad
-        nrows = int(math.floor((y1 - float(np.min(y))) / r)) + pad
-        nrows = max(nrows, 1)
+        nrows = int(math.floor((y1 - float(np.min(y))) / r)) + 1 + pad
         if ncols * nrows > 50_000_000:
             raise ValueError(f"a {ncols} x {nrows} grid is too large: raise the resolution")
         return cls(x0, y1, r, ncols, nrows)

@@ -43,6 +43,7 @@ class Soundings:
     columns: dict[str, np.ndarray]
     sounders: list[str]
     notes: list[str]
+    sources: list[str] = field(default_factory=list)  # names of columns["source_index"]
 
     def __len__(self) -> int:
         return len(self.columns["ping_time"])

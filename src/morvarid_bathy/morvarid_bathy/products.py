@@ -78,7 +78,8 @@ def _fmt(fmt: str, v: float) -> str:
 def write_soundings_csv(s: Soundings, path, simulated: bool) -> Path:
     p = Path(path)
     c = s.columns
-    names = ["sounder"] + list(CSV_FORMATS) + ["flags", "reason"]
+    has_src = bool(s.sources) and "source_index" in c
+    names = ["sounder"] + (["source"] if has_src else []) + list(CSV_FORMATS) + ["flags", "reason"]
     reasons = qcmod.reasons(c["flags"])
     lines = []
     if simulated:
@@ -88,7 +89,8 @@ def write_soundings_csv(s: Soundings, path, simulated: bool) -> Path:
     cols = [(k, CSV_FORMATS[k], c[k]) for k in CSV_FORMATS]
     sounders = [s.sounders[i] for i in c["sounder_index"]]
     for i in range(len(s)):
-        row = [sounders[i]] + [_fmt(f, float(a[i])) for _, f, a in cols]
+        row = [sounders[i]] + ([s.sources[c["source_index"][i]]] if has_src else [])
+        row += [_fmt(f, float(a[i])) for _, f, a in cols]
         row += [str(int(c["flags"][i])), reasons[i]]
         lines.append(",".join(row))
     p.write_text("\n".join(lines) + "\n")

@@ -158,6 +158,11 @@ TOOLS = {
     "replay": ("morvarid_bringup.replay", "main", "publish a recorded bag again, with clock"),
     "shore": ("morvarid_control.shore_client", "main", "terminal client of the shore link"),
     "demo": ("morvarid_bringup.demo", "main", "the main job: a simulated survey, reported"),
+    "bathy": (
+        "morvarid_bringup.bathy",
+        "main",
+        "soundings, S-44 uncertainty and depth grids of bags",
+    ),
     "rc": (
         "morvarid_sim.rc_cli",
         "main",

@@ -1,0 +1,283 @@
+"""``morvarid bathy BAG... --out DIR``: the survey product from recorded bags.
+
+Reads each bag with ``bag.BagReader``: ``sonar/<name>/depth`` (sensor_msgs/Range: the
+receive stamp and the published depth), ``odometry/filtered`` (pose and its
+covariance), ``imu/data`` (roll, pitch), ``sonar/water_temperature`` (MTW),
+``gnss/fix`` (fix status); runs ``morvarid_bathy.pipeline`` with the vessel file
+(``--config``, default the simulated boat's) and writes into DIR: ``soundings.csv``,
+``grid.tif``, ``grid.bag`` (when GDAL has the BAG driver) and ``report.json``.
+
+The map datum (the EKF's ``datum_lat``/``datum_lon``) comes from ``--datum``, else from
+``morvarid_ekf/config/ekf.yaml``: the map frame of the bag must be the one the EKF ran
+with.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+from morvarid_bathy import grid as gridmod
+from morvarid_bathy import pipeline, products, qc, vessel
+from morvarid_bathy.georef import (
+    AttitudeSeries,
+    Geodesy,
+    PoseSeries,
+    roll_pitch_from_quaternion,
+    yaw_from_quaternion,
+)
+
+from . import bag as bagmod
+
+
+def _stamp(header, log_ns: int) -> float:
+    t = header.stamp.sec + header.stamp.nanosec * 1e-9
+    return t if t > 0 else log_ns * 1e-9
+
+
+def load_survey(path, vcfg: vessel.VesselConfig) -> pipeline.SurveyData:
+    """The chain's input from one bag (raises BagError when it has nothing to use)."""
+    with bagmod.BagReader(path) as reader:
+        topics = {
+            "odom": reader.find("odometry/filtered"),
+            "imu": reader.find("imu/data"),
+            "temp": reader.find("sonar/water_temperature"),
+            "fix": reader.find("gnss/fix"),
+        }
+        sonar = {name: reader.find(f"sonar/{name}/depth") for name in vcfg.names}
+        notes = []
+        if not any(sonar.values()):
+            have = sorted(t for t in reader.types if "sonar" in t) or ["none"]
+            raise bagmod.BagError(
+                f"{reader.path}: no sonar/<name>/depth topics for the vessel file's sounders "
+                f"{vcfg.names} (sonar topics in the bag: {', '.join(have)}); record them "
+                "(the recorder's `topics` parameter) to process soundings"
+            )
+        if topics["odom"] is None:
+            raise bagmod.BagError(f"{reader.path}: no odometry/filtered to place soundings")
+        wanted = {v: k for k, v in topics.items() if v} | {v: k for k, v in sonar.items() if v}
+        rows: dict[str, list] = {k: [] for k in list(topics) + list(sonar)}
+        for topic, log_ns, raw in reader.messages(wanted):
+            key = wanted[topic]
+            m = reader.decode(topic, raw)
+            t = _stamp(m.header, log_ns)
+            if key == "odom":
+                p, c = m.pose.pose, m.pose.covariance
+                q = p.orientation
+                v = m.twist.twist.linear
+                rows[key].append(
+                    (t, p.position.x, p.position.y, q.x, q.y, q.z, q.w,
+                     c[0], c[7], c[1], c[35], float(np.hypot(v.x, v.y)))
+                )  # fmt: skip
+            elif key == "imu":
+                if m.orientation_covariance[0] >= 0:
+                    q = m.orientation
+                    rows[key].append((t, q.x, q.y, q.z, q.w))
+            elif key == "temp":
+                rows[key].append((t, m.temperature, m.variance))
+            elif key == "fix":
+                rows[key].append((t, m.status.status))
+            else:
+                if np.isfinite(m.range):
+                    rows[key].append((t, m.range))
+        simulated = reader.simulated
+        name = str(reader.path)
+    o = np.asarray(rows["odom"], dtype=float).reshape(-1, 12)
+    if len(o) < 2:
+        raise bagmod.BagError(f"{name}: fewer than two odometry/filtered messages")
+    pose = PoseSeries(
+        t=o[:, 0], x=o[:, 1], y=o[:, 2], yaw=yaw_from_quaternion(o[:, 3], o[:, 4], o[:, 5], o[:, 6]),
+        var_x=o[:, 7], var_y=o[:, 8], cov_xy=o[:, 9], var_yaw=o[:, 10], speed=o[:, 11],
+    )  # fmt: skip
+    att = None
+    if rows["imu"]:
+        a = np.asarray(rows["imu"], dtype=float)
+        r, p = roll_pitch_from_quaternion(a[:, 1], a[:, 2], a[:, 3], a[:, 4])
+        att = AttitudeSeries(a[:, 0], r, p)
+    else:
+        notes.append("no imu/data orientation: roll and pitch taken as 0")
+    temp = None
+    if rows["temp"]:
+        a = np.asarray(rows["temp"], dtype=float)
+        temp = (a[:, 0], a[:, 1], a[:, 2])
+    fixes = None
+    if rows["fix"]:
+        a = np.asarray(rows["fix"], dtype=float)
+        fixes = (a[:, 0], a[:, 1])
+    else:
+        notes.append("no gnss/fix: the GNSS-quality flag is not checked")
+    pings = {}
+    for sname in vcfg.names:
+        if rows[sname]:
+            a = np.asarray(rows[sname], dtype=float)
+            pings[sname] = (a[:, 0], a[:, 1])
+    return pipeline.SurveyData(
+        pings=pings, pose=pose, attitude=att, temperature=temp, fixes=fixes,
+        simulated=simulated, source=name, notes=notes,
+    )  # fmt: skip
+
+
+def default_datum() -> tuple[float, float, float]:
+    from morvarid_common.paths import config_file
+
+    doc = yaml.safe_load(config_file("morvarid_ekf", "ekf.yaml").read_text())
+    p = doc["ekf"]["ros__parameters"]
+    return float(p["datum_lat"]), float(p["datum_lon"]), float(p.get("datum_alt", 0.0))
+
+
+def merge(parts: list[pipeline.Soundings], sources: list[str]) -> pipeline.Soundings:
+    cols = {}
+    for k in parts[0].columns:
+        cols[k] = np.concatenate([p.columns[k] for p in parts])
+    cols["source_index"] = np.concatenate(
+        [np.full(len(p), i, dtype=np.int64) for i, p in enumerate(parts)]
+    )
+    notes = [
+        f"{Path(src).name}: {n}" for p, src in zip(parts, sources, strict=True) for n in p.notes
+    ]
+    return pipeline.Soundings(cols, parts[0].sounders, notes, [Path(x).name for x in sources])
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="morvarid bathy",
+        description="Georeferenced soundings, S-44 uncertainty, flags and depth grids from bags.",
+    )
+    p.add_argument("bags", nargs="+", metavar="BAG", help="bag directories (or their .mcap)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--resolution", type=float, default=2.0,
+                   help="grid node size, m (default 2: single-beam lines 25 m apart)")  # fmt: skip
+    p.add_argument("--config", default="", help="vessel file (default: the simulated boat's)")
+    p.add_argument("--datum", default="", help="LAT,LON[,H] of the map frame (default: ekf.yaml)")
+    p.add_argument("--json", action="store_true", help="print report.json to stdout")
+    return p
+
+
+def run(args) -> int:
+    try:
+        vcfg = vessel.load(args.config or vessel.default_path())
+    except (vessel.VesselConfigError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if not args.resolution > 0:
+        print("error: --resolution must be > 0", file=sys.stderr)
+        return 2
+    try:
+        datum = tuple(float(v) for v in args.datum.split(",")) if args.datum else default_datum()
+        if len(datum) == 2:
+            datum = (*datum, 0.0)
+        geo = Geodesy(*datum)
+    except (ValueError, TypeError) as exc:
+        print(f"error: --datum: {exc}", file=sys.stderr)
+        return 2
+    parts, sources, errors = [], [], []
+    simulated = vcfg.simulated
+    for b in args.bags:
+        try:
+            data = load_survey(b, vcfg)
+            parts.append(pipeline.process(data, vcfg, geo, qc.QcConfig()))
+            sources.append(data.source)
+            simulated = simulated or data.simulated
+        except (bagmod.BagError, ValueError) as exc:
+            errors.append(str(exc))
+            print(f"error: {exc}", file=sys.stderr)
+    if not parts:
+        print("error: no bag gave soundings; nothing written", file=sys.stderr)
+        return 1
+    s = merge(parts, sources)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"soundings": str(products.write_soundings_csv(s, out / "soundings.csv", simulated))}
+    clean = s.clean & np.isfinite(s.columns["easting"])
+    grid = None
+    if clean.any():
+        c = s.columns
+        spec = gridmod.GridSpec.covering(c["easting"][clean], c["northing"][clean], args.resolution)
+        grid = gridmod.weighted_grid(
+            c["easting"][clean], c["northing"][clean], c["depth"][clean], c["tvu95"][clean], spec
+        )
+    datum_name = vcfg.water_level.datum
+    t0 = float(np.nanmin(s.columns["ping_time"]))
+    import datetime as _dt
+
+    date = _dt.datetime.fromtimestamp(int(t0), tz=_dt.UTC).strftime("%Y-%m-%dT%H:%M:%S")
+    label = "SIMULATED data (morvarid_sim)" if simulated else "recorded data"
+    tags = {
+        "MORVARID_SOURCE": "simulated" if simulated else "recorded",
+        "VERTICAL_DATUM": datum_name,
+        "DEPTH_SIGN": "positive down (depth below the vertical datum)",
+        "HORIZONTAL_CRS": f"{geo.crs_name} (EPSG:{geo.epsg})",
+        "VESSEL": vcfg.name,
+        "GRID_METHOD": "uncertainty-weighted mean",
+    }
+    if grid is not None:
+        files["geotiff"] = str(products.write_geotiff(grid, out / "grid.tif", geo.crs, tags))
+        if products.bag_available():
+            files["bag"] = str(
+                products.write_bag(
+                    grid,
+                    out / "grid.bag",
+                    geo.crs,
+                    datum_name,
+                    date,
+                    f"{label}: Morvarid single-beam survey grid",
+                )  # fmt: skip
+            )
+        else:
+            s.notes.append("GDAL has no BAG driver here: grid.bag not written")
+    meta = {
+        "simulated": simulated,
+        "label": label,
+        "bags": sources,
+        "bag_errors": errors,
+        "vessel": {"name": vcfg.name, "file": vcfg.source, "simulated": vcfg.simulated},
+        "datums": {
+            "horizontal": f"{geo.crs_name} (EPSG:{geo.epsg})",
+            "map_frame_origin": {"lat": geo.lat0, "lon": geo.lon0, "h": geo.h0},
+            "vertical": datum_name,
+            "water_level_source": vcfg.water_level.source,
+            "sound_speed_source": vcfg.sound_speed.source,
+        },
+        "beam_width_deg": {t.name: t.beam_width_deg for t in vcfg.transducers},
+        "files": files,
+    }
+    report = products.summary(s, grid, meta)
+    files["report"] = str(out / "report.json")
+    products.write_json(report, out / "report.json")
+    if args.json:
+        print(json.dumps(products._clean(report), indent=2, sort_keys=True))
+    else:
+        _print_summary(report)
+    return 0
+
+
+def _print_summary(r: dict) -> None:
+    s, q = r["soundings"], r["s44"]
+    print(f"{r['label']}: {len(r['bags'])} bag(s), vessel {r['vessel']['name']}")
+    print(f"soundings: {s['total']} ({s['clean']} clean, {s['flagged']} flagged: "
+          + ", ".join(f"{k} {v}" for k, v in s["flagged_by_reason"].items() if v) + ")")  # fmt: skip
+    for name, v in q["share_within_order"].items():
+        print(
+            f"  S-44 {name:9s}: TVU {100 * (v['tvu'] or 0):5.1f} %  THU {100 * (v['thu'] or 0):5.1f} %"
+        )
+    print(f"order met: TVU {q['order_met_tvu']}, THU {q['order_met_thu']}, "
+          f"both {q['order_met_tvu_and_thu']}")  # fmt: skip
+    g = r.get("grid")
+    if g:
+        print(f"grid: {g['size'][0]} x {g['size'][1]} at {g['resolution_m']} m, "
+              f"{g['nodes_with_data']} nodes with data, "
+              f"{100 * (g['share_nodes_with_5_or_more'] or 0):.1f} % with >= 5 soundings")  # fmt: skip
+    for k, v in r["files"].items():
+        print(f"  {k}: {v}")
+
+
+def main(argv=None) -> int:
+    return run(build_parser().parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
