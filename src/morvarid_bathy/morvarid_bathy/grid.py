@@ -110,12 +110,13 @@ def weighted_grid(x, y, z, tvu95, spec: GridSpec) -> Grid:
         mean_tvu = np.bincount(f, weights=uu, minlength=n) / cnt
     std = np.sqrt(var)
     unc = np.maximum(mean_tvu, s44.K_VERTICAL_95 * std)
-    # shoalest: sort by (node, depth) and take each node's first
-    order = np.lexsort((zz, f))
+    # shoalest: group by node (one integer sort) and take each group's minimum
+    order = np.argsort(f, kind="stable")
     fs = f[order]
-    first = np.concatenate([[True], fs[1:] != fs[:-1]]) if len(fs) else np.zeros(0, bool)
     shoal = np.full(n, np.nan)
-    shoal[fs[first]] = zz[order][first]
+    if len(fs):
+        starts = np.flatnonzero(np.concatenate([[True], fs[1:] != fs[:-1]]))
+        shoal[fs[starts]] = np.minimum.reduceat(zz[order], starts)
     empty = cnt == 0
 
     def shape(a, fill=np.nan):

@@ -12,12 +12,13 @@ gridding annex asks that for 95 % of the nodes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 K_VERTICAL_95 = 1.96
-K_HORIZONTAL_95 = 2.4477  # sqrt(-2 ln 0.05)
+K_HORIZONTAL_95 = math.sqrt(-2.0 * math.log(0.05))  # 2.4477: chi2 with 2 dof at 95 %
 MIN_SOUNDINGS_PER_NODE = 5
 NODE_SHARE = 0.95
 
