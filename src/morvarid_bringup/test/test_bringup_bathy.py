@@ -1,0 +1,46 @@
+"""`morvarid bathy`: bags in, survey products out (SIMULATED bags only)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from morvarid_bringup import bathy, cli, synthetic
+
+
+def test_bathy_on_a_simulated_bag_with_sonars_writes_the_products(tmp_path):
+    bag_dir = tmp_path / "bag"
+    synthetic.write_survey_bag(bag_dir, n_lines=2, length=60.0, sensors=True)
+    out = tmp_path / "out"
+    assert cli.main(["bathy", str(bag_dir), "--out", str(out), "--resolution", "2"]) == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["simulated"] is True and rep["label"].startswith("SIMULATED")
+    assert rep["datums"]["horizontal"].endswith("(EPSG:32639)")
+    s = rep["soundings"]
+    assert s["total"] > 100 and set(s["by_sounder"]) == {"port", "center", "stbd"}
+    # the bag's sounders publish 12.0 m = 11.7 m below the transducer + the driver's
+    # 0.3 m offset: the chain gives 12.0 m below the surface (draft once, not 12.3)
+    assert abs(s["depth_m"]["median"] - 12.0) < 1e-6
+    for name in ("soundings.csv", "grid.tif", "report.json"):
+        assert (out / name).stat().st_size > 0
+    lines = (out / "soundings.csv").read_text().splitlines()
+    assert lines[0].startswith("# SIMULATED")
+    assert len(lines) - 3 == s["total"]
+
+
+def test_bathy_on_a_bag_without_sonars_says_why_and_writes_nothing(tmp_path, capsys):
+    bag_dir = tmp_path / "bag"
+    synthetic.write_survey_bag(bag_dir, n_lines=1, length=30.0, sensors=False)
+    out = tmp_path / "out"
+    assert bathy.main([str(bag_dir), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "no sonar/<name>/depth topics" in err and "nothing written" in err
+    assert not out.exists()
+
+
+def test_bathy_refuses_a_bad_vessel_file(tmp_path, capsys):
+    bad = tmp_path / "vessel.yaml"
+    bad.write_text("vessel: {name: x, simulated: true}\ntransducers: {}\n")
+    assert bathy.main(["nobag", "--out", str(tmp_path / "o"), "--config", str(bad)]) == 2
+    assert "transducers" in capsys.readouterr().err
+    assert np.isfinite(bathy.default_datum()[0])
