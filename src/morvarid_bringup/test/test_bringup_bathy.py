@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+
 from morvarid_bringup import bathy, cli, synthetic
 
 
