@@ -19,6 +19,8 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>
+  <test_depend>morvarid_sim</test_depend>
+  <test_depend>morvarid_drivers</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
