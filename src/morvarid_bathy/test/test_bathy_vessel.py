@@ -9,6 +9,7 @@ import pytest
 import yaml
 from morvarid_bathy import vessel
 from morvarid_common.paths import config_file
+
 from morvarid_sim.config import SimConfig
 
 
