@@ -107,12 +107,13 @@ def _bands(grid: Grid):
     ]
 
 
-def write_geotiff(grid: Grid, path, crs, tags: dict) -> Path:
+def write_geotiff(grid: Grid, path, crs, tags: dict, extra_bands=()) -> Path:
+    """``extra_bands``: more (name, array, unit) bands after the five of ``_bands``."""
     import rasterio
     from rasterio.transform import from_origin
 
     sp = grid.spec
-    bands = _bands(grid)
+    bands = _bands(grid) + list(extra_bands)
     profile = dict(
         driver="GTiff", width=sp.ncols, height=sp.nrows, count=len(bands), dtype="float32",
         crs=crs, transform=from_origin(sp.x0, sp.y1, sp.resolution, sp.resolution),
@@ -162,7 +163,23 @@ def write_bag(grid: Grid, path, crs, chart_datum: str, date: str, abstract: str)
     return Path(path)
 
 
-def summary(s: Soundings, grid: Grid | None, meta: dict) -> dict:
+def grid_summary(grid: Grid) -> dict:
+    cnt = grid.count[grid.count > 0]
+    n_nodes = int(cnt.size)
+    five = int(np.count_nonzero(cnt >= s44.MIN_SOUNDINGS_PER_NODE))
+    return {
+        "method": grid.method,
+        "resolution_m": grid.spec.resolution,
+        "size": [grid.spec.nrows, grid.spec.ncols],
+        "nodes_with_data": n_nodes,
+        "nodes_with_5_or_more": five,
+        "share_nodes_with_5_or_more": five / n_nodes if n_nodes else float("nan"),
+        "gridding_annex_met": bool(n_nodes and five / n_nodes >= s44.NODE_SHARE),
+        "soundings_per_node": _stats(cnt.astype(float)),
+    }
+
+
+def summary(s: Soundings, grid: Grid | None, meta: dict, cube: Grid | None = None) -> dict:
     """report.json: the S-44 Ed. 6 summary of a processed survey."""
     c = s.columns
     clean = s.clean
@@ -197,19 +214,9 @@ def summary(s: Soundings, grid: Grid | None, meta: dict) -> dict:
         "notes": list(s.notes),
     }
     if grid is not None:
-        cnt = grid.count[grid.count > 0]
-        n_nodes = int(cnt.size)
-        five = int(np.count_nonzero(cnt >= s44.MIN_SOUNDINGS_PER_NODE))
-        out["grid"] = {
-            "method": grid.method,
-            "resolution_m": grid.spec.resolution,
-            "size": [grid.spec.nrows, grid.spec.ncols],
-            "nodes_with_data": n_nodes,
-            "nodes_with_5_or_more": five,
-            "share_nodes_with_5_or_more": five / n_nodes if n_nodes else float("nan"),
-            "gridding_annex_met": bool(n_nodes and five / n_nodes >= s44.NODE_SHARE),
-            "soundings_per_node": _stats(cnt.astype(float)),
-        }
+        out["grid"] = grid_summary(grid)
+    if cube is not None:
+        out["grid_cube"] = grid_summary(cube)
     return out
 
 

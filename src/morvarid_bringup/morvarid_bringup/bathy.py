@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from morvarid_bathy import cube, pipeline, products, qc, vessel
 from morvarid_bathy import grid as gridmod
-from morvarid_bathy import pipeline, products, qc, vessel
 from morvarid_bathy.georef import (
     AttitudeSeries,
     Geodesy,
@@ -153,6 +153,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="grid node size, m (default 2: single-beam lines 25 m apart)")  # fmt: skip
     p.add_argument("--config", default="", help="vessel file (default: the simulated boat's)")
     p.add_argument("--datum", default="", help="LAT,LON[,H] of the map frame (default: ekf.yaml)")
+    p.add_argument("--method", choices=("mean", "cube", "both"), default="both",
+                   help="grids: uncertainty-weighted mean (grid.tif, grid.bag), CUBE "
+                   "(grid_cube.tif), or both (default)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print report.json to stdout")
     return p
 
@@ -193,13 +196,17 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     files = {"soundings": str(products.write_soundings_csv(s, out / "soundings.csv", simulated))}
     clean = s.clean & np.isfinite(s.columns["easting"])
-    grid = None
+    grid = cube_grid = cube_extra = None
     if clean.any():
         c = s.columns
-        spec = gridmod.GridSpec.covering(c["easting"][clean], c["northing"][clean], args.resolution)
-        grid = gridmod.weighted_grid(
-            c["easting"][clean], c["northing"][clean], c["depth"][clean], c["tvu95"][clean], spec
-        )
+        ex, no, z = c["easting"][clean], c["northing"][clean], c["depth"][clean]
+        spec = gridmod.GridSpec.covering(ex, no, args.resolution)
+        if args.method in ("mean", "both"):
+            grid = gridmod.weighted_grid(ex, no, z, c["tvu95"][clean], spec)
+        if args.method in ("cube", "both"):
+            cube_grid, cube_extra = cube.cube_grid(
+                ex, no, z, c["tvu95"][clean], c["thu95"][clean], spec
+            )
     datum_name = vcfg.water_level.datum
     t0 = float(np.nanmin(s.columns["ping_time"]))
     import datetime as _dt
@@ -214,6 +221,20 @@ def run(args) -> int:
         "VESSEL": vcfg.name,
         "GRID_METHOD": "uncertainty-weighted mean",
     }
+    if cube_grid is not None:
+        extra = [
+            ("hypotheses", cube_extra["hypotheses"].astype(float), "CUBE depth hypotheses"),
+            ("strength", cube_extra["strength"], "chosen hypothesis's share of the soundings"),
+        ]
+        files["geotiff_cube"] = str(
+            products.write_geotiff(
+                cube_grid,
+                out / "grid_cube.tif",
+                geo.crs,
+                {**tags, "GRID_METHOD": cube_grid.method},
+                extra,
+            )  # fmt: skip
+        )
     if grid is not None:
         files["geotiff"] = str(products.write_geotiff(grid, out / "grid.tif", geo.crs, tags))
         if products.bag_available():
@@ -245,7 +266,7 @@ def run(args) -> int:
         "beam_width_deg": {t.name: t.beam_width_deg for t in vcfg.transducers},
         "files": files,
     }
-    report = products.summary(s, grid, meta)
+    report = products.summary(s, grid, meta, cube_grid)
     files["report"] = str(out / "report.json")
     products.write_json(report, out / "report.json")
     if args.json:
@@ -266,9 +287,10 @@ def _print_summary(r: dict) -> None:
         )
     print(f"order met: TVU {q['order_met_tvu']}, THU {q['order_met_thu']}, "
           f"both {q['order_met_tvu_and_thu']}")  # fmt: skip
-    g = r.get("grid")
-    if g:
-        print(f"grid: {g['size'][0]} x {g['size'][1]} at {g['resolution_m']} m, "
+    for g in (r.get("grid"), r.get("grid_cube")):
+        if not g:
+            continue
+        print(f"grid ({g['method']}): {g['size'][0]} x {g['size'][1]} at {g['resolution_m']} m, "
               f"{g['nodes_with_data']} nodes with data, "
               f"{100 * (g['share_nodes_with_5_or_more'] or 0):.1f} % with >= 5 soundings")  # fmt: skip
     for k, v in r["files"].items():

@@ -1,0 +1,171 @@
+"""CUBE: Combined Uncertainty and Bathymetry Estimator (Calder and Mayer 2003).
+
+Written here because no maintained CUBE installs from the package registries (NOAA's
+bathycube and bathygrid are git-only; the original is in closed or C++ code bases),
+and the issue asks for it beside the weighted mean. This is the algorithm of
+B. R. Calder and L. A. Mayer, "Automatic processing of high-rate, high-density
+multibeam echosounder data", Geochem. Geophys. Geosyst. 4(6), 1048 (2003), for the
+single-beam soundings of this boat:
+
+1. Each sounding is offered to every node within the capture distance
+   (``max(capture_scale * depth, capture_minimum)``, and at least ``resolution`` here:
+   single-beam lines 25 m apart would otherwise leave most nodes of a 2 m grid
+   without a sounding), with its vertical variance propagated to the node:
+   ``v' = v (1 + ((r + k_h sigma_h) / resolution) ^ alpha)`` (r the distance to the node,
+   sigma_h the sounding's horizontal 1 sigma, k_h = ``horizontal_scale``, alpha =
+   ``distance_exponent``): far or poorly positioned soundings count for less.
+2. A median pre-filter per node: soundings wait in a depth-sorted queue of
+   ``queue_length``; once it is full each new one releases the queue's median into the
+   estimator, which tames the order of arrival and isolated outliers. The queue is
+   flushed at the end.
+3. Per node, depth hypotheses, each a one-dimensional Kalman estimate (mean, variance,
+   count). A released sounding updates the hypothesis nearest to it in normalised
+   distance ``|z - mu| / sqrt(v' + var)`` if that is below ``gate`` (Calder and Mayer's
+   4 sigma), else it starts a new hypothesis.
+4. Disambiguation: the hypothesis with the most soundings (CUBE's "number of samples"
+   rule); the node reports its mean, its 95 % uncertainty (1.96 sqrt(posterior
+   variance)), the number of hypotheses and the chosen one's share of the node's
+   soundings (its strength).
+
+Not implemented: CUBE's intervention monitor (the Bayes-factor run-length test that
+spawns a hypothesis on a slow change; the gate spawns them on jumps) and the other
+disambiguation rules (prior, likelihood, predicted surface). The posterior variance
+falls as 1/n like any mean's and so does not hold the soundings' common (systematic)
+errors: the weighted-mean grid's "greater of" uncertainty is the product's default.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import s44
+from .grid import Grid, GridSpec
+
+
+@dataclass(frozen=True)
+class CubeConfig:
+    capture_scale: float = 0.05  # fraction of depth (bathycube default)
+    capture_minimum: float = 0.5  # m (bathycube default)
+    distance_exponent: float = 2.0
+    horizontal_scale: float = 2.95  # k_h (CUBE's horizontal error scalar)
+    gate: float = 4.0  # normalised distance that starts a new hypothesis
+    queue_length: int = 11  # median pre-filter (bathycube default)
+
+    def validate(self) -> None:
+        if self.queue_length < 1 or self.queue_length % 2 == 0:
+            raise ValueError("cube.queue_length must be odd and >= 1")
+        for name in ("capture_scale", "capture_minimum", "distance_exponent", "gate"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"cube.{name} must be > 0")
+        if self.horizontal_scale < 0:
+            raise ValueError("cube.horizontal_scale must be >= 0")
+
+
+class _Node:
+    __slots__ = ("queue", "hyp")
+
+    def __init__(self):
+        self.queue: list[tuple[float, float]] = []  # (depth, variance) sorted by depth
+        self.hyp: list[list[float]] = []  # [mean, variance, count]
+
+    def offer(self, z: float, v: float, qlen: int, gate: float) -> None:
+        bisect.insort(self.queue, (z, v))
+        if len(self.queue) >= qlen:  # full: release the median
+            z0, v0 = self.queue.pop(len(self.queue) // 2)
+            self.assimilate(z0, v0, gate)
+
+    def flush(self, gate: float) -> None:
+        while self.queue:
+            z0, v0 = self.queue.pop(len(self.queue) // 2)
+            self.assimilate(z0, v0, gate)
+
+    def assimilate(self, z: float, v: float, gate: float) -> None:
+        best, best_d = None, math.inf
+        for h in self.hyp:
+            d = abs(z - h[0]) / math.sqrt(v + h[1])
+            if d < best_d:
+                best, best_d = h, d
+        if best is None or best_d > gate:
+            self.hyp.append([z, v, 1.0])
+            return
+        k = best[1] / (best[1] + v)
+        best[0] += k * (z - best[0])
+        best[1] *= 1.0 - k
+        best[2] += 1.0
+
+
+def cube_grid(x, y, z, tvu95, thu95, spec: GridSpec, cfg: CubeConfig | None = None):
+    """CUBE grid of soundings (in the order given: their time order).
+
+    Returns ``(Grid, extra)`` with ``extra`` holding ``hypotheses`` (per node) and
+    ``strength`` (the chosen hypothesis's share of the node's soundings)."""
+    cfg = cfg or CubeConfig()
+    cfg.validate()
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    z = np.asarray(z, float)
+    var = (np.asarray(tvu95, float) / s44.K_VERTICAL_95) ** 2
+    sh = np.asarray(thu95, float) / s44.K_HORIZONTAL_95
+    ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z) & np.isfinite(var) & (var > 0)
+    sh = np.where(np.isfinite(sh), sh, 0.0)
+    res = spec.resolution
+    nodes: dict[int, _Node] = {}
+    xs0 = spec.x0 + 0.5 * res
+    ys0 = spec.y1 - 0.5 * res
+    for i in np.flatnonzero(ok):
+        cap = max(cfg.capture_scale * z[i], cfg.capture_minimum, res)
+        c_lo = max(0, math.ceil((x[i] - cap - xs0) / res))
+        c_hi = min(spec.ncols - 1, math.floor((x[i] + cap - xs0) / res))
+        r_lo = max(0, math.ceil((ys0 - (y[i] + cap)) / res))
+        r_hi = min(spec.nrows - 1, math.floor((ys0 - (y[i] - cap)) / res))
+        for row in range(r_lo, r_hi + 1):
+            ny = ys0 - row * res
+            for col in range(c_lo, c_hi + 1):
+                nx = xs0 + col * res
+                r = math.hypot(x[i] - nx, y[i] - ny)
+                if r > cap:
+                    continue
+                v = var[i] * (
+                    1.0 + ((r + cfg.horizontal_scale * sh[i]) / res) ** cfg.distance_exponent
+                )
+                key = row * spec.ncols + col
+                node = nodes.get(key)
+                if node is None:
+                    node = nodes[key] = _Node()
+                node.offer(float(z[i]), float(v), cfg.queue_length, cfg.gate)
+    n = spec.nrows * spec.ncols
+    depth = np.full(n, np.nan)
+    unc = np.full(n, np.nan)
+    count = np.zeros(n, dtype=np.int64)
+    nhyp = np.zeros(n, dtype=np.int64)
+    strength = np.full(n, np.nan)
+    spread = np.full(n, np.nan)
+    shoal = np.full(n, np.nan)
+    for key in sorted(nodes):
+        node = nodes[key]
+        node.flush(cfg.gate)
+        total = sum(h[2] for h in node.hyp)
+        best = max(node.hyp, key=lambda h: (h[2], -h[1]))
+        depth[key] = best[0]
+        unc[key] = s44.K_VERTICAL_95 * math.sqrt(best[1])
+        count[key] = int(total)
+        nhyp[key] = len(node.hyp)
+        strength[key] = best[2] / total
+        means = [h[0] for h in node.hyp]
+        spread[key] = max(means) - min(means)
+        shoal[key] = min(means)
+    shape = (spec.nrows, spec.ncols)
+    g = Grid(
+        spec=spec,
+        depth=depth.reshape(shape),
+        uncertainty=unc.reshape(shape),
+        count=count.reshape(shape),
+        std=spread.reshape(shape),  # CUBE has no sample std: the spread of its hypotheses
+        shoalest=shoal.reshape(shape),  # the shoalest hypothesis
+        method="CUBE (Calder and Mayer 2003; number-of-samples disambiguation)",
+    )
+    return g, {"hypotheses": nhyp.reshape(shape), "strength": strength.reshape(shape)}
