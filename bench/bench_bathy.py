@@ -8,7 +8,9 @@ over a 600 m x 300 m area:
 - baseline: ``scipy.stats.binned_statistic_2d(x, y, z, "mean")`` on the grid's edges;
 - ``morvarid_bathy.grid.plain_mean`` (np.bincount): must be identical to 1e-9;
 - ``morvarid_bathy.grid.weighted_grid`` (the product's grid: weighted mean, count,
-  std, shoalest, uncertainty), for its own throughput.
+  std, shoalest, uncertainty), for its own throughput;
+- ``morvarid_bathy.cube.cube_grid`` on the first ``--cube-n`` soundings (pure Python:
+  one pass per sounding and node), its throughput.
 
 Prints the times, the largest difference and the ratio scipy / plain mean.
 """
@@ -19,7 +21,7 @@ import argparse
 import time
 
 import numpy as np
-from morvarid_bathy import grid
+from morvarid_bathy import cube, grid
 from scipy.stats import binned_statistic_2d
 
 
@@ -37,6 +39,7 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=1_000_000)
     ap.add_argument("--resolution", type=float, default=2.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--cube-n", type=int, default=20_000)
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     x = rng.uniform(711000.25, 711599.75, args.n)
@@ -53,6 +56,9 @@ def main(argv=None) -> int:
     )
     mine, t_mine = best(lambda: grid.plain_mean(x, y, z, spec), args.repeat)
     _, t_w = best(lambda: grid.weighted_grid(x, y, z, tvu, spec), args.repeat)
+    m = min(args.cube_n, args.n)
+    thu = np.full(m, 1.0)
+    _, t_cube = best(lambda: cube.cube_grid(x[:m], y[:m], z[:m], tvu[:m], thu, spec), 1)
     both = np.isfinite(ref)
     same_nodes = bool(np.array_equal(both, np.isfinite(mine)))
     diff = float(np.max(np.abs(mine[both] - ref[both])))
@@ -61,6 +67,8 @@ def main(argv=None) -> int:
     print(f"morvarid_bathy plain_mean      : {t_mine * 1e3:8.1f} ms")
     print(f"morvarid_bathy weighted_grid   : {t_w * 1e3:8.1f} ms (weighted mean, count, std, "
           f"shoalest, uncertainty: {args.n / t_w / 1e6:.1f} M soundings/s)")  # fmt: skip
+    print(f"morvarid_bathy cube_grid       : {t_cube * 1e3:8.1f} ms for {m} soundings "
+          f"({m / t_cube / 1e3:.1f} k soundings/s)")  # fmt: skip
     print(f"max |plain_mean - scipy| = {diff:.3g} m, same empty nodes: {same_nodes}")
     print(f"speed ratio scipy / plain_mean = {t_scipy / t_mine:.2f}x")
     ok = same_nodes and diff <= 1e-9
