@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import coverage, s44
 from . import qc as qcmod
-from . import s44
 from .grid import Grid
 from .pipeline import Soundings
 
@@ -179,7 +179,9 @@ def grid_summary(grid: Grid) -> dict:
     }
 
 
-def summary(s: Soundings, grid: Grid | None, meta: dict, cube: Grid | None = None) -> dict:
+def summary(
+    s: Soundings, grid: Grid | None, meta: dict, cube: Grid | None = None, cov: dict | None = None
+) -> dict:
     """report.json: the S-44 Ed. 6 summary of a processed survey."""
     c = s.columns
     clean = s.clean
@@ -208,11 +210,22 @@ def summary(s: Soundings, grid: Grid | None, meta: dict, cube: Grid | None = Non
             "order_met_thu": s44.order_met(share, "thu"),
             "order_met_tvu_and_thu": s44.order_met(share, "both"),
             "rule": ">= 95 % of the clean soundings within the order's TVU (THU) at their depth",
-            "coverage": "not computed yet (beam footprints per sounder are a later step); the "
-            "single-beam lines of this boat do not give the 100 % coverage Special and 1a need",
         },
         "notes": list(s.notes),
     }
+    q = out["s44"]
+    if cov is not None:
+        q["coverage"] = {
+            **cov,
+            "method": "union of the clean soundings' beam footprints (radius D tan(beam/2)) "
+            "over the convex hull of the soundings",
+            "order_allowed": coverage.order_allowed(cov["share"]),
+        }
+        names = [o.name for o in s44.ORDERS]
+        parts = [q["order_met_tvu_and_thu"], q["coverage"]["order_allowed"]]
+        q["order_met_overall"] = (
+            None if None in parts else names[max(names.index(p) for p in parts)]
+        )
     if grid is not None:
         out["grid"] = grid_summary(grid)
     if cube is not None:

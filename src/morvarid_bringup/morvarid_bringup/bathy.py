@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from morvarid_bathy import cube, pipeline, products, qc, vessel
+from morvarid_bathy import coverage, cube, pipeline, plots, products, qc, vessel
 from morvarid_bathy import grid as gridmod
 from morvarid_bathy.georef import (
     AttitudeSeries,
@@ -266,7 +266,21 @@ def run(args) -> int:
         "beam_width_deg": {t.name: t.beam_width_deg for t in vcfg.transducers},
         "files": files,
     }
-    report = products.summary(s, grid, meta, cube_grid)
+    cov = None
+    if clean.any():
+        c = s.columns
+        beam = np.array([t.beam_width_deg for t in vcfg.transducers])[c["sounder_index"][clean]]
+        radius = coverage.footprint_radius(c["below_transducer"][clean], beam)
+        cov = coverage.insonified(c["easting"][clean], c["northing"][clean], radius)
+        main = grid if grid is not None else cube_grid
+        tx, ty = c["easting"][clean], c["northing"][clean]
+        files["depth_png"] = str(
+            plots.depth_map(main, tx, ty, out / "depth.png", label, datum_name)
+        )
+        files["coverage_png"] = str(
+            plots.coverage_map(main, tx, ty, out / "coverage.png", label, cov["share"])
+        )
+    report = products.summary(s, grid, meta, cube_grid, cov)
     files["report"] = str(out / "report.json")
     products.write_json(report, out / "report.json")
     if args.json:
@@ -287,6 +301,11 @@ def _print_summary(r: dict) -> None:
         )
     print(f"order met: TVU {q['order_met_tvu']}, THU {q['order_met_thu']}, "
           f"both {q['order_met_tvu_and_thu']}")  # fmt: skip
+    cov = q.get("coverage")
+    if cov:
+        print(f"coverage: {100 * (cov['share'] or 0):.1f} % insonified of "
+              f"{cov['area_m2']:.0f} m^2: allows Order {cov['order_allowed']}; "
+              f"overall: Order {q.get('order_met_overall')}")  # fmt: skip
     for g in (r.get("grid"), r.get("grid_cube")):
         if not g:
             continue
