@@ -36,6 +36,9 @@ class SurveyData:
     simulated: bool = False
     source: str = ""
     notes: list[str] = field(default_factory=list)
+    # offsets already in the depths, per sounder, when not the vessel file's
+    # published_offset (0 for depths read from the raw DBT/DPT sentences)
+    published_offsets: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -117,7 +120,8 @@ def process(
             roll, pitch = data.attitude.at(t)
         else:
             roll, pitch = np.zeros(n), np.zeros(n)
-        raw = vertical.below_transducer(published, tr.published_offset)
+        applied = float(data.published_offsets.get(tr.name, tr.published_offset))
+        raw = vertical.below_transducer(published, applied)
         flags = np.zeros(n, dtype=np.int64)
         # --- sound speed
         temp = np.full(n, np.nan)
@@ -205,7 +209,7 @@ def process(
                 "stamp": stamp,
                 "ping_time": t,
                 "published_depth": published,
-                "published_offset": np.full(n, tr.published_offset),
+                "published_offset": np.full(n, applied),
                 "raw_below_transducer": raw,
                 "temperature_c": temp,
                 "sound_speed_set": c_set,

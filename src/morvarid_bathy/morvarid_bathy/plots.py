@@ -36,7 +36,7 @@ def depth_map(g: Grid, track_x, track_y, path, label: str = "", datum: str = "")
     im = ax.imshow(d, extent=_extent(g), origin="upper", cmap="viridis_r", interpolation="nearest")
     fig.colorbar(im, ax=ax, shrink=0.8, label="depth, m (positive down)")
     xs, ys = g.spec.node_centres()
-    if np.count_nonzero(~d.mask) >= 4 and float(d.max() - d.min()) > 0:
+    if np.count_nonzero(~d.mask) >= 4 and float(d.max() - d.min()) >= 0.05:
         levels = np.linspace(float(d.min()), float(d.max()), 8)
         cs = ax.contour(xs, ys, d, levels=levels, colors="k", linewidths=0.5)
         ax.clabel(cs, fmt="%.1f", fontsize=6)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -50,12 +51,17 @@ def load_survey(path, vcfg: vessel.VesselConfig) -> pipeline.SurveyData:
         }
         sonar = {name: reader.find(f"sonar/{name}/depth") for name in vcfg.names}
         notes = []
-        if not any(sonar.values()):
+        nmea_topic = reader.find("sonar/nmea")
+        nmea_pings: dict = {}
+        if not any(sonar.values()) and nmea_topic:
+            nmea_pings = _nmea_pings(reader, nmea_topic, vcfg, notes)
+        if not any(sonar.values()) and not nmea_pings:
             have = sorted(t for t in reader.types if "sonar" in t) or ["none"]
             raise bagmod.BagError(
-                f"{reader.path}: no sonar/<name>/depth topics for the vessel file's sounders "
-                f"{vcfg.names} (sonar topics in the bag: {', '.join(have)}); record them "
-                "(the recorder's `topics` parameter) to process soundings"
+                f"{reader.path}: no sonar/<name>/depth topics (nor DBT/DPT in sonar/nmea) for "
+                f"the vessel file's sounders {vcfg.names} (sonar topics in the bag: "
+                f"{', '.join(have)}); record them (the recorder's `topics` parameter) to "
+                "process soundings"
             )
         if topics["odom"] is None:
             raise bagmod.BagError(f"{reader.path}: no odometry/filtered to place soundings")
@@ -115,10 +121,63 @@ def load_survey(path, vcfg: vessel.VesselConfig) -> pipeline.SurveyData:
         if rows[sname]:
             a = np.asarray(rows[sname], dtype=float)
             pings[sname] = (a[:, 0], a[:, 1])
+    offsets = {}
+    if nmea_pings:
+        pings = nmea_pings
+        offsets = {k: 0.0 for k in nmea_pings}  # depths below the transducer
     return pipeline.SurveyData(
         pings=pings, pose=pose, attitude=att, temperature=temp, fixes=fixes,
-        simulated=simulated, source=name, notes=notes,
+        simulated=simulated, source=name, notes=notes, published_offsets=offsets,
     )  # fmt: skip
+
+
+_TAG = re.compile(r"^\\s:([^*\\]+)\*[0-9A-Fa-f]{2}\\(.*)$")
+
+
+def _nmea_pings(reader, topic: str, vcfg: vessel.VesselConfig, notes: list) -> dict:
+    """Depths below the transducer from the raw DBT/DPT sentences of ``sonar/nmea``
+    (each prefixed by sonar_node with a TAG block naming its sounder), parsed by the
+    driver's own rules (``morvarid_drivers.sonar``: DPT preferred, DBT when no DPT).
+    The String messages carry no stamp: the bag's log time is the receive time."""
+    from morvarid_drivers.nmea import NoData, Rejected, SentenceDecoder
+
+    from morvarid_drivers import sonar
+
+    names = vcfg.names
+    cfg = sonar.SonarConfig(names=names, ports=["bag"] * len(names), offsets=[0.0] * len(names))
+    mappers = {n: sonar.SonarMapper(cfg, n, 0.0) for n in names}
+    decoder = SentenceDecoder(sonar.SUPPORTED, accept_missing_checksum=False)
+    out: dict[str, list] = {n: [] for n in names}
+    dpt_offsets: dict[str, list] = {n: [] for n in names}
+    bad = 0
+    for _, log_ns, raw in reader.messages([topic]):
+        text = reader.decode(topic, raw).data.strip()
+        m = _TAG.match(text)
+        if not m or m.group(1) not in mappers:
+            continue
+        name, body = m.group(1), m.group(2)
+        try:
+            s = decoder.decode(body)
+            if s.kind == "DPT" and s.get("offset") is not None:
+                dpt_offsets[name].append(float(s.get("offset")))
+            for d in mappers[name].handle(s, log_ns * 1e-9):
+                if isinstance(d, sonar.Depth):
+                    out[name].append((log_ns * 1e-9, d.below_transducer))
+        except (Rejected, NoData, ValueError):
+            bad += 1
+    notes.append("depths from the raw sonar/nmea DBT/DPT sentences (stamped at the bag's log time)")
+    if bad:
+        notes.append(f"sonar/nmea: {bad} sentences without a usable depth (no bottom or bad)")
+    for n in names:
+        if dpt_offsets[n]:
+            off = float(np.median(dpt_offsets[n]))
+            draft = vcfg.transducer(n).draft
+            if off >= 0 and abs(off - draft) > 0.02:
+                notes.append(f"{n}: the sounder's DPT offset {off:.2f} m differs from the vessel "
+                             f"file's draft {draft:.2f} m; the vessel file's draft is used")  # fmt: skip
+    return {
+        n: (np.array([r[0] for r in v]), np.array([r[1] for r in v])) for n, v in out.items() if v
+    }
 
 
 def default_datum() -> tuple[float, float, float]:

@@ -49,3 +49,23 @@ def test_bathy_refuses_a_bad_vessel_file(tmp_path, capsys):
     assert bathy.main(["nobag", "--out", str(tmp_path / "o"), "--config", str(bad)]) == 2
     assert "transducers" in capsys.readouterr().err
     assert np.isfinite(bathy.default_datum()[0])
+
+
+def test_bathy_reads_the_raw_sonar_sentences_when_the_depth_topics_are_absent(tmp_path):
+    from morvarid_bringup import bag as bagmod
+
+    full = tmp_path / "full"
+    synthetic.write_survey_bag(full, n_lines=1, length=40.0, sensors=True)
+    bag_dir = tmp_path / "nmea_only"
+    with bagmod.BagReader(full) as r, bagmod.BagWriter(bag_dir, custom_data=r.custom_data) as w:
+        keep = [t for t in r.types if not t.endswith("/depth")]
+        for t in keep:
+            w.add_topic(t, r.types[t], r.offered_qos(t))
+        for topic, log_ns, raw in r.messages(keep):
+            w.write(topic, log_ns, raw)
+    out = tmp_path / "out"
+    assert bathy.main([str(bag_dir), "--out", str(out), "--method", "mean"]) == 0
+    rep = json.loads((out / "report.json").read_text())
+    # SDDBT ... 12.0 M: 12.0 m below the transducer, + the 0.3 m draft once
+    assert abs(rep["soundings"]["depth_m"]["median"] - 12.3) < 1e-6
+    assert any("sonar/nmea" in n for n in rep["notes"])
