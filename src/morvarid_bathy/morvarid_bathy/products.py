@@ -107,8 +107,9 @@ def _bands(grid: Grid):
     ]
 
 
-def write_geotiff(grid: Grid, path, crs, tags: dict, extra_bands=()) -> Path:
-    """``extra_bands``: more (name, array, unit) bands after the five of ``_bands``."""
+def write_geotiff(grid: Grid, path, crs, tags: dict, extra_bands=(), valid=None) -> Path:
+    """``extra_bands``: more (name, array, unit) bands after the five of ``_bands``;
+    ``valid``: the nodes that hold values (default: those with soundings)."""
     import rasterio
     from rasterio.transform import from_origin
 
@@ -119,7 +120,7 @@ def write_geotiff(grid: Grid, path, crs, tags: dict, extra_bands=()) -> Path:
         crs=crs, transform=from_origin(sp.x0, sp.y1, sp.resolution, sp.resolution),
         nodata=NODATA_TIF, compress="deflate", predictor=3, tiled=False,
     )  # fmt: skip
-    empty = grid.count == 0
+    empty = grid.count == 0 if valid is None else ~np.asarray(valid, dtype=bool)
     with rasterio.Env(GDAL_NUM_THREADS="1"), rasterio.open(path, "w", **profile) as dst:
         for i, (name, arr, unit) in enumerate(bands, start=1):
             data = np.where(empty | ~np.isfinite(arr), NODATA_TIF, arr).astype("float32")

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from morvarid_bathy import coverage, cube, pipeline, plots, products, qc, vessel
+from morvarid_bathy import coverage, cube, pipeline, plots, products, qc, surface, vessel
 from morvarid_bathy import grid as gridmod
 from morvarid_bathy.georef import (
     AttitudeSeries,
@@ -215,6 +215,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("mean", "cube", "both"), default="both",
                    help="grids: uncertainty-weighted mean (grid.tif, grid.bag), CUBE "
                    "(grid_cube.tif), or both (default)")  # fmt: skip
+    p.add_argument("--max-interpolation", type=float, default=30.0,
+                   help="surface.tif: interpolate empty nodes up to this distance from data, m "
+                   "(0: no surface)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print report.json to stdout")
     return p
 
@@ -325,6 +328,28 @@ def run(args) -> int:
         "beam_width_deg": {t.name: t.beam_width_deg for t in vcfg.transducers},
         "files": files,
     }
+    surf = None
+    if grid is not None and args.max_interpolation > 0:
+        surf = surface.interpolate(grid, args.max_interpolation)
+        sgrid = gridmod.Grid(
+            spec=grid.spec, depth=surf.depth, uncertainty=surf.uncertainty, count=grid.count,
+            std=grid.std, shoalest=grid.shoalest,
+            method="uncertainty-weighted mean + linear interpolation between lines",
+        )  # fmt: skip
+        extra = [
+            ("interpolated", surf.interpolated.astype(float), "1: node filled by interpolation"),
+            ("distance", surf.distance, "m to the nearest node with soundings"),
+        ]
+        files["geotiff_surface"] = str(
+            products.write_geotiff(
+                sgrid,
+                out / "surface.tif",
+                geo.crs,
+                {**tags, "GRID_METHOD": sgrid.method},
+                extra,
+                valid=np.isfinite(surf.depth),
+            )
+        )
     cov = None
     if clean.any():
         c = s.columns
@@ -333,13 +358,37 @@ def run(args) -> int:
         cov = coverage.insonified(c["easting"][clean], c["northing"][clean], radius)
         main = grid if grid is not None else cube_grid
         tx, ty = c["easting"][clean], c["northing"][clean]
+        shown = main
+        if surf is not None:
+            shown = gridmod.Grid(spec=main.spec, depth=surf.depth, uncertainty=surf.uncertainty,
+                                 count=main.count, std=main.std, shoalest=main.shoalest,
+                                 method="weighted mean + interpolated")  # fmt: skip
         files["depth_png"] = str(
-            plots.depth_map(main, tx, ty, out / "depth.png", label, datum_name)
+            plots.depth_map(shown, tx, ty, out / "depth.png", label, datum_name)
         )
         files["coverage_png"] = str(
             plots.coverage_map(main, tx, ty, out / "coverage.png", label, cov["share"])
         )
     report = products.summary(s, grid, meta, cube_grid, cov)
+    if surf is not None:
+        n_i = int(surf.interpolated.sum())
+        report["surface"] = {
+            "method": "linear interpolation over the Delaunay triangulation of the data "
+            "nodes; no extrapolation",
+            "max_distance_m": surf.max_distance,
+            "nodes_interpolated": n_i,
+            "nodes_with_data": int((grid.count > 0).sum()),
+            "distance_m": products._stats(surf.distance[surf.interpolated]),
+            "uncertainty95_m": products._stats(surf.uncertainty[surf.interpolated]),
+            "uncertainty_model": "sqrt(u_nearest^2 + (1.96 s(r))^2), s(r) the data nodes' "
+            "RMS depth difference at lag r (not yet calibrated by leaving a line out)",
+            "structure_function": {
+                "lag_m": [round(float(v), 3) for v in surf.lags],
+                "rms_difference_m": [
+                    None if not np.isfinite(v) else round(float(v), 4) for v in surf.sigma_at_lag
+                ],
+            },  # fmt: skip
+        }
     files["report"] = str(out / "report.json")
     products.write_json(report, out / "report.json")
     if args.json:

@@ -23,7 +23,7 @@ def test_bathy_on_a_simulated_bag_with_sonars_writes_the_products(tmp_path):
     # 0.3 m offset: the chain gives 12.0 m below the surface (draft once, not 12.3)
     assert abs(s["depth_m"]["median"] - 12.0) < 1e-6
     assert rep["s44"]["coverage"]["order_allowed"] in ("1b", "2", None)
-    for name in ("soundings.csv", "grid.tif", "grid_cube.tif", "report.json", "depth.png",
+    for name in ("soundings.csv", "grid.tif", "grid_cube.tif", "surface.tif", "report.json", "depth.png",
                  "coverage.png"):  # fmt: skip
         assert (out / name).stat().st_size > 0
     assert rep["grid"]["method"] == "uncertainty-weighted mean"
