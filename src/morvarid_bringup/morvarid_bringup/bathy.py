@@ -390,15 +390,17 @@ def run(args) -> int:
             },  # fmt: skip
         }
     files["report"] = str(out / "report.json")
+    # names, not paths: the same bag and configuration give the same report bytes
+    report["files"] = {k: Path(v).name for k, v in files.items()}
     products.write_json(report, out / "report.json")
     if args.json:
         print(json.dumps(products._clean(report), indent=2, sort_keys=True))
     else:
-        _print_summary(report)
+        _print_summary(report, out)
     return 0
 
 
-def _print_summary(r: dict) -> None:
+def _print_summary(r: dict, out: Path) -> None:
     s, q = r["soundings"], r["s44"]
     print(f"{r['label']}: {len(r['bags'])} bag(s), vessel {r['vessel']['name']}")
     print(f"soundings: {s['total']} ({s['clean']} clean, {s['flagged']} flagged: "
@@ -421,7 +423,7 @@ def _print_summary(r: dict) -> None:
               f"{g['nodes_with_data']} nodes with data, "
               f"{100 * (g['share_nodes_with_5_or_more'] or 0):.1f} % with >= 5 soundings")  # fmt: skip
     for k, v in r["files"].items():
-        print(f"  {k}: {v}")
+        print(f"  {k}: {out / v}")
 
 
 def main(argv=None) -> int:

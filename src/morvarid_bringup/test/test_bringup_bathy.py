@@ -31,6 +31,11 @@ def test_bathy_on_a_simulated_bag_with_sonars_writes_the_products(tmp_path):
     lines = (out / "soundings.csv").read_text().splitlines()
     assert lines[0].startswith("# SIMULATED")
     assert len(lines) - 3 == s["total"]
+    # the same bag and configuration give the same bytes (the BAG: HDF5 stamps headers)
+    again = tmp_path / "again"
+    assert cli.main(["bathy", str(bag_dir), "--out", str(again), "--resolution", "2"]) == 0
+    for name in ("soundings.csv", "grid.tif", "grid_cube.tif", "surface.tif", "report.json"):
+        assert (out / name).read_bytes() == (again / name).read_bytes(), name
 
 
 def test_bathy_on_a_bag_without_sonars_says_why_and_writes_nothing(tmp_path, capsys):
