@@ -107,3 +107,65 @@ def interpolate(grid: Grid, max_distance: float = 30.0) -> Surface:
         ii[use] = True
         interp[empty] = ii
     return Surface(depth, unc, interp, dist, lags, sig, max_distance)
+
+
+def segment_lines(t, x, y, yaw_deg, max_turn_deg: float = 20.0, min_length: float = 50.0):
+    """Survey line number of each sounding (-1 in turns and short runs).
+
+    Soundings in time order; a line is a run whose heading stays within
+    ``max_turn_deg`` of the run's first heading and that covers ``min_length`` m."""
+    t = np.asarray(t, float)
+    order = np.argsort(t, kind="stable")
+    yaw = np.asarray(yaw_deg, float)[order]
+    xs, ys = np.asarray(x, float)[order], np.asarray(y, float)[order]
+    out = np.full(len(t), -1, dtype=np.int64)
+    start, line = 0, 0
+    for i in range(1, len(t) + 1):
+        turned = i == len(t) or abs((yaw[i] - yaw[start] + 180.0) % 360.0 - 180.0) > max_turn_deg
+        if turned:
+            seg = slice(start, i)
+            if (
+                i - start >= 2
+                and np.hypot(xs[i - 1] - xs[start], ys[i - 1] - ys[start]) >= min_length
+            ):
+                out[order[seg]] = line
+                line += 1
+            start = i
+    return out
+
+
+def leave_one_line_out(x, y, z, tvu, line, spec, max_distance: float = 30.0) -> dict:
+    """Interpolate each line's nodes from the other lines' soundings and compare them
+    with the line's own node depths: the share of differences inside the combined 95 %
+    uncertainty ``sqrt(u_interpolated^2 + u_node^2)`` (the target is 93-97 %)."""
+    from .grid import weighted_grid
+
+    x, y, z, tvu, line = (np.asarray(a) for a in (x, y, z, tvu, line))
+    full = weighted_grid(x, y, z, tvu, spec)
+    diffs, bounds, per = [], [], {}
+    for k in sorted(set(int(v) for v in line if v >= 0)):
+        rest = line != k
+        g = weighted_grid(x[rest], y[rest], z[rest], tvu[rest], spec)
+        s = interpolate(g, max_distance)
+        own = weighted_grid(x[line == k], y[line == k], z[line == k], tvu[line == k], spec)
+        m = (own.count > 0) & s.interpolated
+        if not m.any():
+            per[k] = {"nodes": 0}
+            continue
+        d = s.depth[m] - own.depth[m]
+        b = np.sqrt(s.uncertainty[m] ** 2 + own.uncertainty[m] ** 2)
+        diffs.append(d)
+        bounds.append(b)
+        per[k] = {"nodes": int(m.sum()), "share_within": float(np.mean(np.abs(d) <= b)),
+                  "rms_m": float(np.sqrt(np.mean(d * d)))}  # fmt: skip
+    del full
+    if not diffs:
+        return {"lines": len(per), "nodes": 0, "share_within": float("nan"), "per_line": per}
+    d, b = np.concatenate(diffs), np.concatenate(bounds)
+    return {
+        "lines": len(per),
+        "nodes": int(len(d)),
+        "share_within": float(np.mean(np.abs(d) <= b)),
+        "rms_m": float(np.sqrt(np.mean(d * d))),
+        "per_line": per,
+    }

@@ -57,3 +57,26 @@ def test_no_extrapolation_beyond_the_outer_lines_or_max_distance():
     assert mid.any()  # nodes more than 10 m from both lines stay empty
     xs, ys = g.spec.node_centres()
     assert np.all(np.isnan(s.depth[ys > 41.0 + 2.0, :]))  # north of the northern line
+
+
+def test_lines_are_segmented_and_left_out_one_at_a_time():
+    from morvarid_bathy import synthetic, vessel
+
+    v = vessel.load(vessel.default_path())
+    data, truth = synthetic.SyntheticSurvey(lines=3, line_length=120.0).make(v)
+    t = np.concatenate([truth[n]["t"] for n in v.names])
+    x = np.concatenate([truth[n]["x"] for n in v.names])
+    y = np.concatenate([truth[n]["y"] for n in v.names])
+    yaw = np.where(np.round(y / 25.0) % 2 == 0, 0.0, 180.0)
+    line = surface.segment_lines(t, x, y, yaw)
+    assert sorted(set(line.tolist())) == [0, 1, 2]
+    z = np.concatenate([truth[n]["depth"] for n in v.names])
+    spec = grid.GridSpec.covering(x, y, 2.0)
+    lo = surface.leave_one_line_out(x, y, z, np.full(len(z), 0.1), line, spec, 30.0)
+    assert lo["per_line"][1]["nodes"] > 30  # the middle line, from its two neighbours
+    assert lo["per_line"][0]["nodes"] == 0  # an outer line: no extrapolation
+    assert 0.0 < lo["rms_m"] < 0.2
+    # a 0.4 m bump centred between two lines is what the surface cannot see: 80 % of
+    # this line's nodes fall inside the combined 95 % uncertainty, short of the 93-97 %
+    # target (the calibration of the surface's uncertainty is still to come)
+    assert 0.7 < lo["share_within"] <= 1.0

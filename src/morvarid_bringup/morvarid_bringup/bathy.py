@@ -382,6 +382,7 @@ def run(args) -> int:
             "uncertainty95_m": products._stats(surf.uncertainty[surf.interpolated]),
             "uncertainty_model": "sqrt(u_nearest^2 + (1.96 s(r))^2), s(r) the data nodes' "
             "RMS depth difference at lag r (not yet calibrated by leaving a line out)",
+            "leave_one_line_out": _lolo(s, clean, grid.spec, surf.max_distance),
             "structure_function": {
                 "lag_m": [round(float(v), 3) for v in surf.lags],
                 "rms_difference_m": [
@@ -398,6 +399,19 @@ def run(args) -> int:
     else:
         _print_summary(report, out)
     return 0
+
+
+def _lolo(s, clean, spec, max_distance) -> dict:
+    """Each line's nodes interpolated from the other soundings vs its own nodes."""
+    c = s.columns
+    m = clean & np.isfinite(c["easting"])
+    line = surface.segment_lines(c["ping_time"][m], c["easting"][m], c["northing"][m],
+                                 c["yaw_deg"][m])  # fmt: skip
+    out = surface.leave_one_line_out(c["easting"][m], c["northing"][m], c["depth"][m],
+                                     c["tvu95"][m], line, spec, max_distance)  # fmt: skip
+    out["note"] = ("the line left out doubles the gap the surface spans (turn soundings stay "
+                   "in); target 93-97 % inside the combined 95 % uncertainty")  # fmt: skip
+    return out
 
 
 def _print_summary(r: dict, out: Path) -> None:
@@ -422,6 +436,12 @@ def _print_summary(r: dict, out: Path) -> None:
         print(f"grid ({g['method']}): {g['size'][0]} x {g['size'][1]} at {g['resolution_m']} m, "
               f"{g['nodes_with_data']} nodes with data, "
               f"{100 * (g['share_nodes_with_5_or_more'] or 0):.1f} % with >= 5 soundings")  # fmt: skip
+    sf = r.get("surface")
+    if sf:
+        lo = sf["leave_one_line_out"]
+        print(f"surface: {sf['nodes_interpolated']} nodes interpolated; leave one line out: "
+              f"{lo['nodes']} nodes, {100 * (lo['share_within'] or 0):.1f} % inside their 95 % "
+              f"uncertainty")  # fmt: skip
     for k, v in r["files"].items():
         print(f"  {k}: {out / v}")
 
