@@ -22,7 +22,17 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from morvarid_bathy import coverage, cube, pipeline, plots, products, qc, surface, vessel
+from morvarid_bathy import (
+    calibrate,
+    coverage,
+    cube,
+    pipeline,
+    plots,
+    products,
+    qc,
+    surface,
+    vessel,
+)
 from morvarid_bathy import grid as gridmod
 from morvarid_bathy.georef import (
     AttitudeSeries,
@@ -370,6 +380,16 @@ def run(args) -> int:
             plots.coverage_map(main, tx, ty, out / "coverage.png", label, cov["share"])
         )
     report = products.summary(s, grid, meta, cube_grid, cov)
+    try:
+        ys = [t.lever_arm[1] for t in vcfg.transducers]
+        report["calibration"] = {
+            "draft": calibrate.draft_errors(s, ys),
+            "note": "draft corrections from the three beams (add to the vessel file's "
+            "drafts), relative to the median sounder; lines in both directions cancel the "
+            "across-track slope",
+        }
+    except ValueError as exc:
+        report["calibration"] = {"draft": None, "note": str(exc)}
     if surf is not None:
         n_i = int(surf.interpolated.sum())
         report["surface"] = {
@@ -436,6 +456,11 @@ def _print_summary(r: dict, out: Path) -> None:
         print(f"grid ({g['method']}): {g['size'][0]} x {g['size'][1]} at {g['resolution_m']} m, "
               f"{g['nodes_with_data']} nodes with data, "
               f"{100 * (g['share_nodes_with_5_or_more'] or 0):.1f} % with >= 5 soundings")  # fmt: skip
+    cal = (r.get("calibration") or {}).get("draft")
+    if cal:
+        print("draft corrections from the three beams: " + ", ".join(
+            f"{k} {100 * v['draft_correction_m']:+.1f} +- {100 * v['sigma_m']:.1f} cm"
+            for k, v in cal.items()))  # fmt: skip
     sf = r.get("surface")
     if sf:
         lo = sf["leave_one_line_out"]

@@ -1,0 +1,26 @@
+"""Draft error of one transducer recovered from the three beams (simulated survey)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from morvarid_bathy import calibrate, georef, pipeline, synthetic, vessel
+
+
+def test_a_5_cm_draft_error_is_recovered_within_1_cm_with_its_uncertainty():
+    v = vessel.load(vessel.default_path())
+
+    def sloped(x, y):  # 3 % across the lines: cancels between reciprocal lines
+        return 6.0 + 0.03 * np.asarray(y) + 0.0 * np.asarray(x)
+
+    data, _ = synthetic.SyntheticSurvey(seabed=sloped, lines=4, draft_bias={"port": 0.05},
+                                        seed=6).make(v)  # fmt: skip
+    s = pipeline.process(data, v, georef.Geodesy(36.856451, 53.369))
+    ys = [t.lever_arm[1] for t in v.transducers]
+    cal = calibrate.draft_errors(s, ys)
+    port = cal["port"]
+    assert port["draft_correction_m"] == pytest.approx(0.05, abs=0.01)
+    assert 0 < port["sigma_m"] < 0.01
+    assert abs(port["draft_correction_m"] - 0.05) < 3 * port["sigma_m"] + 0.003
+    for name in ("center", "stbd"):
+        assert abs(cal[name]["draft_correction_m"]) < 0.01
