@@ -390,6 +390,13 @@ def run(args) -> int:
         }
     except ValueError as exc:
         report["calibration"] = {"draft": None, "note": str(exc)}
+    try:
+        report["calibration"]["latency"] = calibrate.latency_from_reciprocal_lines(s)
+    except ValueError as exc:
+        report["calibration"]["latency"] = None
+        report["calibration"]["latency_note"] = (
+            f"{exc} (it needs the same ground run both ways over a steep slope)"
+        )
     if surf is not None:
         n_i = int(surf.interpolated.sum())
         report["surface"] = {
@@ -461,6 +468,10 @@ def _print_summary(r: dict, out: Path) -> None:
         print("draft corrections from the three beams: " + ", ".join(
             f"{k} {100 * v['draft_correction_m']:+.1f} +- {100 * v['sigma_m']:.1f} cm"
             for k, v in cal.items()))  # fmt: skip
+    lat = (r.get("calibration") or {}).get("latency")
+    if lat:
+        print(f"latency correction from reciprocal lines: {1000 * lat['latency_correction_s']:+.0f} "
+              f"+- {1000 * lat['sigma_s']:.0f} ms ({lat['nodes']} common nodes)")  # fmt: skip
     sf = r.get("surface")
     if sf:
         lo = sf["leave_one_line_out"]
