@@ -141,7 +141,15 @@ def main(argv=None) -> int:
             f"{'' if r['all_up'] else ' (not all nodes up)'} {r['wall_s']} s",
             flush=True,
         )
-        if not (a.keep or r["recorder_died"] or r["exit"] not in (0, 130)):
+        unclean = (
+            r["recorder_died"]
+            or r["exit"] not in (0, 130)
+            or r["tracebacks"]
+            or r["recorder_exit"] not in (0, None)
+        )
+        if unclean:
+            print(f"         kept {run_dir} (a traceback or an unclean exit)", flush=True)
+        if not (a.keep or unclean):
             shutil.rmtree(run_dir, ignore_errors=True)
             (run_dir.parent / f"{run_dir.name}-launcher.log").unlink(missing_ok=True)
     died = sum(r["recorder_died"] for r in results)
