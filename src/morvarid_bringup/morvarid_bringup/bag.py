@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+from morvarid_common import contract
 
 METADATA_FILE = "metadata.yaml"
 ROS_DISTRO = "jazzy"
@@ -62,53 +63,13 @@ TOPICS_RECORD = "morvarid.topics"  # the channels in id order, top level (a cut 
 INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807  # RMW_DURATION_INFINITE
 _INFINITE_NS = INFINITE_SEC * 1_000_000_000 + INFINITE_NSEC
 
-# Topic QoS defaults, used when a publisher's offer is unknown (node-graph.md QoS column).
-LATCHED_TOPICS = ("mission/path", "mission/plan", "control_mode")
-SENSOR_TOPICS = (
-    "gnss/fix",
-    "gnss/vel",
-    "compass/heading",
-    "imu/data",
-    "sonar/port/depth",
-    "sonar/center/depth",
-    "sonar/stbd/depth",
-    "sonar/water_temperature",
-    "battery",
-)
+# Topic QoS defaults, used when a publisher's offer is unknown (the contract's QoS class).
+LATCHED_TOPICS = contract.names(contract.LATCHED)
+SENSOR_TOPICS = contract.names(contract.SENSOR)
 
-# The topic contract (shared/design/node-graph.md, docs/interfaces.md): relative name ->
-# type. The recorder subscribes to these at start, before discovery sees them.
-CONTRACT_TYPES = {
-    "gnss/fix": "sensor_msgs/msg/NavSatFix",
-    "gnss/vel": "geometry_msgs/msg/TwistWithCovarianceStamped",
-    "gnss/time_reference": "sensor_msgs/msg/TimeReference",
-    "gnss/nmea": "std_msgs/msg/String",
-    "compass/heading": "sensor_msgs/msg/Imu",
-    "compass/nmea": "std_msgs/msg/String",
-    "imu/data": "sensor_msgs/msg/Imu",
-    "imu/raw": "std_msgs/msg/String",
-    "sonar/port/depth": "sensor_msgs/msg/Range",
-    "sonar/center/depth": "sensor_msgs/msg/Range",
-    "sonar/stbd/depth": "sensor_msgs/msg/Range",
-    "sonar/water_temperature": "sensor_msgs/msg/Temperature",
-    "sonar/nmea": "std_msgs/msg/String",
-    "battery": "sensor_msgs/msg/BatteryState",
-    "odometry/filtered": "nav_msgs/msg/Odometry",
-    "ekf/water_current": "geometry_msgs/msg/TwistWithCovarianceStamped",
-    "mission/path": "nav_msgs/msg/Path",
-    "mission/plan": "std_msgs/msg/String",
-    "mission/request": "std_msgs/msg/String",
-    "mission/status": "std_msgs/msg/String",
-    "guidance/cmd_wrench": "geometry_msgs/msg/WrenchStamped",
-    "guidance/cross_track_error": "std_msgs/msg/Float64",
-    "guidance/desired_heading": "std_msgs/msg/Float64",
-    "guidance/progress": "std_msgs/msg/String",
-    "thrusters/port/thrust": "std_msgs/msg/Float64",
-    "thrusters/stbd/thrust": "std_msgs/msg/Float64",
-    "control_mode": "std_msgs/msg/String",
-    "sim/ground_truth": "nav_msgs/msg/Odometry",
-    "diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
-}
+# The contract's recorded topics (morvarid_common.contract, docs/interfaces.md): relative
+# name -> type. The recorder subscribes to these at start, before discovery sees them.
+CONTRACT_TYPES = contract.types(recorded=True)
 
 
 class BagError(RuntimeError):
@@ -880,7 +841,7 @@ def is_simulated(custom_data: dict, topics: Iterable[str] = ()) -> bool:
     """A run is simulated when its labels say so or it carries sim/ground_truth."""
     if str(custom_data.get(SOURCE_KEY, "")).lower() == "simulated":
         return True
-    return any(topic_matches(t, "sim/ground_truth") for t in topics)
+    return any(topic_matches(t, contract.SIM_GROUND_TRUTH) for t in topics)
 
 
 # ---------------------------------------------------------------------------------------

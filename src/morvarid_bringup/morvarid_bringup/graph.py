@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import json
 
+from morvarid_common import contract
+
 
 class GraphWatcher:
     """A private rclpy context on the run's domain with one small observer node."""
@@ -35,23 +37,18 @@ class GraphWatcher:
         self._exec = make_executor(self._node, context=self._ctx)  # the nodes' executor
         self.clock: float | None = None
         self.progress: dict | None = None
-        self._node.create_subscription(String, "guidance/progress", self._on_progress, 10)
+        self._node.create_subscription(String, contract.GUIDANCE_PROGRESS, self._on_progress, 10)
         # the graph's health (health.GraphHealth): taken by the launcher after each spin
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from morvarid_common.qos import LATCHED as latched
 
-        latched = QoSProfile(
-            depth=1,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
         self._diagnostics: list = []
         self._mission_status: list[str] = []
         self._node.create_subscription(
-            DiagnosticArray, "diagnostics", self._diagnostics.append, 100
+            DiagnosticArray, contract.DIAGNOSTICS, self._diagnostics.append, 100
         )
         self._node.create_subscription(
-            String, "mission/status", lambda m: self._mission_status.append(m.data), latched
+            String, contract.MISSION_STATUS, lambda m: self._mission_status.append(m.data), latched
         )
 
     def _on_progress(self, msg) -> None:

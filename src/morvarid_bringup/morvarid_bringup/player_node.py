@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from morvarid_common import contract, qos
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import OK, WARN, DiagnosticsTimer, Status
 from rclpy.node import Node
@@ -129,7 +130,6 @@ class PlayerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("player", **kwargs)
         from rclpy.clock import Clock, ClockType
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
         self.cfg = declare_config(self, PlayerConfig)
         if self.get_parameter("use_sim_time").value:  # e.g. a profile-wide use_sim_time
@@ -165,10 +165,7 @@ class PlayerNode(Node):
             from rosgraph_msgs.msg import Clock as ClockMsg
 
             self._clock_cls = ClockMsg
-            self.clock_pub = self.create_publisher(
-                ClockMsg, "clock", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                                              durability=DurabilityPolicy.VOLATILE)
-            )  # fmt: skip
+            self.clock_pub = self.create_publisher(ClockMsg, contract.CLOCK_TOPIC, qos.CLOCK)
         self._wait_pubs = self._wait_set()
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._t_created = self.steady.now().nanoseconds
@@ -272,7 +269,7 @@ class PlayerNode(Node):
             if name == "*":
                 pubs.update({t: (p, node) for t, p in self.pubs.items()})
                 continue
-            if bagmod.relative_name(name) == "clock":
+            if bagmod.relative_name(name) == contract.CLOCK_TOPIC:
                 if self.clock_pub is not None:
                     pubs[item] = (self.clock_pub, node)
                 continue
@@ -322,15 +319,15 @@ class PlayerNode(Node):
                 prefix = p.name[: -len(rel)]
                 break
         types = {
-            "gnss/fix": NavSatFix,
-            "gnss/vel": TwistWithCovarianceStamped,
-            "gnss/time_reference": TimeReference,
-            "compass/heading": Imu,
-            "imu/data": Imu,
-            "sonar/water_temperature": Temperature,
+            contract.GNSS_FIX: NavSatFix,
+            contract.GNSS_VEL: TwistWithCovarianceStamped,
+            contract.GNSS_TIME_REFERENCE: TimeReference,
+            contract.COMPASS_HEADING: Imu,
+            contract.IMU_DATA: Imu,
+            contract.SONAR_WATER_TEMPERATURE: Temperature,
         }
         for name in self.reparser.cfg["sonar"].names:
-            types[f"sonar/{name}/depth"] = Range
+            types[contract.sonar_depth(name)] = Range
         for rel, cls in types.items():
             self.derived_pubs[rel] = self.create_publisher(cls, (prefix or "/") + rel, sensor)
 

@@ -42,6 +42,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from morvarid_common import contract
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -354,7 +355,7 @@ class RecorderNode(Node):
             ):
                 self.counts["resubscribed"] += 1
                 self._subscribe(topic, msgtype, want)  # incompatible request: match the offer
-            if bagmod.topic_matches(topic, "sim/ground_truth"):
+            if bagmod.topic_matches(topic, contract.SIM_GROUND_TRUTH):
                 self.writer.set_custom_data(bagmod.SOURCE_KEY, "simulated")
 
     def _register(self, topic: str) -> bool:
@@ -371,7 +372,7 @@ class RecorderNode(Node):
         except bagmod.BagError as exc:
             self._skip(topic, str(exc))
             return False
-        if bagmod.topic_matches(topic, "sim/ground_truth"):
+        if bagmod.topic_matches(topic, contract.SIM_GROUND_TRUTH):
             self.writer.set_custom_data(bagmod.SOURCE_KEY, "simulated")
         return True
 

@@ -66,43 +66,38 @@ from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
+from morvarid_common import contract
+
 from . import bag as bagmod
 
 # What is played by default (relative names; only those present in the bag are used).
-SENSOR_TOPICS = (
-    "gnss/fix",
-    "gnss/vel",
-    "gnss/time_reference",
-    "compass/heading",
-    "imu/data",
-    "sonar/port/depth",
-    "sonar/center/depth",
-    "sonar/stbd/depth",
-    "sonar/water_temperature",
-    "battery",
-)
+SENSOR_TOPICS = contract.names(contract.SENSOR)
 RAW_TOPICS = {
-    "gnss/nmea": "gnss",
-    "compass/nmea": "compass",
-    "imu/raw": "imu",
-    "sonar/nmea": "sonar",
+    contract.GNSS_NMEA: "gnss",
+    contract.COMPASS_NMEA: "compass",
+    contract.IMU_RAW: "imu",
+    contract.SONAR_NMEA: "sonar",
 }
 # EKF control input (eq 8: x_k = x_{k-1} + T f(x_{k-1}, u_k)) and the plan guidance follows.
-INPUT_TOPICS = ("thrusters/port/thrust", "thrusters/stbd/thrust", "mission/path", "mission/plan")
+INPUT_TOPICS = (
+    contract.THRUSTER_PORT,
+    contract.THRUSTER_STBD,
+    contract.MISSION_PATH,
+    contract.MISSION_PLAN,
+)
 DEFAULT_TOPICS = SENSOR_TOPICS + tuple(RAW_TOPICS) + INPUT_TOPICS
 # Topics a re-parse produces, per device (they are then not played from the bag).
 DERIVED = {
-    "gnss": ("gnss/fix", "gnss/vel", "gnss/time_reference"),
-    "compass": ("compass/heading",),
-    "imu": ("imu/data",),
-    "sonar": ("sonar/port/depth", "sonar/center/depth", "sonar/stbd/depth",
-              "sonar/water_temperature"),
+    "gnss": (contract.GNSS_FIX, contract.GNSS_VEL, contract.GNSS_TIME_REFERENCE),
+    "compass": (contract.COMPASS_HEADING,),
+    "imu": (contract.IMU_DATA,),
+    "sonar": (*contract.SONAR_DEPTH.values(), contract.SONAR_WATER_TEMPERATURE),
 }  # fmt: skip
 
 
 # Topics whose recorded offers are latched: always played, at the window start.
-LATCHED = ("mission/path", "mission/plan", "control_mode")
-ESTIMATE_TOPIC = "odometry/filtered"
+LATCHED = bagmod.LATCHED_TOPICS
+ESTIMATE_TOPIC = contract.ODOMETRY
 # Start of a replay at the live estimate: the messages logged from this long before the
 # first recorded estimate on (what the live EKF had received when it published it).
 ESTIMATE_START_MARGIN = 0.3
@@ -412,22 +407,24 @@ class Reparser:
         c = self.cfg[device]
         if device == "gnss":
             if isinstance(out, m["gnss"].GnssFix):
-                return [("gnss/fix", rc.navsatfix(out, t, c.frame_id))]
+                return [(contract.GNSS_FIX, rc.navsatfix(out, t, c.frame_id))]
             if isinstance(out, m["gnss"].GnssVelocity):
-                return [("gnss/vel", rc.twist(out, t, c.frame_id))]
+                return [(contract.GNSS_VEL, rc.twist(out, t, c.frame_id))]
             if isinstance(out, m["gnss"].GnssTime):
-                return [("gnss/time_reference", rc.time_reference(out, t, c.time_ref_source))]
+                return [
+                    (contract.GNSS_TIME_REFERENCE, rc.time_reference(out, t, c.time_ref_source))
+                ]
         elif device == "compass" and isinstance(out, m["compass"].Heading):
-            return [("compass/heading", rc.heading_imu(out, t, c.frame_id))]
+            return [(contract.COMPASS_HEADING, rc.heading_imu(out, t, c.frame_id))]
         elif device == "imu" and isinstance(out, m["imu"].ImuSample):
-            return [("imu/data", rc.imu(out, t, c.frame_id))]
+            return [(contract.IMU_DATA, rc.imu(out, t, c.frame_id))]
         elif device == "sonar":
             frame = self.sonar_frames[key.split(":", 1)[1]]
             if isinstance(out, m["sonar"].Depth):
                 msg = rc.range_msg(out, t, frame, c.field_of_view, c.min_range, c.max_range)
                 return [(f"sonar/{out.name}/depth", msg)]
             if isinstance(out, m["sonar"].WaterTemperature):
-                return [("sonar/water_temperature", rc.temperature(out, t, frame))]
+                return [(contract.SONAR_WATER_TEMPERATURE, rc.temperature(out, t, frame))]
         return []
 
     def rejected(self) -> int:

@@ -33,19 +33,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from morvarid_common import contract
 
 from . import bag as bagmod
 from . import stats
 
 REL_TOPICS = {
-    "plan": "mission/plan",
-    "path": "mission/path",
-    "odom": "odometry/filtered",
-    "truth": "sim/ground_truth",
-    "t_port": "thrusters/port/thrust",
-    "t_stbd": "thrusters/stbd/thrust",
-    "wrench": "guidance/cmd_wrench",
-    "cte": "guidance/cross_track_error",
+    "plan": contract.MISSION_PLAN,
+    "path": contract.MISSION_PATH,
+    "odom": contract.ODOMETRY,
+    "truth": contract.SIM_GROUND_TRUTH,
+    "t_port": contract.THRUSTER_PORT,
+    "t_stbd": contract.THRUSTER_STBD,
+    "wrench": contract.GUIDANCE_CMD_WRENCH,
+    "cte": contract.GUIDANCE_CROSS_TRACK_ERROR,
 }
 
 
@@ -444,7 +445,7 @@ def header(rep: RunReport) -> str:
     return (
         f"Morvarid survey report: {run.name} [{tag}]\n"
         f"bag {run.bag}; {len(run.lines)} survey lines from "
-        f"{'mission/plan' if run.plan is not None else 'mission/path'}; turns excluded, "
+        f"{contract.MISSION_PLAN if run.plan is not None else contract.MISSION_PATH}; turns excluded, "
         f"lead-in {rep.lead_in:g} m, lead-out {rep.lead_out:g} m, corridor "
         f"+-{rep.corridor:g} m"
     )

@@ -20,6 +20,7 @@ import struct
 from dataclasses import dataclass
 
 import numpy as np
+from morvarid_common import contract
 
 from . import bag as bagmod
 
@@ -157,7 +158,7 @@ def _header(t: float, frame: str):
     return _types()["std_msgs/msg/Header"](stamp=_time(t), frame_id=frame)
 
 
-def odometry(t, x, y, psi, u, v, r, frame="map", child="base_link"):
+def odometry(t, x, y, psi, u, v, r, frame=contract.MAP_FRAME, child=contract.BASE_FRAME):
     T = _types()
     q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(psi / 2), w=math.cos(psi / 2))
     pose = T["geometry_msgs/msg/Pose"](
@@ -193,14 +194,17 @@ def path_msg(plan: dict, t: float) -> bytes:
     for x, y in plan["points"]:
         poses.append(
             T["geometry_msgs/msg/PoseStamped"](
-                header=_header(t, "map"),
+                header=_header(t, contract.MAP_FRAME),
                 pose=T["geometry_msgs/msg/Pose"](
                     position=T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0),
                     orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
                 ),
             )
         )
-    return ser(T["nav_msgs/msg/Path"](header=_header(t, "map"), poses=poses), "nav_msgs/msg/Path")
+    return ser(
+        T["nav_msgs/msg/Path"](header=_header(t, contract.MAP_FRAME), poses=poses),
+        "nav_msgs/msg/Path",
+    )
 
 
 def wrench_msg(t: float, tau_u: float, tau_r: float) -> bytes:
@@ -210,7 +214,7 @@ def wrench_msg(t: float, tau_u: float, tau_r: float) -> bytes:
         force=V(x=tau_u, y=0.0, z=0.0), torque=V(x=0.0, y=0.0, z=tau_r)
     )
     return ser(
-        T["geometry_msgs/msg/WrenchStamped"](header=_header(t, "base_link"), wrench=w),
+        T["geometry_msgs/msg/WrenchStamped"](header=_header(t, contract.BASE_FRAME), wrench=w),
         "geometry_msgs/msg/WrenchStamped",
     )
 
@@ -295,25 +299,25 @@ def write_survey_bag(
 
     t_start = tr.t[0] - 1.0
     topics = [
-        (tn("odometry/filtered"), "nav_msgs/msg/Odometry", QOS["reliable"]),
-        (tn("mission/path"), "nav_msgs/msg/Path", QOS["latched"]),
-        (tn("thrusters/port/thrust"), "std_msgs/msg/Float64", QOS["reliable"]),
-        (tn("thrusters/stbd/thrust"), "std_msgs/msg/Float64", QOS["reliable"]),
-        (tn("guidance/cmd_wrench"), "geometry_msgs/msg/WrenchStamped", QOS["reliable"]),
+        (tn(contract.ODOMETRY), "nav_msgs/msg/Odometry", QOS["reliable"]),
+        (tn(contract.MISSION_PATH), "nav_msgs/msg/Path", QOS["latched"]),
+        (tn(contract.THRUSTER_PORT), "std_msgs/msg/Float64", QOS["reliable"]),
+        (tn(contract.THRUSTER_STBD), "std_msgs/msg/Float64", QOS["reliable"]),
+        (tn(contract.GUIDANCE_CMD_WRENCH), "geometry_msgs/msg/WrenchStamped", QOS["reliable"]),
     ]
     if plan_topic:
-        topics.append((tn("mission/plan"), "std_msgs/msg/String", QOS["latched"]))
-        ev(t_start, tn("mission/plan"), string_msg(json.dumps(plan)))
-    ev(t_start, tn("mission/path"), path_msg(plan, t_start))
+        topics.append((tn(contract.MISSION_PLAN), "std_msgs/msg/String", QOS["latched"]))
+        ev(t_start, tn(contract.MISSION_PLAN), string_msg(json.dumps(plan)))
+    ev(t_start, tn(contract.MISSION_PATH), path_msg(plan, t_start))
     if truth:
-        topics.append((tn("sim/ground_truth"), "nav_msgs/msg/Odometry", QOS["reliable"]))
+        topics.append((tn(contract.SIM_GROUND_TRUTH), "nav_msgs/msg/Odometry", QOS["reliable"]))
     for i in range(n):
         t = float(tr.t[i])
-        ev(t, tn("odometry/filtered"), ser(
+        ev(t, tn(contract.ODOMETRY), ser(
             odometry(t, ex[i], ey[i], epsi[i], tr.u[i], 0.0, tr.r[i]), "nav_msgs/msg/Odometry"
         ))  # fmt: skip
         if truth:
-            ev(t + 0.001, tn("sim/ground_truth"), ser(
+            ev(t + 0.001, tn(contract.SIM_GROUND_TRUTH), ser(
                 odometry(t, tr.x[i], tr.y[i], tr.psi[i], tr.u[i], 0.0, tr.r[i]),
                 "nav_msgs/msg/Odometry",
             ))  # fmt: skip
@@ -321,9 +325,9 @@ def write_survey_bag(
             tp, ts = thrust
             if tr.line[i] < 0:  # in a turn: the inner thruster slows (eq 4 yaw moment)
                 tp, ts = (tp - 20, ts + 20) if tr.r[i] > 0 else (tp + 20, ts - 20)
-            ev(t + 0.002, tn("thrusters/port/thrust"), float64_msg(tp))
-            ev(t + 0.002, tn("thrusters/stbd/thrust"), float64_msg(ts))
-            ev(t + 0.002, tn("guidance/cmd_wrench"), wrench_msg(t, tp + ts, (ts - tp) * 0.6))
+            ev(t + 0.002, tn(contract.THRUSTER_PORT), float64_msg(tp))
+            ev(t + 0.002, tn(contract.THRUSTER_STBD), float64_msg(ts))
+            ev(t + 0.002, tn(contract.GUIDANCE_CMD_WRENCH), wrench_msg(t, tp + ts, (ts - tp) * 0.6))
     if sensors:
         topics += _sensor_events(tr, ev, tn, rng)
     events.sort(key=lambda e: e[0])
@@ -341,7 +345,7 @@ def _sensor_events(tr: TrueTrack, ev, tn, rng) -> list:
     T = _types()
     t0, t1 = float(tr.t[0]), float(tr.t[-1])
     imu = T["sensor_msgs/msg/Imu"](
-        header=_header(0.0, "base_link"),
+        header=_header(0.0, contract.BASE_FRAME),
         orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
         orientation_covariance=np.zeros(9),
         angular_velocity=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
@@ -382,28 +386,28 @@ def _sensor_events(tr: TrueTrack, ev, tn, rng) -> list:
     dbt = {side: string_msg(tag_block(side) + nmea("SDDBT,39.4,f,12.0,M,6.6,F"))
            for side in ("port", "center", "stbd")}  # fmt: skip
     for t in np.arange(t0, t1, 1 / 50):
-        ev(t, tn("imu/data"), restamp(imu_b, t))
-        ev(t, tn("imu/raw"), vnymr)
+        ev(t, tn(contract.IMU_DATA), restamp(imu_b, t))
+        ev(t, tn(contract.IMU_RAW), vnymr)
     for t in np.arange(t0, t1, 1 / 10):
-        ev(t, tn("compass/nmea"), hdt)
+        ev(t, tn(contract.COMPASS_NMEA), hdt)
     for t in np.arange(t0, t1, 1 / 5):
-        ev(t, tn("gnss/fix"), restamp(fix_b, t))
-        ev(t, tn("gnss/vel"), restamp(vel_b, t))
+        ev(t, tn(contract.GNSS_FIX), restamp(fix_b, t))
+        ev(t, tn(contract.GNSS_VEL), restamp(vel_b, t))
         for _ in range(4):
-            ev(t, tn("gnss/nmea"), gga)
+            ev(t, tn(contract.GNSS_NMEA), gga)
         for side in ("port", "center", "stbd"):
             ev(t, tn(f"sonar/{side}/depth"), restamp(range_b, t))
-            ev(t, tn("sonar/nmea"), dbt[side])
+            ev(t, tn(contract.SONAR_NMEA), dbt[side])
     del rng
     return [
-        (tn("imu/data"), "sensor_msgs/msg/Imu", QOS["sensor"]),
-        (tn("imu/raw"), "std_msgs/msg/String", QOS["reliable"]),
-        (tn("compass/nmea"), "std_msgs/msg/String", QOS["reliable"]),
-        (tn("gnss/fix"), "sensor_msgs/msg/NavSatFix", QOS["sensor"]),
-        (tn("gnss/vel"), "geometry_msgs/msg/TwistWithCovarianceStamped", QOS["sensor"]),
-        (tn("gnss/nmea"), "std_msgs/msg/String", QOS["reliable"]),
-        (tn("sonar/port/depth"), "sensor_msgs/msg/Range", QOS["sensor"]),
-        (tn("sonar/center/depth"), "sensor_msgs/msg/Range", QOS["sensor"]),
-        (tn("sonar/stbd/depth"), "sensor_msgs/msg/Range", QOS["sensor"]),
-        (tn("sonar/nmea"), "std_msgs/msg/String", QOS["reliable"]),
+        (tn(contract.IMU_DATA), "sensor_msgs/msg/Imu", QOS["sensor"]),
+        (tn(contract.IMU_RAW), "std_msgs/msg/String", QOS["reliable"]),
+        (tn(contract.COMPASS_NMEA), "std_msgs/msg/String", QOS["reliable"]),
+        (tn(contract.GNSS_FIX), "sensor_msgs/msg/NavSatFix", QOS["sensor"]),
+        (tn(contract.GNSS_VEL), "geometry_msgs/msg/TwistWithCovarianceStamped", QOS["sensor"]),
+        (tn(contract.GNSS_NMEA), "std_msgs/msg/String", QOS["reliable"]),
+        (tn(contract.SONAR_DEPTH["port"]), "sensor_msgs/msg/Range", QOS["sensor"]),
+        (tn(contract.SONAR_DEPTH["center"]), "sensor_msgs/msg/Range", QOS["sensor"]),
+        (tn(contract.SONAR_DEPTH["stbd"]), "sensor_msgs/msg/Range", QOS["sensor"]),
+        (tn(contract.SONAR_NMEA), "std_msgs/msg/String", QOS["reliable"]),
     ]

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from . import contract
+
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 
 
@@ -46,7 +48,7 @@ class DiagnosticsTimer:
         self._node = node
         self._fn = status_fn
         self._hw = hardware_id or node.get_name()
-        self._pub = node.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self._pub = node.create_publisher(DiagnosticArray, contract.DIAGNOSTICS, 10)
         self._timer = node.create_timer(period, self.publish)
 
     def publish(self) -> None:

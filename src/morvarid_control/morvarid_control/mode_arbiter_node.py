@@ -41,16 +41,15 @@ import math
 from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from morvarid_common import contract
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import (
-    DurabilityPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
     qos_profile_sensor_data,
 )
 from sensor_msgs.msg import BatteryState, NavSatFix, NavSatStatus
@@ -58,10 +57,6 @@ from std_msgs.msg import String
 
 from .arbiter import SOURCES, Arbiter, ArbiterConfig
 from .point_control import PointControlConfig
-
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
 
 
 @dataclass(frozen=True)
@@ -97,23 +92,27 @@ class ModeArbiterNode(Node):
         self.published = 0
         self.published_on_command = 0
         self.ticks_quiet = 0
-        self.pub_cmd = self.create_publisher(WrenchStamped, "control/cmd_wrench", 10)
-        self.pub_mode = self.create_publisher(String, "control_mode", LATCHED)
-        self.pub_status = self.create_publisher(String, "control/status", LATCHED)
-        self.pub_resp = self.create_publisher(String, "control/response", 20)
-        topics = {"manual": "cmd/manual", "rc": "cmd/rc", "gui": "cmd/gui"}
-        topics["auto"] = "guidance/cmd_wrench"
+        self.pub_cmd = self.create_publisher(WrenchStamped, contract.CONTROL_CMD_WRENCH, 10)
+        self.pub_mode = self.create_publisher(String, contract.CONTROL_MODE, LATCHED)
+        self.pub_status = self.create_publisher(String, contract.CONTROL_STATUS, LATCHED)
+        self.pub_resp = self.create_publisher(String, contract.CONTROL_RESPONSE, 20)
+        topics = dict(contract.CMD)
+        topics["auto"] = contract.GUIDANCE_CMD_WRENCH
         for src in SOURCES:
             self.create_subscription(
                 WrenchStamped, topics[src], lambda m, s=src: self._on_wrench(s, m), 10
             )
             self.create_subscription(
-                Vector3Stamped, f"cmd/{src}/thrust", lambda m, s=src: self._on_thrust(s, m), 10
+                Vector3Stamped, contract.cmd_thrust(src), lambda m, s=src: self._on_thrust(s, m), 10
             )
-        self.create_subscription(Odometry, "odometry/filtered", self._on_odom, 10)
-        self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, qos_profile_sensor_data)
-        self.create_subscription(BatteryState, "battery", self._on_battery, qos_profile_sensor_data)
-        self.create_subscription(String, "control/request", self._on_request, 20)
+        self.create_subscription(Odometry, contract.ODOMETRY, self._on_odom, 10)
+        self.create_subscription(
+            NavSatFix, contract.GNSS_FIX, self._on_fix, qos_profile_sensor_data
+        )
+        self.create_subscription(
+            BatteryState, contract.BATTERY, self._on_battery, qos_profile_sensor_data
+        )
+        self.create_subscription(String, contract.CONTROL_REQUEST, self._on_request, 20)
         self.timer = self.create_timer(1.0 / self.cfg.rate, self._on_timer)
         self.diag = DiagnosticsTimer(self, self._diagnostics)
         self._publish_mode(self.arbiter.mode)
@@ -212,7 +211,7 @@ class ModeArbiterNode(Node):
         else:
             msg = WrenchStamped()
             fill_stamp(msg.header.stamp, t)
-            msg.header.frame_id = "base_link"
+            msg.header.frame_id = contract.BASE_FRAME
             msg.wrench.force.x, msg.wrench.torque.z = cmd
             self.pub_cmd.publish(msg)
             self._last_cmd = cmd

@@ -30,16 +30,15 @@ import secrets
 from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from morvarid_common import contract
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import (
-    DurabilityPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
     qos_profile_sensor_data,
 )
 from sensor_msgs.msg import BatteryState, NavSatFix, Range, Temperature
@@ -48,10 +47,6 @@ from std_msgs.msg import Float64, String
 from . import protocol as P
 from .server import ServerLimits, ShoreServer
 from .shore_info import write_info
-
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
 
 
 @dataclass(frozen=True)
@@ -179,26 +174,26 @@ class ShoreLinkNode(Node):
         self._mission = None  # (client, cmd id, deadline)
         self._gui_client = None
 
-        self.pub_gui = self.create_publisher(WrenchStamped, "cmd/gui", 10)
-        self.pub_gui_thrust = self.create_publisher(Vector3Stamped, "cmd/gui/thrust", 10)
-        self.pub_request = self.create_publisher(String, "control/request", 20)
-        self.pub_mission = self.create_publisher(String, "mission/request", 5)
+        self.pub_gui = self.create_publisher(WrenchStamped, contract.CMD["gui"], 10)
+        self.pub_gui_thrust = self.create_publisher(Vector3Stamped, contract.CMD_GUI_THRUST, 10)
+        self.pub_request = self.create_publisher(String, contract.CONTROL_REQUEST, 20)
+        self.pub_mission = self.create_publisher(String, contract.MISSION_REQUEST, 5)
         sd = qos_profile_sensor_data
-        self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, sd)
-        self.create_subscription(Odometry, "odometry/filtered", self._on_odom, 10)
-        for side in ("port", "center", "stbd"):
+        self.create_subscription(NavSatFix, contract.GNSS_FIX, self._on_fix, sd)
+        self.create_subscription(Odometry, contract.ODOMETRY, self._on_odom, 10)
+        for side in contract.SONAR_TRANSDUCERS:
             self.create_subscription(
-                Range, f"sonar/{side}/depth", lambda m, s=side: self._on_depth(s, m), sd
+                Range, contract.SONAR_DEPTH[side], lambda m, s=side: self._on_depth(s, m), sd
             )
-        self.create_subscription(Temperature, "sonar/water_temperature", self._on_temp, sd)
-        self.create_subscription(BatteryState, "battery", self._on_battery, sd)
-        self.create_subscription(String, "mission/plan", self._on_plan, LATCHED)
-        self.create_subscription(String, "guidance/progress", self._on_progress, 10)
-        self.create_subscription(Float64, "guidance/cross_track_error", self._on_cte, 10)
-        self.create_subscription(String, "control_mode", self._on_mode, LATCHED)
-        self.create_subscription(String, "control/status", self._on_status, LATCHED)
-        self.create_subscription(String, "control/response", self._on_response, 20)
-        self.create_subscription(String, "mission/status", self._on_mission_status, 5)
+        self.create_subscription(Temperature, contract.SONAR_WATER_TEMPERATURE, self._on_temp, sd)
+        self.create_subscription(BatteryState, contract.BATTERY, self._on_battery, sd)
+        self.create_subscription(String, contract.MISSION_PLAN, self._on_plan, LATCHED)
+        self.create_subscription(String, contract.GUIDANCE_PROGRESS, self._on_progress, 10)
+        self.create_subscription(Float64, contract.GUIDANCE_CROSS_TRACK_ERROR, self._on_cte, 10)
+        self.create_subscription(String, contract.CONTROL_MODE, self._on_mode, LATCHED)
+        self.create_subscription(String, contract.CONTROL_STATUS, self._on_status, LATCHED)
+        self.create_subscription(String, contract.CONTROL_RESPONSE, self._on_response, 20)
+        self.create_subscription(String, contract.MISSION_STATUS, self._on_mission_status, 5)
 
         try:
             port = self.server.start(cfg.address, cfg.port)
@@ -407,13 +402,13 @@ class ShoreLinkNode(Node):
             if "port" in args:
                 msg = Vector3Stamped()
                 fill_stamp(msg.header.stamp, now)
-                msg.header.frame_id = "base_link"
+                msg.header.frame_id = contract.BASE_FRAME
                 msg.vector.x, msg.vector.y = args["port"], args["stbd"]
                 self.pub_gui_thrust.publish(msg)
             else:
                 w = WrenchStamped()
                 fill_stamp(w.header.stamp, now)
-                w.header.frame_id = "base_link"
+                w.header.frame_id = contract.BASE_FRAME
                 w.wrench.force.x, w.wrench.torque.z = args["tau_u"], args["tau_r"]
                 self.pub_gui.publish(w)
             self.server.send(client, P.ack(cid, name, True, "published on the gui source"))
@@ -483,9 +478,12 @@ class ShoreLinkNode(Node):
             warnings.append(f"commands disabled: {self.secret_reason}")
         if rss > self.cfg.max_rss_mb * 1e6:
             warnings.append(f"resident memory {rss / 1e6:.0f} MB > {self.cfg.max_rss_mb:g} MB")
-        level, message = OK, (
-            f"{st['clients']} clients, {st['authenticated']} authenticated, "
-            f"{st['observers']} observing"
+        level, message = (
+            OK,
+            (
+                f"{st['clients']} clients, {st['authenticated']} authenticated, "
+                f"{st['observers']} observing"
+            ),
         )
         if warnings:
             level, message = WARN, "; ".join(warnings)

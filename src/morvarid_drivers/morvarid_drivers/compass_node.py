@@ -8,6 +8,7 @@ and ``diagnostics``. Parameters: ``compass.CompassConfig``; rules in ``compass.p
 
 from __future__ import annotations
 
+from morvarid_common import contract
 from morvarid_common.config import declare_config
 from morvarid_common.runner import run_node
 from sensor_msgs.msg import Imu
@@ -22,8 +23,8 @@ class CompassNode(SerialDriverNode):
     def __init__(self, node_name: str = "compass", **kwargs):
         super().__init__(node_name, **kwargs)
         self.cfg = cfg = declare_config(self, compass.CompassConfig)
-        self.heading_pub = self.create_publisher(Imu, "compass/heading", SENSOR_QOS)
-        raw = self.create_publisher(String, "compass/nmea", RAW_QOS)
+        self.heading_pub = self.create_publisher(Imu, contract.COMPASS_HEADING, SENSOR_QOS)
+        raw = self.create_publisher(String, contract.COMPASS_NMEA, RAW_QOS)
         core = DriverCore(compass.CompassMapper(cfg), compass.SUPPORTED, cfg)
         self.add_input("compass", cfg.port, cfg.frame_id, core, cfg, raw)
         self.start_inputs()

@@ -11,6 +11,7 @@ received) and ``diagnostics``. Parameters: ``gnss.GnssConfig``; mapping rules in
 from __future__ import annotations
 
 from geometry_msgs.msg import TwistWithCovarianceStamped
+from morvarid_common import contract
 from morvarid_common.config import declare_config
 from morvarid_common.runner import run_node
 from sensor_msgs.msg import NavSatFix, TimeReference
@@ -25,10 +26,14 @@ class GnssNode(SerialDriverNode):
     def __init__(self, node_name: str = "gnss", **kwargs):
         super().__init__(node_name, **kwargs)
         self.cfg = cfg = declare_config(self, gnss.GnssConfig)
-        self.fix_pub = self.create_publisher(NavSatFix, "gnss/fix", SENSOR_QOS)
-        self.vel_pub = self.create_publisher(TwistWithCovarianceStamped, "gnss/vel", SENSOR_QOS)
-        self.time_pub = self.create_publisher(TimeReference, "gnss/time_reference", SENSOR_QOS)
-        raw = self.create_publisher(String, "gnss/nmea", RAW_QOS)
+        self.fix_pub = self.create_publisher(NavSatFix, contract.GNSS_FIX, SENSOR_QOS)
+        self.vel_pub = self.create_publisher(
+            TwistWithCovarianceStamped, contract.GNSS_VEL, SENSOR_QOS
+        )
+        self.time_pub = self.create_publisher(
+            TimeReference, contract.GNSS_TIME_REFERENCE, SENSOR_QOS
+        )
+        raw = self.create_publisher(String, contract.GNSS_NMEA, RAW_QOS)
         core = DriverCore(gnss.GnssMapper(cfg), gnss.SUPPORTED, cfg)
         self.add_input("gnss", cfg.port, cfg.frame_id, core, cfg, raw)
         self.start_inputs()

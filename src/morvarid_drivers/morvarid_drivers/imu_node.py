@@ -8,6 +8,7 @@ specific force in FLU; unmeasured parts covariance[0] = -1), ``imu/raw``
 
 from __future__ import annotations
 
+from morvarid_common import contract
 from morvarid_common.config import declare_config
 from morvarid_common.runner import run_node
 from sensor_msgs.msg import Imu
@@ -22,8 +23,8 @@ class ImuNode(SerialDriverNode):
     def __init__(self, node_name: str = "imu", **kwargs):
         super().__init__(node_name, **kwargs)
         self.cfg = cfg = declare_config(self, imu.ImuConfig)
-        self.imu_pub = self.create_publisher(Imu, "imu/data", SENSOR_QOS)
-        raw = self.create_publisher(String, "imu/raw", RAW_QOS)
+        self.imu_pub = self.create_publisher(Imu, contract.IMU_DATA, SENSOR_QOS)
+        raw = self.create_publisher(String, contract.IMU_RAW, RAW_QOS)
         core = DriverCore(imu.ImuMapper(cfg), imu.SUPPORTED, cfg)
         self.add_input("imu", cfg.port, cfg.frame_id, core, cfg, raw)
         self.start_inputs()

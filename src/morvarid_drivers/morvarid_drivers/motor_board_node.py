@@ -12,18 +12,19 @@ protocol: docs/motor_board.md; parameters: ``board.MotorBoardConfig``.
 from __future__ import annotations
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from morvarid_common import contract
 from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import DiagnosticsTimer
+from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Bool, Float64, String
 
 from . import board
 from . import ros_convert as rc
 
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -35,19 +36,21 @@ class MotorBoardNode(Node):
         self.port = board.BoardPort(cfg, self.now, self._publish, log.warning, f"{node_name}:board")
         self.link = self.port.link
         self.pubs = {
-            s: self.create_publisher(WrenchStamped, f"cmd/{s}", 10) for s in ("manual", "rc")
+            s: self.create_publisher(WrenchStamped, contract.cmd(s), 10) for s in ("manual", "rc")
         }
-        self.pub_batt = self.create_publisher(BatteryState, "battery", qos_profile_sensor_data)
-        self.pub_pwm = self.create_publisher(Vector3Stamped, "board/pwm", 10)
-        self.pub_estop = self.create_publisher(Bool, "board/estop", LATCHED)
-        for i, side in enumerate(("port", "stbd")):
+        self.pub_batt = self.create_publisher(
+            BatteryState, contract.BATTERY, qos_profile_sensor_data
+        )
+        self.pub_pwm = self.create_publisher(Vector3Stamped, contract.BOARD_PWM, 10)
+        self.pub_estop = self.create_publisher(Bool, contract.BOARD_ESTOP, LATCHED)
+        for i, topic in enumerate((contract.THRUSTER_PORT, contract.THRUSTER_STBD)):
             self.create_subscription(
                 Float64,
-                f"thrusters/{side}/thrust",
+                topic,
                 lambda m, i=i: self.port.thrust(i, m.data),
                 RELIABLE,
             )
-        self.create_subscription(String, "board/request", self._request, 10)
+        self.create_subscription(String, contract.BOARD_REQUEST, self._request, 10)
         self.create_timer(1.0 / cfg.rate, self.port.tick)
         self.diag = DiagnosticsTimer(self, self.port.status, hardware_id=cfg.port)
         self.reader = self.port.start().reader

@@ -11,6 +11,7 @@ PASHR: angular velocity and linear acceleration).
 
 from __future__ import annotations
 
+from morvarid_common import contract
 from morvarid_common.timeutil import fill_stamp
 
 from .compass import Heading
@@ -161,7 +162,7 @@ def wrench(w, stamp: float):
 
     msg = WrenchStamped()
     fill_stamp(msg.header.stamp, stamp)
-    msg.header.frame_id = "base_link"
+    msg.header.frame_id = contract.BASE_FRAME
     msg.wrench.force.x = float(w.tau_u)
     msg.wrench.torque.z = float(w.tau_r)
     return msg
@@ -173,7 +174,7 @@ def battery_state(b, stamp: float, location: str = "motor board"):
 
     msg = BatteryState()
     fill_stamp(msg.header.stamp, stamp)
-    msg.header.frame_id = "base_link"
+    msg.header.frame_id = contract.BASE_FRAME
     msg.voltage = _nan(b.voltage)
     msg.current = _NAN if b.current is None else -float(b.current)
     msg.charge = _nan(b.charge)
@@ -198,7 +199,7 @@ def applied_pwm(ack, stamp: float):
 
     msg = Vector3Stamped()
     fill_stamp(msg.header.stamp, stamp)
-    msg.header.frame_id = "base_link"
+    msg.header.frame_id = contract.BASE_FRAME
     msg.vector.x, msg.vector.y, msg.vector.z = (
         float(ack.pwm_port),
         float(ack.pwm_stbd),

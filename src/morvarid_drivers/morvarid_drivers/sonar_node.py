@@ -11,6 +11,7 @@ Parameters: ``sonar.SonarConfig``; rules in ``sonar.py``.
 
 from __future__ import annotations
 
+from morvarid_common import contract
 from morvarid_common.config import declare_config
 from morvarid_common.runner import run_node
 from sensor_msgs.msg import Range, Temperature
@@ -26,11 +27,15 @@ class SonarNode(SerialDriverNode):
     def __init__(self, node_name: str = "sonar", **kwargs):
         super().__init__(node_name, **kwargs)
         self.cfg = cfg = declare_config(self, sonar.SonarConfig)
-        raw = self.create_publisher(String, "sonar/nmea", RAW_QOS)
-        self.temp_pub = self.create_publisher(Temperature, "sonar/water_temperature", SENSOR_QOS)
+        raw = self.create_publisher(String, contract.SONAR_NMEA, RAW_QOS)
+        self.temp_pub = self.create_publisher(
+            Temperature, contract.SONAR_WATER_TEMPERATURE, SENSOR_QOS
+        )
         self.depth_pubs = {}
         for i, (name, url) in enumerate(zip(cfg.names, cfg.ports, strict=True)):
-            self.depth_pubs[name] = self.create_publisher(Range, f"sonar/{name}/depth", SENSOR_QOS)
+            self.depth_pubs[name] = self.create_publisher(
+                Range, contract.sonar_depth(name), SENSOR_QOS
+            )
             mapper = sonar.SonarMapper(cfg, name, cfg.offset(i))
             core = DriverCore(mapper, sonar.SUPPORTED, cfg)
             self.add_input(name, url, cfg.frame_id(i), core, cfg, raw, tag=tag_block(name))

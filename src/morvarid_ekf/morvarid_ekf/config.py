@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from morvarid_common import contract
 from morvarid_common.config import param
 
 GNSS_BIAS_MODES = ("estimate", "consider", "white")
@@ -38,8 +39,10 @@ class EkfConfig:
     datum_lat: float = param(36.856451, "map origin latitude, deg (paper's Caspian start)")
     datum_lon: float = param(53.369, "map origin longitude, deg")
     datum_alt: float = param(0.0, "map origin ellipsoidal altitude, m")
-    map_frame: str = param("map", "frame of the published pose")
-    base_frame: str = param("base_link", "child frame of the published odometry (twist frame)")
+    map_frame: str = param(contract.MAP_FRAME, "frame of the published pose")
+    base_frame: str = param(
+        contract.BASE_FRAME, "child frame of the published odometry (twist frame)"
+    )
     use_message_covariance: bool = param(
         True, "use the covariance a sensor message carries when it is filled in"
     )

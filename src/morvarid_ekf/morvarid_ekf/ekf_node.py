@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped
+from morvarid_common import contract
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
@@ -112,19 +113,21 @@ class EkfNode(Node):
         self._last_gnss_pub: float | None = None  # node-clock time of the last fix-driven one
         sensor = qos_profile_sensor_data
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, sensor)
-        self.create_subscription(TwistWithCovarianceStamped, "gnss/vel", self._on_vel, sensor)
-        self.create_subscription(Imu, "compass/heading", self._on_heading, sensor)
-        self.create_subscription(Imu, "imu/data", self._on_imu, sensor)
-        self.create_subscription(Float64, "thrusters/port/thrust", self._on_port, reliable)
-        self.create_subscription(Float64, "thrusters/stbd/thrust", self._on_stbd, reliable)
-        self.odom_pub = self.create_publisher(Odometry, "odometry/filtered", reliable)
+        self.create_subscription(NavSatFix, contract.GNSS_FIX, self._on_fix, sensor)
+        self.create_subscription(
+            TwistWithCovarianceStamped, contract.GNSS_VEL, self._on_vel, sensor
+        )
+        self.create_subscription(Imu, contract.COMPASS_HEADING, self._on_heading, sensor)
+        self.create_subscription(Imu, contract.IMU_DATA, self._on_imu, sensor)
+        self.create_subscription(Float64, contract.THRUSTER_PORT, self._on_port, reliable)
+        self.create_subscription(Float64, contract.THRUSTER_STBD, self._on_stbd, reliable)
+        self.odom_pub = self.create_publisher(Odometry, contract.ODOMETRY, reliable)
         self.current_pub = None
         if cfg.water_current:
             self.current_pub = self.create_publisher(
-                TwistWithCovarianceStamped, "ekf/water_current", reliable
+                TwistWithCovarianceStamped, contract.EKF_WATER_CURRENT, reliable
             )
-        self.create_service(Trigger, "ekf/reset", self._on_reset)
+        self.create_service(Trigger, contract.EKF_RESET, self._on_reset)
         self.create_timer(1.0 / cfg.rate, self._on_timer)
         self.diagnostics = DiagnosticsTimer(self, self._status, period=cfg.diagnostics_period)
 

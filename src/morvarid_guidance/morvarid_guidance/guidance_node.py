@@ -48,21 +48,18 @@ import math
 from dataclasses import dataclass
 
 from geometry_msgs.msg import WrenchStamped
+from morvarid_common import contract
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, String
 
 from .guidance import Guidance, GuidanceConfig, GuidanceOutput
 from .planner import Plan, PlanError
-
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
-
 
 TRIGGERS = ("odometry", "timer")
 
@@ -103,12 +100,16 @@ class GuidanceNode(Node):
         self.bad_odom = 0
         self.stale = False
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_wrench = self.create_publisher(WrenchStamped, "guidance/cmd_wrench", reliable)
-        self.pub_cte = self.create_publisher(Float64, "guidance/cross_track_error", reliable)
-        self.pub_heading = self.create_publisher(Float64, "guidance/desired_heading", reliable)
-        self.pub_progress = self.create_publisher(String, "guidance/progress", reliable)
-        self.create_subscription(Odometry, "odometry/filtered", self._on_odom, reliable)
-        self.create_subscription(String, "mission/plan", self._on_plan, LATCHED)
+        self.pub_wrench = self.create_publisher(
+            WrenchStamped, contract.GUIDANCE_CMD_WRENCH, reliable
+        )
+        self.pub_cte = self.create_publisher(Float64, contract.GUIDANCE_CROSS_TRACK_ERROR, reliable)
+        self.pub_heading = self.create_publisher(
+            Float64, contract.GUIDANCE_DESIRED_HEADING, reliable
+        )
+        self.pub_progress = self.create_publisher(String, contract.GUIDANCE_PROGRESS, reliable)
+        self.create_subscription(Odometry, contract.ODOMETRY, self._on_odom, reliable)
+        self.create_subscription(String, contract.MISSION_PLAN, self._on_plan, LATCHED)
         self.create_timer(1.0 / self.cfg.rate, self._step)
         self.diagnostics = DiagnosticsTimer(self, self._status)
         when = "on each odometry message" if self.on_odometry else f"at {self.cfg.rate:g} Hz"
@@ -196,7 +197,7 @@ class GuidanceNode(Node):
             w.header.stamp = stamp
         else:
             w.header.stamp = self.get_clock().now().to_msg()
-        w.header.frame_id = "base_link"
+        w.header.frame_id = contract.BASE_FRAME
         w.wrench.force.x = float(out.tau_u)
         w.wrench.torque.z = float(out.tau_r)
         self.pub_wrench.publish(w)

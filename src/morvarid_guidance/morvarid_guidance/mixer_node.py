@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 from geometry_msgs.msg import WrenchStamped
+from morvarid_common import contract
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
@@ -40,7 +41,7 @@ from .mixer import Mixer, MixerConfig
 
 @dataclass(frozen=True)
 class MixerNodeConfig:
-    cmd_topic: str = param("guidance/cmd_wrench", "wrench command topic")
+    cmd_topic: str = param(contract.GUIDANCE_CMD_WRENCH, "wrench command topic")
     publish_on_command: bool = param(
         True,
         "publish at once on each command, the timer only when the output changed or "
@@ -67,8 +68,8 @@ class MixerNode(Node):
         self.published = 0
         self.ticks_quiet = 0  # timer ticks with nothing new to send
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_port = self.create_publisher(Float64, "thrusters/port/thrust", reliable)
-        self.pub_stbd = self.create_publisher(Float64, "thrusters/stbd/thrust", reliable)
+        self.pub_port = self.create_publisher(Float64, contract.THRUSTER_PORT, reliable)
+        self.pub_stbd = self.create_publisher(Float64, contract.THRUSTER_STBD, reliable)
         self.create_subscription(WrenchStamped, self.node_cfg.cmd_topic, self._on_cmd, reliable)
         self.create_timer(1.0 / self.cfg.rate, self._tick)
         self.diagnostics = DiagnosticsTimer(self, self._status)

@@ -30,22 +30,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from geometry_msgs.msg import PoseStamped
+from morvarid_common import contract
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path as PathMsg
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from .mission import MissionError, MissionLimits, load_mission, parse_mission
 from .mission_file import resolve_mission_file
 from .planner import Plan, plan_survey, plan_to_geojson
-
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
 
 
 @dataclass(frozen=True)
@@ -54,7 +51,7 @@ class PlannerConfig:
     datum_lat: float = param(36.856451, "deg, map origin latitude (shared with the EKF)")
     datum_lon: float = param(53.369, "deg, map origin longitude")
     datum_alt: float = param(0.0, "m, map origin ellipsoidal altitude")
-    frame_id: str = param("map", "frame of mission/path")
+    frame_id: str = param(contract.MAP_FRAME, "frame of mission/path")
     max_lines: int = param(200, "refuse missions with more survey lines")
     max_points: int = param(200000, "refuse missions with more path points")
     max_extent: float = param(20000.0, "m, refuse corners farther from the datum")
@@ -117,12 +114,12 @@ class PlannerNode(Node):
         self._waiting: tuple | None = None
         self._reorder: tuple | None = None  # (mission, source) planned without a position
         self.reordered = 0
-        self.pub_path = self.create_publisher(PathMsg, "mission/path", LATCHED)
-        self.pub_plan = self.create_publisher(String, "mission/plan", LATCHED)
-        self.pub_status = self.create_publisher(String, "mission/status", LATCHED)
-        self.create_subscription(String, "mission/request", self._on_request, 10)
+        self.pub_path = self.create_publisher(PathMsg, contract.MISSION_PATH, LATCHED)
+        self.pub_plan = self.create_publisher(String, contract.MISSION_PLAN, LATCHED)
+        self.pub_status = self.create_publisher(String, contract.MISSION_STATUS, LATCHED)
+        self.create_subscription(String, contract.MISSION_REQUEST, self._on_request, 10)
         if self.cfg.use_boat_position:
-            self.create_subscription(Odometry, "odometry/filtered", self._on_odom, 10)
+            self.create_subscription(Odometry, contract.ODOMETRY, self._on_odom, 10)
         self.diagnostics = DiagnosticsTimer(self, self._status)
         if self.cfg.use_boat_position:
             self.create_timer(0.5, self._check_wait)
@@ -178,7 +175,7 @@ class PlannerNode(Node):
         except MissionError as exc:
             self._answer(False, str(exc), 0)
             return
-        self._try(mission, source="mission/request")
+        self._try(mission, source=contract.MISSION_REQUEST)
 
     # ------------------------------------------------------------------ planning
     def _try(self, mission, source: str, wait: bool = True) -> None:

@@ -28,6 +28,8 @@ import os
 import sys
 import time
 
+from morvarid_common import contract
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="morvarid rc", description=__doc__.split("\n\n")[0])
@@ -56,7 +58,7 @@ def message_for(args: argparse.Namespace) -> tuple[str, str]:
     """(topic, String data) of the action (pure, for tests)."""
     a = args.action
     if a == "reset":
-        return "board/request", "reset"
+        return contract.BOARD_REQUEST, "reset"
     if a == "on":
         d = {"rc": {"on": True, "enable": True, "throttle": args.throttle, "steer": args.steer}}
     elif a == "off":
@@ -71,7 +73,7 @@ def message_for(args: argparse.Namespace) -> tuple[str, str]:
         d = {"estop": args.what}
     else:
         d = {"unplug": args.seconds}
-    return "sim/board/input", json.dumps(d)
+    return contract.SIM_BOARD_INPUT, json.dumps(d)
 
 
 def send(topic: str, data: str, domain_id: int, namespace: str = "", wait: float = 10.0) -> bool:

@@ -43,6 +43,7 @@ import os
 import tempfile
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from morvarid_common import contract, qos
 from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
@@ -50,7 +51,7 @@ from morvarid_common.timeutil import fill_stamp
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64, String
@@ -61,8 +62,6 @@ from .engine import SimEngine
 from .lockstep import Lockstep
 from .pacing import Pacer
 from .ptys import DeviceSet
-
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def resolve_run_dir(param_value: str) -> str:
@@ -100,24 +99,30 @@ class SimHullNode(Node):
         self.counts = {"commands": 0, "bad_commands": 0, "command_timeouts": 0}
         reliable = QoSProfile(depth=10)
         # deep enough for a tick's burst of ground truth at a high speed-up
-        self._gt_pub = self.create_publisher(Odometry, "sim/ground_truth", QoSProfile(depth=50))
-        self._batt_pub = self.create_publisher(BatteryState, "battery", qos_profile_sensor_data)
+        self._gt_pub = self.create_publisher(
+            Odometry, contract.SIM_GROUND_TRUTH, QoSProfile(depth=50)
+        )
+        self._batt_pub = self.create_publisher(
+            BatteryState, contract.BATTERY, qos_profile_sensor_data
+        )
         self._clock_pub = (
-            self.create_publisher(ClockMsg, "clock", QoSProfile(depth=10))
+            self.create_publisher(ClockMsg, contract.CLOCK_TOPIC, qos.CLOCK)
             if self.use_sim_time
             else None
         )
         self.create_subscription(
-            Float64, "thrusters/port/thrust", lambda m: self._on_cmd(0, m), reliable
+            Float64, contract.THRUSTER_PORT, lambda m: self._on_cmd(0, m), reliable
         )
         self.create_subscription(
-            Float64, "thrusters/stbd/thrust", lambda m: self._on_cmd(1, m), reliable
+            Float64, contract.THRUSTER_STBD, lambda m: self._on_cmd(1, m), reliable
         )
         if self.board is not None:
-            self.create_subscription(String, "sim/board/input", self._on_board_input, 10)
+            self.create_subscription(String, contract.SIM_BOARD_INPUT, self._on_board_input, 10)
             # what the simulated board applies (simulated): thrust on change, state
-            self._board_pub = self.create_publisher(Vector3Stamped, "sim/board/thrust", 50)
-            self._board_state_pub = self.create_publisher(String, "sim/board/state", LATCHED)
+            self._board_pub = self.create_publisher(Vector3Stamped, contract.SIM_BOARD_THRUST, 50)
+            self._board_state_pub = self.create_publisher(
+                String, contract.SIM_BOARD_STATE, qos.LATCHED
+            )
             self._board_last = (None, None)
         self.lock: Lockstep | None = None
         if self.use_sim_time and cfg.lockstep:
@@ -143,13 +148,13 @@ class SimHullNode(Node):
         self.lock = Lockstep(
             lead=cfg.lockstep_lead, fix_lead=cfg.lockstep_fix_lead, timeout=cfg.lockstep_timeout
         )
-        self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, qos_profile_sensor_data)
         self.create_subscription(
-            WrenchStamped, "guidance/cmd_wrench", self._on_answer, QoSProfile(depth=10)
+            NavSatFix, contract.GNSS_FIX, self._on_fix, qos_profile_sensor_data
         )
-        latched = QoSProfile(depth=1)
-        latched.durability = DurabilityPolicy.TRANSIENT_LOCAL
-        self.create_subscription(String, "control_mode", self._on_mode, latched)
+        self.create_subscription(
+            WrenchStamped, contract.GUIDANCE_CMD_WRENCH, self._on_answer, QoSProfile(depth=10)
+        )
+        self.create_subscription(String, contract.CONTROL_MODE, self._on_mode, qos.LATCHED)
 
     def _wake(self) -> None:
         """Step at once when the answer the lockstep waited for came."""
@@ -287,8 +292,8 @@ class SimHullNode(Node):
         x, y, psi, u, v, r = self.engine.sim.state
         msg = Odometry()
         self._stamp(msg.header.stamp)
-        msg.header.frame_id = "map"
-        msg.child_frame_id = "base_link"
+        msg.header.frame_id = contract.MAP_FRAME
+        msg.child_frame_id = contract.BASE_FRAME
         msg.pose.pose.position.x = float(x)
         msg.pose.pose.position.y = float(y)
         msg.pose.pose.orientation.z = math.sin(0.5 * psi)
@@ -302,7 +307,7 @@ class SimHullNode(Node):
         b = self.engine.battery
         msg = BatteryState()
         self._stamp(msg.header.stamp)
-        msg.header.frame_id = "base_link"
+        msg.header.frame_id = contract.BASE_FRAME
         msg.voltage = float(b.voltage)
         msg.current = -float(b.current)  # ROS: negative while discharging
         msg.charge = float(b.charge_ah)
