@@ -31,6 +31,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from morvarid_common import angles
+from morvarid_common.angles import wrap_pi
 
 
 @dataclass(frozen=True)
@@ -213,7 +215,7 @@ def lines_from_path(points, min_length: float = 20.0, angle_tol_deg: float = 3.0
 
 
 def _wrap(a):
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+    return wrap_pi(np.asarray(a))
 
 
 def wrap_angle(a):
@@ -306,4 +308,4 @@ def interp_angle(t_src, a_src, t_query, max_gap: float = 0.5):
 def yaw_from_quaternion(x, y, z, w):
     """Yaw (rad, ENU, about z) of quaternions (arrays), REP-103."""
     x, y, z, w = (np.asarray(a, dtype=float) for a in (x, y, z, w))
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return angles.yaw_from_quaternion(x, y, z, w, atan2=np.arctan2)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from morvarid_common import contract
+from morvarid_common.angles import wrap_pi
 
 from . import bag as bagmod
 
@@ -138,8 +139,7 @@ def true_track(
     )
 
 
-def wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
+wrap = wrap_pi  # to [-pi, pi) (``morvarid_common.angles``)
 
 
 # ---------------------------------------------------------------------------------------
@@ -285,7 +285,7 @@ def write_survey_bag(
     n = tr.t.size
     ex = tr.x + rng.normal(0.0, noise, n)
     ey = tr.y + rng.normal(0.0, noise, n)
-    epsi = (tr.psi + rng.normal(0.0, 0.01, n) + math.pi) % (2 * math.pi) - math.pi
+    epsi = wrap_pi(tr.psi + rng.normal(0.0, 0.01, n))
     ns = namespace.rstrip("/")
 
     def tn(rel: str) -> str:

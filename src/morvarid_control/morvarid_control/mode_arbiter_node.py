@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from morvarid_common import contract
+from morvarid_common.angles import msg_yaw
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.qos import LATCHED
@@ -72,10 +73,6 @@ class ArbiterNodeConfig:
 
     def validate(self) -> None:
         pass
-
-
-def _yaw(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class ModeArbiterNode(Node):
@@ -152,7 +149,7 @@ class ModeArbiterNode(Node):
             self._now(),
             p.position.x,
             p.position.y,
-            _yaw(p.orientation),
+            msg_yaw(p.orientation),
             tw.linear.x,
             tw.linear.y,
             tw.angular.z,

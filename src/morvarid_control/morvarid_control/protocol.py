@@ -547,19 +547,13 @@ def yaw_to_heading_deg(yaw: float) -> float:
 def enu_to_latlon(points, datum: dict):
     """[[e, n], ...] in the plan's datum -> [[lat, lon], ...] (pymap3d, WGS84)."""
     import numpy as np
-    import pymap3d
+    from morvarid_common import geodesy
 
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(pts) == 0:
         return []
-    lat, lon, _ = pymap3d.enu2geodetic(
-        pts[:, 0],
-        pts[:, 1],
-        np.zeros(len(pts)),
-        float(datum["lat"]),
-        float(datum["lon"]),
-        float(datum.get("alt", 0.0)),
-    )
+    origin = (float(datum["lat"]), float(datum["lon"]), float(datum.get("alt", 0.0)))
+    lat, lon, _ = geodesy.enu_to_geodetic(pts[:, 0], pts[:, 1], np.zeros(len(pts)), origin)
     return [[round(float(a), 8), round(float(b), 8)] for a, b in zip(lat, lon, strict=True)]
 
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from morvarid_common import contract
+from morvarid_common.angles import msg_yaw
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.qos import LATCHED
@@ -122,10 +123,6 @@ def rss_bytes() -> int:
             return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
     except (OSError, ValueError, IndexError):
         return 0
-
-
-def _yaw(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class ShoreLinkNode(Node):
@@ -250,7 +247,7 @@ class ShoreLinkNode(Node):
             self._now(),
             p.position.x,
             p.position.y,
-            _yaw(p.orientation),
+            msg_yaw(p.orientation),
             math.hypot(tw.x, tw.y),
         )
 

@@ -21,17 +21,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from morvarid_common.angles import wrap_pi
 from morvarid_common.config import param
 
 from .core import LinkConfig, Preference
 from .nmea import NoData, Sentence, opt_float, signed
 
 SUPPORTED = ("HDT", "HDG", "HDM", "ROT")
-
-
-def wrap_pi(a: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def heading_to_yaw(true_heading_deg: float) -> float:

@@ -12,10 +12,8 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-import pymap3d
+from morvarid_common import geodesy
 
 from .model import PSI, U, V, X, Y
 from .model import R as YAW_RATE
@@ -25,25 +23,14 @@ NOT_ESTIMATED_VAR = 1.0e6
 
 def geodetic_to_enu(lat: float, lon: float, alt: float, datum) -> tuple[float, float]:
     """(east, north) in m of a WGS-84 point about ``datum = (lat0, lon0, alt0)`` (deg, m)."""
-    e, n, _ = pymap3d.geodetic2enu(lat, lon, alt, datum[0], datum[1], datum[2])
+    e, n, _ = geodesy.geodetic_to_enu(lat, lon, alt, datum)
     return float(e), float(n)
 
 
 def enu_to_geodetic(e: float, n: float, datum, up: float = 0.0) -> tuple[float, float, float]:
     """Inverse of ``geodetic_to_enu`` (deg, deg, m); used by tests and simulators."""
-    lat, lon, alt = pymap3d.enu2geodetic(e, n, up, datum[0], datum[1], datum[2])
+    lat, lon, alt = geodesy.enu_to_geodetic(e, n, up, datum)
     return float(lat), float(lon), float(alt)
-
-
-def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
-    """Yaw (rad, about +z of the parent frame) of a quaternion, any roll/pitch."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
-def quaternion_from_yaw(yaw: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of a rotation by ``yaw`` about z."""
-    h = 0.5 * yaw
-    return 0.0, 0.0, math.sin(h), math.cos(h)
 
 
 def _block(P: np.ndarray, idx, slots) -> list[float]:

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped
 from morvarid_common import contract
+from morvarid_common.angles import quaternion_from_yaw, yaw_from_quaternion
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
@@ -54,9 +55,7 @@ from .conversions import (
     current_covariance,
     geodetic_to_enu,
     pose_covariance,
-    quaternion_from_yaw,
     twist_covariance,
-    yaw_from_quaternion,
 )
 from .estimator import (
     ACCEPTED,

@@ -79,7 +79,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 from morvarid_model.params import HULLS
+from morvarid_model.rates import tau, thrust_lines
 from morvarid_model.thrusters import ThrusterParams, Thrusters
 
 from . import kernels
@@ -89,9 +91,7 @@ from .model import PSI, ProcessModel, StateLayout, U, V, X, Y
 TWO_PI = 2.0 * math.pi
 
 
-def wrap(a: float) -> float:
-    """Wrap an angle to [-pi, pi) (scalar form of ``morvarid_model.dynamics.wrap_angle``)."""
-    return (a + math.pi) % TWO_PI - math.pi
+wrap = wrap_pi  # an angle wrapped to [-pi, pi) (``morvarid_common.angles``)
 
 
 class UpdateResult(NamedTuple):
@@ -207,10 +207,7 @@ class HullEkf:
             misalignment=cfg.thruster_misalignment,
         )
         self.thrusters = Thrusters(self.thruster_params)
-        mis = cfg.thruster_misalignment
-        self._cm, self._sm = math.cos(mis), math.sin(mis)
-        self._half_b = 0.5 * self.hull.thruster_sep
-        self._xt = self.hull.thruster_x
+        self._lines = thrust_lines(self.hull, cfg.thruster_misalignment)  # eq 4 geometry
         n = lay.n
         self.n = n
         # measurement Jacobians of constant structure (never modified after this)
@@ -312,14 +309,7 @@ class HullEkf:
         """Eq 4 with ENU signs and the configured misalignment (``thrust_to_tau``),
         and the total thrust T_p + T_s as a fourth element (the thrust-line bias
         states act in proportion to it, ``model.ProcessModel``)."""
-        total = tp + ts
-        tv = total * self._sm
-        return (
-            total * self._cm,
-            tv,
-            (ts - tp) * self._half_b * self._cm + self._xt * tv,
-            total,
-        )
+        return (*tau(tp, ts, self._lines), tp + ts)
 
     def tau_now(self) -> tuple[float, float, float, float]:
         """Force of the thrusters' actual (lagged) thrust at the filter time."""

@@ -14,8 +14,9 @@ State layout (``StateLayout``), always starting with the paper's x_k (eq 8):
                                   and a yaw moment arm (tau_r += k_r T, m: unequal
                                   thrusters, (g_s - g_p) B / 4)
 
-Continuous model (``morvarid_model.dynamics.f``, Fossen 2011 eq 10.1-10.3 for the
-current, Do et al. 2004 for C(nu)):
+Continuous model (``morvarid_model.rates``: ``rates`` and ``still_water_rates``, the
+rates of eq 2 + 5 and their analytic partials, which the simulator's ``deriv`` shares;
+Fossen 2011 eq 10.1-10.3 for the current, Do et al. 2004 for C(nu)):
 
     eta' = R(psi) nu                                                   (eq 2)
     nu'  = f_nu(psi, nu, tau, c) + d                                   (eq 5 + d)
@@ -60,6 +61,7 @@ import math
 
 import numpy as np
 from morvarid_model.params import HullParams
+from morvarid_model.rates import hull_coeffs, rates, still_water_rates
 
 X, Y, PSI, U, V, R = range(6)
 
@@ -98,128 +100,6 @@ class StateLayout:
 
     def __repr__(self) -> str:
         return f"StateLayout({', '.join(self.names)})"
-
-
-def hull_coeffs(p: HullParams) -> tuple:
-    """Constants of ``rates`` for a hull (same order as ``morvarid_model.hull_sim``)."""
-    return (
-        1.0 / p.m11,
-        1.0 / p.m22,
-        1.0 / p.m33,
-        p.m22,
-        p.m11,
-        p.m11 - p.m22,
-        p.du,
-        p.du2,
-        p.du3,
-        p.dv,
-        p.dv2,
-        p.dv3,
-        p.dr,
-        p.dr2,
-        p.dr3,
-    )
-
-
-def rates(psi, u, v, r, tu, tv, tr, ce, cn, k):
-    """Eq 2 + 5 rates and their analytic partial derivatives (plain floats).
-
-    Returns ``(xd, yd, ud, vd, rd, Ju, Jv, Jr)`` where ``Ju`` is the tuple of partials of
-    u' with respect to (psi, u, v, r, c_e, c_n), likewise ``Jv`` and ``Jr``; the
-    kinematic partials follow from xd, yd and cos/sin (see ``step``). The disturbance
-    states add +1 on the diagonal of the nu rows and are not included here.
-    """
-    im11, im22, im33, m22, m11, m12, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3 = k
-    c = math.cos(psi)
-    s = math.sin(psi)
-    uc = c * ce + s * cn  # current in the body frame
-    vc = c * cn - s * ce
-    ur = u - uc
-    vr = v - vc
-    aur = ur if ur >= 0.0 else -ur
-    avr = vr if vr >= 0.0 else -vr
-    ar = r if r >= 0.0 else -r
-    ud = (m22 * vr * r - ur * (du + aur * du2 + ur * ur * du3) + tu) * im11 + r * vc
-    vd = (-m11 * ur * r - vr * (dv + avr * dv2 + vr * vr * dv3) + tv) * im22 - r * uc
-    rd = (m12 * ur * vr - r * (dr + ar * dr2 + r * r * dr3) + tr) * im33
-    ddu = (du + 2.0 * du2 * aur + 3.0 * du3 * ur * ur) * im11
-    ddv = (dv + 2.0 * dv2 * avr + 3.0 * dv3 * vr * vr) * im22
-    ddr = (dr + 2.0 * dr2 * ar + 3.0 * dr3 * r * r) * im33
-    # partials with respect to the body-frame current (uc, vc)
-    u_uc = ddu
-    u_vc = r - m22 * r * im11
-    v_uc = m11 * r * im22 - r
-    v_vc = ddv
-    r_uc = -m12 * vr * im33
-    r_vc = -m12 * ur * im33
-    # d(uc)/d(psi) = vc, d(vc)/d(psi) = -uc; d(uc, vc)/d(ce, cn) = [[c, s], [-s, c]]
-    Ju = (
-        u_uc * vc - u_vc * uc,
-        -ddu,
-        m22 * r * im11,
-        m22 * vr * im11 + vc,
-        u_uc * c - u_vc * s,
-        u_uc * s + u_vc * c,
-    )
-    Jv = (
-        v_uc * vc - v_vc * uc,
-        -m11 * r * im22,
-        -ddv,
-        -m11 * ur * im22 - uc,
-        v_uc * c - v_vc * s,
-        v_uc * s + v_vc * c,
-    )
-    Jr = (
-        r_uc * vc - r_vc * uc,
-        m12 * vr * im33,
-        m12 * ur * im33,
-        -ddr,
-        r_uc * c - r_vc * s,
-        r_uc * s + r_vc * c,
-    )
-    return u * c - v * s, u * s + v * c, ud, vd, rd, Ju, Jv, Jr
-
-
-def still_water_rates(psi, u, v, r, tu, tv, tr, k):
-    """``rates`` without a current (c_e = c_n = 0), flat, without the vanishing terms.
-
-    Returns ``(c, s, xd, yd, ud, vd, rd, uu, uv, ur, vu, vv, vr, ru, rv, rr)`` with
-    c, s = cos, sin(psi) and ``uv`` = d(u')/dv and so on. In still water nu' does not
-    depend on psi, so those partials are zero and left out. The expressions are those of
-    ``rates`` with u_c = v_c = 0, so the values are the same bit for bit (a test checks
-    it); this form saves a third of the arithmetic and the tuple building of ``rates``
-    on the default, current-free filter.
-    """
-    im11, im22, im33, m22, m11, m12, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3 = k
-    c = math.cos(psi)
-    s = math.sin(psi)
-    au = u if u >= 0.0 else -u
-    av = v if v >= 0.0 else -v
-    ar = r if r >= 0.0 else -r
-    ud = (m22 * v * r - u * (du + au * du2 + u * u * du3) + tu) * im11
-    vd = (-m11 * u * r - v * (dv + av * dv2 + v * v * dv3) + tv) * im22
-    rd = (m12 * u * v - r * (dr + ar * dr2 + r * r * dr3) + tr) * im33
-    ddu = (du + 2.0 * du2 * au + 3.0 * du3 * u * u) * im11
-    ddv = (dv + 2.0 * dv2 * av + 3.0 * dv3 * v * v) * im22
-    ddr = (dr + 2.0 * dr2 * ar + 3.0 * dr3 * r * r) * im33
-    return (
-        c,
-        s,
-        u * c - v * s,
-        u * s + v * c,
-        ud,
-        vd,
-        rd,
-        -ddu,
-        m22 * r * im11,
-        m22 * v * im11,
-        -m11 * r * im22,
-        -ddv,
-        -m11 * u * im22,
-        m12 * v * im33,
-        m12 * u * im33,
-        -ddr,
-    )
 
 
 class ProcessModel:

@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 from morvarid_model.dynamics import f as hull_f
 from morvarid_model.dynamics import tau_to_thrust, wrap_angle
 from morvarid_model.environment import EnvironmentParams
@@ -172,7 +173,7 @@ class LineFollower:
             return 0.0, 0.0
         j = min(len(p) - 1, self.index + int(round(self.lookahead / self._step)))
         psi_d = math.atan2(p[j, 1] - y, p[j, 0] - x)
-        err = (psi_d - psi + math.pi) % (2 * math.pi) - math.pi
+        err = wrap_pi(psi_d - psi)
         h = self.hull
         ud = self.speed
         ff = h.du * ud + h.du2 * ud * abs(ud) + h.du3 * ud**3

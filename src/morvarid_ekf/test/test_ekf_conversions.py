@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 import yaml
+from morvarid_common.angles import quaternion_from_yaw, yaw_from_quaternion
 from morvarid_common.paths import config_file
 from morvarid_ekf.conversions import (
     NOT_ESTIMATED_VAR,
@@ -16,9 +17,7 @@ from morvarid_ekf.conversions import (
     enu_to_geodetic,
     geodetic_to_enu,
     pose_covariance,
-    quaternion_from_yaw,
     twist_covariance,
-    yaw_from_quaternion,
 )
 
 from morvarid_ekf.config import EkfConfig

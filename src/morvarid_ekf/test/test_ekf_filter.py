@@ -434,8 +434,8 @@ def test_ekf_rejected_sparse_update_leaves_the_filter_untouched():
 
 def test_ekf_still_water_rates_are_rates_without_current():
     """The current-free fast path of the model is ``rates`` at c = 0, bit for bit."""
-    from morvarid_ekf.model import hull_coeffs, rates, still_water_rates
     from morvarid_model.params import MORVARID
+    from morvarid_model.rates import hull_coeffs, rates, still_water_rates
 
     rng = np.random.default_rng(8)
     k = hull_coeffs(MORVARID)

@@ -8,9 +8,10 @@ import math
 import numpy as np
 import pytest
 from morvarid_ekf.filter import HullEkf
-from morvarid_ekf.model import ProcessModel, StateLayout, hull_coeffs, rates
+from morvarid_ekf.model import ProcessModel, StateLayout
 from morvarid_model.hull_sim import HullSimulator
 from morvarid_model.params import MORVARID, MUSKE_2008
+from morvarid_model.rates import hull_coeffs, rates
 
 from morvarid_ekf.config import EkfConfig
 from morvarid_model import dynamics

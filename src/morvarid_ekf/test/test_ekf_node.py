@@ -14,9 +14,10 @@ import math
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistWithCovarianceStamped
+from morvarid_common.angles import quaternion_from_yaw, yaw_from_quaternion
 from morvarid_common.testing import NodeTestContext
 from morvarid_common.timeutil import fill_stamp, stamp_to_sec
-from morvarid_ekf.conversions import enu_to_geodetic, quaternion_from_yaw, yaw_from_quaternion
+from morvarid_ekf.conversions import enu_to_geodetic
 from morvarid_ekf.ekf_node import EkfNode
 from morvarid_ekf.estimator import GnssFix, GnssVelocity, Heading, ImuSample, ThrustCommand
 from morvarid_ekf.synthetic import simulate_survey, survey_path

@@ -9,9 +9,10 @@ odometry message then is one a fix caused.
 from __future__ import annotations
 
 from geometry_msgs.msg import TwistWithCovarianceStamped
+from morvarid_common.angles import quaternion_from_yaw
 from morvarid_common.testing import NodeTestContext
 from morvarid_common.timeutil import fill_stamp, stamp_to_sec
-from morvarid_ekf.conversions import enu_to_geodetic, quaternion_from_yaw
+from morvarid_ekf.conversions import enu_to_geodetic
 from morvarid_ekf.ekf_node import EkfNode
 from nav_msgs.msg import Odometry
 from rclpy.node import Node

@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 from geometry_msgs.msg import WrenchStamped
 from morvarid_common import contract
+from morvarid_common.angles import msg_yaw
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.qos import LATCHED
@@ -75,10 +76,6 @@ class GuidanceNodeConfig:
     def validate(self) -> None:
         if self.trigger not in TRIGGERS:
             raise ValueError(f"trigger must be one of {TRIGGERS}, got {self.trigger!r}")
-
-
-def _yaw(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class GuidanceNode(Node):
@@ -128,7 +125,7 @@ class GuidanceNode(Node):
         s = (
             p.position.x,
             p.position.y,
-            _yaw(p.orientation),
+            msg_yaw(p.orientation),
             tw.linear.x,
             tw.linear.y,
             tw.angular.z,

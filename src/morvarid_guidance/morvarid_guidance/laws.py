@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from morvarid_model.params import HullParams
+from morvarid_model.rates import tau, thrust_lines
 
 
 def wrap(a: float) -> float:
@@ -226,8 +227,9 @@ def search_ball_thrusts(
 
 
 def thrusts_to_wrench(t_port: float, t_stbd: float, hull: HullParams) -> tuple[float, float]:
-    """Eq 4 (ENU): tau_u = T_p + T_s, tau_r = (T_s - T_p) B/2."""
-    return t_port + t_stbd, (t_stbd - t_port) * 0.5 * hull.thruster_sep
+    """Eq 4 (ENU, ``morvarid_model.rates.tau``): tau_u = T_p + T_s, tau_r = (T_s - T_p) B/2."""
+    tau_u, _, tau_r = tau(t_port, t_stbd, thrust_lines(hull))
+    return tau_u, tau_r
 
 
 # ---------------------------------------------------------------------- controllers

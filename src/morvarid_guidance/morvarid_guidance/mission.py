@@ -243,23 +243,19 @@ def geodetic_to_enu(lat, lon, datum, alt=None) -> np.ndarray:
     ``datum`` = (lat0, lon0, alt0). Points are taken at the datum's altitude (the sea
     surface). pymap3d does the WGS-84 geodetic -> ECEF -> ENU rotation.
     """
-    import pymap3d
+    from morvarid_common import geodesy
 
-    lat0, lon0, alt0 = datum
-    h = alt0 if alt is None else alt
-    e, n, _ = pymap3d.geodetic2enu(
-        np.asarray(lat, float), np.asarray(lon, float), h, lat0, lon0, alt0
-    )
+    h = datum[2] if alt is None else alt
+    e, n, _ = geodesy.geodetic_to_enu(np.asarray(lat, float), np.asarray(lon, float), h, datum)
     return np.stack([np.asarray(e, float), np.asarray(n, float)], axis=-1)
 
 
 def enu_to_geodetic(east, north, datum) -> np.ndarray:
     """(east, north) m about ``datum`` -> (lat, lon) degrees on the datum's surface."""
-    import pymap3d
+    from morvarid_common import geodesy
 
-    lat0, lon0, alt0 = datum
-    lat, lon, _ = pymap3d.enu2geodetic(
-        np.asarray(east, float), np.asarray(north, float), 0.0, lat0, lon0, alt0
+    lat, lon, _ = geodesy.enu_to_geodetic(
+        np.asarray(east, float), np.asarray(north, float), 0.0, datum
     )
     return np.stack([np.asarray(lat, float), np.asarray(lon, float)], axis=-1)
 

@@ -20,7 +20,9 @@ D(nu) nu = d1 x + d2 |x| x + d3 x^3 per axis.
 from __future__ import annotations
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 
+from . import rates as _rates
 from .params import HullParams
 
 X, Y, PSI, U, V, R = range(6)
@@ -29,19 +31,14 @@ X, Y, PSI, U, V, R = range(6)
 def thrust_to_tau(
     t_port: float, t_stbd: float, p: HullParams, misalignment: float = 0.0
 ) -> np.ndarray:
-    """Eq 4 with ENU signs: tau = [T_p + T_s, 0, (T_s - T_p) B/2].
+    """Eq 4 with ENU signs: tau = [T_p + T_s, 0, (T_s - T_p) B/2] (``rates.tau``).
 
     More starboard thrust turns the boat to port (CCW, positive r), as the paper says of
     its first left turn. ``misalignment`` (rad, + CCW) yaws both thrust lines: the
     forward part shrinks by cos, a side force (T_p + T_s) sin appears (tau_v) and it
     makes a yaw moment x_t * F_y about the centre (x_t = thruster_x, aft negative).
     """
-    c, s = np.cos(misalignment), np.sin(misalignment)
-    total = t_port + t_stbd
-    tau_u = total * c
-    tau_v = total * s
-    tau_r = (t_stbd - t_port) * 0.5 * p.thruster_sep * c + p.thruster_x * tau_v
-    return np.array([tau_u, tau_v, tau_r])
+    return np.array(_rates.tau(t_port, t_stbd, _rates.thrust_lines(p, misalignment)))
 
 
 def tau_to_thrust(tau_u: float, tau_r: float, p: HullParams) -> tuple[float, float]:
@@ -50,81 +47,36 @@ def tau_to_thrust(tau_u: float, tau_r: float, p: HullParams) -> tuple[float, flo
     return 0.5 * (tau_u - diff), 0.5 * (tau_u + diff)
 
 
-def _damping(x: float, d1: float, d2: float, d3: float) -> float:
-    return d1 * x + d2 * abs(x) * x + d3 * x * x * x
-
-
-def _ddamping(x: float, d1: float, d2: float, d3: float) -> float:
-    return d1 + 2.0 * d2 * abs(x) + 3.0 * d3 * x * x
-
-
 def f(
     s: np.ndarray, tau: np.ndarray, p: HullParams, current=(0.0, 0.0), tau_w=(0.0, 0.0, 0.0)
 ) -> np.ndarray:
-    """Continuous-time state derivative s' = f(s, tau; current, tau_w).
+    """Continuous-time state derivative s' = f(s, tau; current, tau_w) (``rates.deriv``).
 
     ``tau`` = [tau_u, tau_v, tau_r] (N, N, N m); ``tau_w`` the environmental
     disturbance (waves, wind) in the body frame; ``current`` the ENU water velocity.
     """
-    _, _, psi, u, v, r = s
-    c, sn = np.cos(psi), np.sin(psi)
-    vcx, vcy = current
-    uc = c * vcx + sn * vcy
-    vc = -sn * vcx + c * vcy
-    ur, vr = u - uc, v - vc
-    m11, m22, m33 = p.m11, p.m22, p.m33
-    du_r = (m22 * vr * r - _damping(ur, p.du, p.du2, p.du3) + tau[0] + tau_w[0]) / m11
-    dv_r = (-m11 * ur * r - _damping(vr, p.dv, p.dv2, p.dv3) + tau[1] + tau_w[1]) / m22
-    dr = ((m11 - m22) * ur * vr - _damping(r, p.dr, p.dr2, p.dr3) + tau[2] + tau_w[2]) / m33
-    return np.array(
-        [
-            u * c - v * sn,
-            u * sn + v * c,
-            r,
-            du_r + r * vc,
-            dv_r - r * uc,
-            dr,
-        ]
+    _, _, psi, u, v, r = (float(x) for x in s)
+    fu, fv, fr = (float(tau[i]) + float(tau_w[i]) for i in range(3))
+    xd, yd, ud, vd, rd = _rates.deriv(
+        psi, u, v, r, fu, fv, fr, float(current[0]), float(current[1]), _rates.hull_coeffs(p)
     )
+    return np.array([xd, yd, r, ud, vd, rd])
 
 
 def jacobian(s: np.ndarray, tau: np.ndarray, p: HullParams, current=(0.0, 0.0)) -> np.ndarray:
-    """Analytic Jacobian df/ds (6x6) of ``f`` (tau and tau_w do not depend on s)."""
-    _, _, psi, u, v, r = s
+    """Analytic Jacobian df/ds (6x6) of ``f`` (``rates.rates``; tau, tau_w do not depend on s)."""
+    _, _, psi, u, v, r = (float(x) for x in s)
+    xd, yd, _, _, _, Ju, Jv, Jr = _rates.rates(
+        psi, u, v, r, float(tau[0]), float(tau[1]), float(tau[2]),
+        float(current[0]), float(current[1]), _rates.hull_coeffs(p),
+    )  # fmt: skip
     c, sn = np.cos(psi), np.sin(psi)
-    vcx, vcy = current
-    uc = c * vcx + sn * vcy
-    vc = -sn * vcx + c * vcy
-    duc = vc  # d uc / d psi = -sn vcx + c vcy
-    dvc = -uc  # d vc / d psi
-    ur, vr = u - uc, v - vc
-    m11, m22, m33 = p.m11, p.m22, p.m33
-    ddu = _ddamping(ur, p.du, p.du2, p.du3)
-    ddv = _ddamping(vr, p.dv, p.dv2, p.dv3)
-    ddr = _ddamping(r, p.dr, p.dr2, p.dr3)
     J = np.zeros((6, 6))
-    J[X, PSI] = -u * sn - v * c
-    J[X, U] = c
-    J[X, V] = -sn
-    J[Y, PSI] = u * c - v * sn
-    J[Y, U] = sn
-    J[Y, V] = c
+    J[X, PSI], J[X, U], J[X, V] = -yd, c, -sn
+    J[Y, PSI], J[Y, U], J[Y, V] = xd, sn, c
     J[PSI, R] = 1.0
-    # u' = (m22 vr r - Du(ur) + ...)/m11 + r vc
-    J[U, U] = -ddu / m11
-    J[U, V] = m22 * r / m11
-    J[U, R] = m22 * vr / m11 + vc
-    J[U, PSI] = (m22 * r * (-dvc) + ddu * duc) / m11 + r * dvc
-    # v' = (-m11 ur r - Dv(vr) + ...)/m22 - r uc
-    J[V, U] = -m11 * r / m22
-    J[V, V] = -ddv / m22
-    J[V, R] = -m11 * ur / m22 - uc
-    J[V, PSI] = (-m11 * r * (-duc) + ddv * dvc) / m22 - r * duc
-    # r' = ((m11 - m22) ur vr - Dr(r) + ...)/m33
-    J[R, U] = (m11 - m22) * vr / m33
-    J[R, V] = (m11 - m22) * ur / m33
-    J[R, R] = -ddr / m33
-    J[R, PSI] = (m11 - m22) * (-duc * vr - ur * dvc) / m33
+    for row, partials in ((U, Ju), (V, Jv), (R, Jr)):
+        J[row, PSI], J[row, U], J[row, V], J[row, R] = partials[:4]
     return J
 
 
@@ -145,8 +97,8 @@ def rk4_step(
 
 
 def wrap_angle(a):
-    """Wrap an angle (or array) to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+    """Wrap an angle (or array) to [-pi, pi) (``morvarid_common.angles.wrap_pi``)."""
+    return wrap_pi(np.asarray(a))
 
 
 def sway_yaw_matrix(p: HullParams, u0: float) -> np.ndarray:

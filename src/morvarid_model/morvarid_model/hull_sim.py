@@ -5,9 +5,9 @@ One ``step(cmd_port, cmd_stbd)`` advances the simulated boat by exactly ``dt``:
 1. thrusters: deadband, gain error, saturation, first-order lag integrated exactly
    (``thrusters.Thrusters``); the step's force is the lag's exact mean thrust over the
    step, so the result is second-order accurate in the lag as well;
-2. eq 4 (``dynamics.thrust_to_tau``, with the thruster misalignment) gives tau;
+2. eq 4 (``rates.tau``, with the thruster misalignment) gives tau;
 3. environment at the step's start time: current c(t) (ENU) and tau_w(t) (body);
-4. one classical RK4 step of eq 2 + 5 (``dynamics.f``), forces held over the step.
+4. one classical RK4 step of eq 2 + 5 (``rates.deriv``), forces held over the step.
 
 The RK4 here is a scalar (plain float) transcription of ``dynamics.rk4_step``: for a
 6-vector, numpy's per-call overhead (array creation, ufunc dispatch on size-6 arrays)
@@ -30,6 +30,7 @@ import numpy as np
 
 from .environment import CALM, Environment, EnvironmentParams
 from .params import MORVARID, HullParams
+from .rates import deriv, hull_coeffs, tau, thrust_lines
 from .thrusters import THRUSTERS_150N, ThrusterParams, Thrusters
 
 Controller = Callable[[float, np.ndarray], tuple[float, float]]
@@ -66,30 +67,8 @@ class HullSimulator:
         self.dt = float(dt)
         self.steps = 0
         self._t0 = float(t0)
-        p = hull
-        m11, m22, m33 = p.m11, p.m22, p.m33
-        # coefficients of the scalar derivative
-        self._k = (
-            1.0 / m11,
-            1.0 / m22,
-            1.0 / m33,
-            m22,
-            m11,
-            m11 - m22,
-            p.du,
-            p.du2,
-            p.du3,
-            p.dv,
-            p.dv2,
-            p.dv3,
-            p.dr,
-            p.dr2,
-            p.dr3,
-        )
-        mis = thrusters.misalignment
-        self._cm, self._sm = math.cos(mis), math.sin(mis)
-        self._half_b = 0.5 * p.thruster_sep
-        self._xt = p.thruster_x
+        self._k = hull_coeffs(hull)  # constants of the scalar eq 2 + 5 (``rates.deriv``)
+        self._lines = thrust_lines(hull, thrusters.misalignment)  # eq 4 geometry
         self.reset(x0)
 
     # ------------------------------------------------------------------ state
@@ -141,10 +120,7 @@ class HullSimulator:
 
     def tau(self) -> np.ndarray:
         """Eq 4 force [tau_u, tau_v, tau_r] of the current actual thrust."""
-        tp, ts = self.thrust
-        total = tp + ts
-        tv = total * self._sm
-        return np.array([total * self._cm, tv, (ts - tp) * self._half_b * self._cm + self._xt * tv])
+        return np.array(tau(*self.thrust, self._lines))
 
     # ------------------------------------------------------------------ step
     def step(self, cmd_port: float, cmd_stbd: float) -> None:
@@ -153,12 +129,7 @@ class HullSimulator:
         t = self._t0 + self.steps * dt
         th = self.thrusters
         th.step(cmd_port, cmd_stbd, dt)
-        tp, ts = th.mean_port, th.mean_stbd
-        total = tp + ts
-        cm = self._cm
-        fv = total * self._sm
-        fu = total * cm
-        fr = (ts - tp) * self._half_b * cm + self._xt * fv
+        fu, fv, fr = tau(th.mean_port, th.mean_stbd, self._lines)
         env = self.environment
         if not env.calm:
             wu, wv, wr = env.tau_w_tuple(t)
@@ -178,7 +149,7 @@ class HullSimulator:
         """
         x, y, psi, u, v, r = self._s
         fu, fv, fr, cx, cy = self._last
-        a, b, c, d, e = _deriv(psi, u, v, r, fu, fv, fr, cx, cy, self._k)
+        a, b, c, d, e = deriv(psi, u, v, r, fu, fv, fr, cx, cy, self._k)
         return np.array([a, b, r, c, d, e])
 
     def run(
@@ -213,38 +184,20 @@ class HullSimulator:
         return Trajectory(np.array(ts), np.array(ss), np.array(th), np.array(cm[: len(ts)]))
 
 
-def _deriv(psi, u, v, r, fu, fv, fr, cx, cy, k):
-    """Scalar eq 2 + 5 with current through the relative velocity (as ``dynamics.f``)."""
-    im11, im22, im33, m22, m11, m12, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3 = k
-    c = math.cos(psi)
-    sn = math.sin(psi)
-    uc = c * cx + sn * cy
-    vc = c * cy - sn * cx
-    ur = u - uc
-    vr = v - vc
-    a_ur = ur if ur >= 0.0 else -ur
-    a_vr = vr if vr >= 0.0 else -vr
-    a_r = r if r >= 0.0 else -r
-    d_u = (m22 * vr * r - ur * (du + a_ur * du2 + ur * ur * du3) + fu) * im11 + r * vc
-    d_v = (-m11 * ur * r - vr * (dv + a_vr * dv2 + vr * vr * dv3) + fv) * im22 - r * uc
-    d_r = (m12 * ur * vr - r * (dr + a_r * dr2 + r * r * dr3) + fr) * im33
-    return u * c - v * sn, u * sn + v * c, d_u, d_v, d_r
-
-
 def _rk4(s, fu, fv, fr, cx, cy, dt, k):
     x, y, psi, u, v, r = s
     h = 0.5 * dt
-    a1, b1, c1, d1, e1 = _deriv(psi, u, v, r, fu, fv, fr, cx, cy, k)
-    a2, b2, c2, d2, e2 = _deriv(
+    a1, b1, c1, d1, e1 = deriv(psi, u, v, r, fu, fv, fr, cx, cy, k)
+    a2, b2, c2, d2, e2 = deriv(
         psi + h * r, u + h * c1, v + h * d1, r + h * e1, fu, fv, fr, cx, cy, k
     )
     r2 = r + h * e1
-    a3, b3, c3, d3, e3 = _deriv(
+    a3, b3, c3, d3, e3 = deriv(
         psi + h * r2, u + h * c2, v + h * d2, r + h * e2, fu, fv, fr, cx, cy, k
     )
     r3 = r + h * e2
     r4 = r + dt * e3
-    a4, b4, c4, d4, e4 = _deriv(psi + dt * r3, u + dt * c3, v + dt * d3, r4, fu, fv, fr, cx, cy, k)
+    a4, b4, c4, d4, e4 = deriv(psi + dt * r3, u + dt * c3, v + dt * d3, r4, fu, fv, fr, cx, cy, k)
     w = dt / 6.0
     return [
         x + w * (a1 + 2.0 * (a2 + a3) + a4),

@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pymap3d
+from morvarid_common import geodesy
 from morvarid_model.battery import Battery, BatteryParams
 from morvarid_model.environment import EnvironmentParams
 from morvarid_model.hull_sim import HullSimulator
@@ -157,7 +157,9 @@ class SimEngine:
 
     def geodetic(self, east: float, north: float, up: float = 0.0):
         c = self.cfg
-        lat, lon, alt = pymap3d.enu2geodetic(east, north, up, c.datum_lat, c.datum_lon, c.datum_alt)
+        lat, lon, alt = geodesy.enu_to_geodetic(
+            east, north, up, (c.datum_lat, c.datum_lon, c.datum_alt)
+        )
         return float(lat), float(lon), float(alt)
 
     def depth_at(self, name: str) -> float:
