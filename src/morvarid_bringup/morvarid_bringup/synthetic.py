@@ -64,7 +64,7 @@ def survey_plan(
         segments.append({"kind": "line", "line": k, "first": first, "last": len(points) - 1})
     return {
         "schema": "morvarid.plan/1",
-        "datum": {"lat": 36.856451, "lon": 53.369, "alt": 0.0},
+        "datum": dict(zip(("lat", "lon", "alt"), contract.DEFAULT_DATUM, strict=True)),
         "speed": speed,
         "line_spacing": spacing,
         "point_spacing": point_spacing,
@@ -357,7 +357,8 @@ def _sensor_events(tr: TrueTrack, ev, tn, rng) -> list:
     fix = T["sensor_msgs/msg/NavSatFix"](
         header=_header(0.0, "gnss"),
         status=T["sensor_msgs/msg/NavSatStatus"](status=0, service=1),
-        latitude=36.856451, longitude=53.369, altitude=0.0,
+        latitude=contract.DEFAULT_DATUM[0], longitude=contract.DEFAULT_DATUM[1],
+        altitude=contract.DEFAULT_DATUM[2],
         position_covariance=np.zeros(9), position_covariance_type=2,
     )  # fmt: skip
     fix_b = ser(fix, "sensor_msgs/msg/NavSatFix")

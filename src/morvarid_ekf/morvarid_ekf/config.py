@@ -36,9 +36,11 @@ class EkfConfig:
 
     # ---------------------------------------------------------------- node
     rate: float = param(20.0, "Hz at which odometry/filtered is published")
-    datum_lat: float = param(36.856451, "map origin latitude, deg (paper's Caspian start)")
-    datum_lon: float = param(53.369, "map origin longitude, deg")
-    datum_alt: float = param(0.0, "map origin ellipsoidal altitude, m")
+    datum_lat: float = param(
+        contract.DEFAULT_DATUM[0], "map origin latitude, deg (paper's Caspian start)"
+    )
+    datum_lon: float = param(contract.DEFAULT_DATUM[1], "map origin longitude, deg")
+    datum_alt: float = param(contract.DEFAULT_DATUM[2], "map origin ellipsoidal altitude, m")
     map_frame: str = param(contract.MAP_FRAME, "frame of the published pose")
     base_frame: str = param(
         contract.BASE_FRAME, "child frame of the published odometry (twist frame)"

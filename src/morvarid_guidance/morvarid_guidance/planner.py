@@ -40,6 +40,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from morvarid_common import contract
 
 from .mission import (
     Mission,
@@ -51,7 +52,7 @@ from .mission import (
 )
 
 SCHEMA = "morvarid.plan/1"
-DEFAULT_DATUM = (36.856451, 53.369, 0.0)
+DEFAULT_DATUM = contract.DEFAULT_DATUM  # the paper's Caspian start
 SEGMENT_KINDS = ("transit", "lead_in", "line", "lead_out", "turn")
 _COMPASS = ("N", "NE", "E", "SE", "S", "SW", "W", "NW")
 

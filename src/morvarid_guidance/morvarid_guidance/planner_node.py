@@ -48,9 +48,11 @@ from .planner import Plan, plan_survey, plan_to_geojson
 @dataclass(frozen=True)
 class PlannerConfig:
     mission_file: str = param("", "mission YAML at start: a path or a name in config/missions/")
-    datum_lat: float = param(36.856451, "deg, map origin latitude (shared with the EKF)")
-    datum_lon: float = param(53.369, "deg, map origin longitude")
-    datum_alt: float = param(0.0, "m, map origin ellipsoidal altitude")
+    datum_lat: float = param(
+        contract.DEFAULT_DATUM[0], "deg, map origin latitude (shared with the EKF)"
+    )
+    datum_lon: float = param(contract.DEFAULT_DATUM[1], "deg, map origin longitude")
+    datum_alt: float = param(contract.DEFAULT_DATUM[2], "m, map origin ellipsoidal altitude")
     frame_id: str = param(contract.MAP_FRAME, "frame of mission/path")
     max_lines: int = param(200, "refuse missions with more survey lines")
     max_points: int = param(200000, "refuse missions with more path points")

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import yaml
+from morvarid_common import contract
 from morvarid_common.config import param
 from morvarid_model.params import HULLS
 
@@ -92,9 +93,9 @@ class SimConfig:
     run_dir: str = param("", "run directory; '' = $MORVARID_RUN_DIR or a fresh temp dir")
     device_symlinks: bool = param(True, "make run_dir/dev/<name> symlinks to the pty slaves")
     # datum and initial state
-    datum_lat: float = param(36.856451, "map origin latitude, deg")
-    datum_lon: float = param(53.369, "map origin longitude, deg")
-    datum_alt: float = param(0.0, "map origin ellipsoidal height, m")
+    datum_lat: float = param(contract.DEFAULT_DATUM[0], "map origin latitude, deg")
+    datum_lon: float = param(contract.DEFAULT_DATUM[1], "map origin longitude, deg")
+    datum_alt: float = param(contract.DEFAULT_DATUM[2], "map origin ellipsoidal height, m")
     x0: list[float] = param([0.0, 0.0], "initial position [east, north] in map, m")
     yaw0: float = param(0.0, "initial yaw, rad ENU (0 = East, CCW +)")
     u0: float = param(0.0, "initial surge speed, m/s")
