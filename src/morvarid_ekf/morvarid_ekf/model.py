@@ -44,7 +44,7 @@ Cost per call matters here (``bench/bench_ekf.py``: this model, which filterpy's
 there calls alike, is about a fifth of a predict + update of ``filter.HullEkf``), hence:
 
 - without the current states (the default) ``still_water_rates`` is used: ``rates``
-  with c = 0 written out, so the current partials and the heading column of the nu rows
+  with c = 0, so the current partials and the heading column of the nu rows
   (identically zero in still water) are neither computed nor written into F;
 - F is a copy of the constant part ``_F0`` (identity, the h of psi' = r and of the
   disturbance columns, e^{-h/tau}) with only the state-dependent entries written into
