@@ -20,16 +20,17 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 
+from morvarid_common import qos
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 
 from . import ros_convert
 from .core import DriverCore, LinkConfig, link_status
 from .serial_io import PortEvent, SerialReader
 
 SENSOR_QOS = qos_profile_sensor_data
-RAW_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+RAW_QOS = qos.reliable(100)
 
 
 @dataclass

@@ -12,20 +12,20 @@ protocol: docs/motor_board.md; parameters: ``board.MotorBoardConfig``.
 from __future__ import annotations
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from morvarid_common import contract
+from morvarid_common import contract, qos
 from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import DiagnosticsTimer
 from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Bool, Float64, String
 
 from . import board
 from . import ros_convert as rc
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE = qos.reliable(10)
 
 
 class MotorBoardNode(Node):

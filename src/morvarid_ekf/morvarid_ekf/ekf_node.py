@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped
-from morvarid_common import contract
+from morvarid_common import contract, qos
 from morvarid_common.angles import quaternion_from_yaw, yaw_from_quaternion
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
@@ -45,7 +45,7 @@ from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp, stamp_to_sec
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -111,7 +111,7 @@ class EkfNode(Node):
         self.timer_skipped = 0
         self._last_gnss_pub: float | None = None  # node-clock time of the last fix-driven one
         sensor = qos_profile_sensor_data
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = qos.reliable(10)
         self.create_subscription(NavSatFix, contract.GNSS_FIX, self._on_fix, sensor)
         self.create_subscription(
             TwistWithCovarianceStamped, contract.GNSS_VEL, self._on_vel, sensor

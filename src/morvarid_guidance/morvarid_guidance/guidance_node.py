@@ -48,7 +48,7 @@ import math
 from dataclasses import dataclass
 
 from geometry_msgs.msg import WrenchStamped
-from morvarid_common import contract
+from morvarid_common import contract, qos
 from morvarid_common.angles import msg_yaw
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
@@ -56,7 +56,6 @@ from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, String
 
 from .guidance import Guidance, GuidanceConfig, GuidanceOutput
@@ -96,7 +95,7 @@ class GuidanceNode(Node):
         self.bad_plans = 0
         self.bad_odom = 0
         self.stale = False
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = qos.reliable(10)
         self.pub_wrench = self.create_publisher(
             WrenchStamped, contract.GUIDANCE_CMD_WRENCH, reliable
         )

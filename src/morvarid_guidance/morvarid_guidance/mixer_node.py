@@ -28,12 +28,11 @@ import math
 from dataclasses import dataclass
 
 from geometry_msgs.msg import WrenchStamped
-from morvarid_common import contract
+from morvarid_common import contract, qos
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
 from .mixer import Mixer, MixerConfig
@@ -67,7 +66,7 @@ class MixerNode(Node):
         self._cmd_since_tick = False
         self.published = 0
         self.ticks_quiet = 0  # timer ticks with nothing new to send
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = qos.reliable(10)
         self.pub_port = self.create_publisher(Float64, contract.THRUSTER_PORT, reliable)
         self.pub_stbd = self.create_publisher(Float64, contract.THRUSTER_STBD, reliable)
         self.create_subscription(WrenchStamped, self.node_cfg.cmd_topic, self._on_cmd, reliable)

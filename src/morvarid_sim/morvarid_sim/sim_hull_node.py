@@ -51,7 +51,7 @@ from morvarid_common.timeutil import fill_stamp
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64, String
@@ -97,10 +97,10 @@ class SimHullNode(Node):
         self._cmd_t = [-math.inf, -math.inf]
         self._cmd_stale = [True, True]
         self.counts = {"commands": 0, "bad_commands": 0, "command_timeouts": 0}
-        reliable = QoSProfile(depth=10)
+        reliable = qos.reliable(10)
         # deep enough for a tick's burst of ground truth at a high speed-up
         self._gt_pub = self.create_publisher(
-            Odometry, contract.SIM_GROUND_TRUTH, QoSProfile(depth=50)
+            Odometry, contract.SIM_GROUND_TRUTH, qos.profile(contract.SIM_GROUND_TRUTH)
         )
         self._batt_pub = self.create_publisher(
             BatteryState, contract.BATTERY, qos_profile_sensor_data
@@ -152,7 +152,7 @@ class SimHullNode(Node):
             NavSatFix, contract.GNSS_FIX, self._on_fix, qos_profile_sensor_data
         )
         self.create_subscription(
-            WrenchStamped, contract.GUIDANCE_CMD_WRENCH, self._on_answer, QoSProfile(depth=10)
+            WrenchStamped, contract.GUIDANCE_CMD_WRENCH, self._on_answer, qos.reliable(10)
         )
         self.create_subscription(String, contract.CONTROL_MODE, self._on_mode, qos.LATCHED)
 
