@@ -10,11 +10,15 @@ overhead on tiny arrays costs more than the arithmetic (``bench/bench_model.py``
 - ``deriv``: eq 2 + 5 rates (x', y', u', v', r'); psi' = r.
 - ``rates``: the same rates and their analytic partial derivatives (the Jacobian).
 - ``still_water_rates``: ``rates`` with no current, without the vanishing partials.
+
+The three are generated from one text of the equations (``_EQ5``, ``_EQ2`` and the
+partials below), so each fast path is straight-line code with no call inside it.
 - ``thrust_lines`` / ``tau``: eq 4 with the thrust lines' misalignment.
 """
 
 from __future__ import annotations
 
+import linecache
 import math
 from typing import NamedTuple
 
@@ -42,121 +46,107 @@ def hull_coeffs(p: HullParams) -> tuple:
     )
 
 
-def deriv(psi, u, v, r, fu, fv, fr, cx, cy, k):
-    """Eq 2 + 5: (x', y', u', v', r') for body force (fu, fv, fr), ENU current (cx, cy).
-
-    The current enters through the relative velocity nu_r = nu - R(psi)^T [c, 0]; the
-    damping D(nu_r) nu_r = d1 x + d2 |x| x + d3 x^3 per axis; ``k = hull_coeffs(p)``.
-    """
+# Eq 2 + 5 is written once, in the snippets below; ``deriv`` (the simulator's RK4 stage,
+# values only), ``rates`` (values and partials, the EKF with current states) and
+# ``still_water_rates`` (the EKF's default) are generated from them, so the three fast
+# paths share one text of the equations without calling each other (a call per RK4
+# stage or EKF step costs more than the arithmetic). ``inspect.getsource`` shows each.
+_UNPACK = """
     im11, im22, im33, m22, m11, m12, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3 = k
     c = math.cos(psi)
-    sn = math.sin(psi)
-    uc = c * cx + sn * cy
-    vc = c * cy - sn * cx
-    ur = u - uc
-    vr = v - vc
-    a_ur = ur if ur >= 0.0 else -ur
-    a_vr = vr if vr >= 0.0 else -vr
-    a_r = r if r >= 0.0 else -r
-    d_u = (m22 * vr * r - ur * (du + a_ur * du2 + ur * ur * du3) + fu) * im11 + r * vc
-    d_v = (-m11 * ur * r - vr * (dv + a_vr * dv2 + vr * vr * dv3) + fv) * im22 - r * uc
-    d_r = (m12 * ur * vr - r * (dr + a_r * dr2 + r * r * dr3) + fr) * im33
-    return u * c - v * sn, u * sn + v * c, d_u, d_v, d_r
-
-
-def _damping_slopes(ur, vr, r, k):
-    """d(D_i(x) x)/dx / m_i of the three axes at (ur, vr, r)."""
-    im11, im22, im33, _, _, _, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3 = k
-    aur = ur if ur >= 0.0 else -ur
-    avr = vr if vr >= 0.0 else -vr
-    ar = r if r >= 0.0 else -r
-    return (
-        (du + 2.0 * du2 * aur + 3.0 * du3 * ur * ur) * im11,
-        (dv + 2.0 * dv2 * avr + 3.0 * dv3 * vr * vr) * im22,
-        (dr + 2.0 * dr2 * ar + 3.0 * dr3 * r * r) * im33,
-    )
-
-
-def rates(psi, u, v, r, tu, tv, tr, ce, cn, k):
-    """``deriv`` and its analytic partial derivatives (plain floats).
-
-    Returns ``(xd, yd, ud, vd, rd, Ju, Jv, Jr)`` where ``Ju`` is the tuple of partials of
-    u' with respect to (psi, u, v, r, c_e, c_n), likewise ``Jv`` and ``Jr``; the
-    kinematic partials follow from xd, yd and cos/sin (``dynamics.jacobian``).
-    """
-    im11, im22, im33, m22, m11, m12 = k[:6]
-    xd, yd, ud, vd, rd = deriv(psi, u, v, r, tu, tv, tr, ce, cn, k)
-    c = math.cos(psi)
     s = math.sin(psi)
-    uc = c * ce + s * cn  # current in the body frame
+"""
+# the current in the body frame and the velocity relative to the water (Fossen 10.1-10.3)
+_RELATIVE = """
+    uc = c * ce + s * cn
     vc = c * cn - s * ce
     ur = u - uc
     vr = v - vc
-    ddu, ddv, ddr = _damping_slopes(ur, vr, r, k)
-    # partials with respect to the body-frame current (uc, vc)
+"""
+_STILL_WATER = """
+    uc = vc = 0.0
+    ur = u
+    vr = v
+"""
+# eq 5: M nu_r' = tau - C(nu_r) nu_r - D(nu_r) nu_r (Do et al. 2004 C, D = d1 x + d2 |x| x
+# + d3 x^3), plus nu_c' = [r v_c, -r u_c, 0] of a constant earth-fixed current
+_EQ5 = """
+    aur = ur if ur >= 0.0 else -ur
+    avr = vr if vr >= 0.0 else -vr
+    ar = r if r >= 0.0 else -r
+    ud = (m22 * vr * r - ur * (du + aur * du2 + ur * ur * du3) + tu) * im11 + r * vc
+    vd = (-m11 * ur * r - vr * (dv + avr * dv2 + vr * vr * dv3) + tv) * im22 - r * uc
+    rd = (m12 * ur * vr - r * (dr + ar * dr2 + r * r * dr3) + tr) * im33
+"""
+# eq 2: eta' = R(psi) nu
+_EQ2 = """
+    xd = u * c - v * s
+    yd = u * s + v * c
+"""
+# slopes of the damping, d(D_i(x) x)/dx / m_i
+_SLOPES = """
+    ddu = (du + 2.0 * du2 * aur + 3.0 * du3 * ur * ur) * im11
+    ddv = (dv + 2.0 * dv2 * avr + 3.0 * dv3 * vr * vr) * im22
+    ddr = (dr + 2.0 * dr2 * ar + 3.0 * dr3 * r * r) * im33
+"""
+# partials of nu' with respect to the body-frame current (uc, vc), then chained to psi
+# (d(uc)/d(psi) = vc, d(vc)/d(psi) = -uc) and to (ce, cn) (d(uc, vc)/d(ce, cn) =
+# [[c, s], [-s, c]])
+_CURRENT_PARTIALS = """
     u_uc = ddu
     u_vc = r - m22 * r * im11
     v_uc = m11 * r * im22 - r
     v_vc = ddv
     r_uc = -m12 * vr * im33
     r_vc = -m12 * ur * im33
-    # d(uc)/d(psi) = vc, d(vc)/d(psi) = -uc; d(uc, vc)/d(ce, cn) = [[c, s], [-s, c]]
-    Ju = (
-        u_uc * vc - u_vc * uc,
-        -ddu,
-        m22 * r * im11,
-        m22 * vr * im11 + vc,
-        u_uc * c - u_vc * s,
-        u_uc * s + u_vc * c,
-    )
-    Jv = (
-        v_uc * vc - v_vc * uc,
-        -m11 * r * im22,
-        -ddv,
-        -m11 * ur * im22 - uc,
-        v_uc * c - v_vc * s,
-        v_uc * s + v_vc * c,
-    )
-    Jr = (
-        r_uc * vc - r_vc * uc,
-        m12 * vr * im33,
-        m12 * ur * im33,
-        -ddr,
-        r_uc * c - r_vc * s,
-        r_uc * s + r_vc * c,
-    )
-    return xd, yd, ud, vd, rd, Ju, Jv, Jr
+    Ju = (u_uc * vc - u_vc * uc, -ddu, m22 * r * im11, m22 * vr * im11 + vc,
+          u_uc * c - u_vc * s, u_uc * s + u_vc * c)
+    Jv = (v_uc * vc - v_vc * uc, -m11 * r * im22, -ddv, -m11 * ur * im22 - uc,
+          v_uc * c - v_vc * s, v_uc * s + v_vc * c)
+    Jr = (r_uc * vc - r_vc * uc, m12 * vr * im33, m12 * ur * im33, -ddr,
+          r_uc * c - r_vc * s, r_uc * s + r_vc * c)
+"""
 
 
-def still_water_rates(psi, u, v, r, tu, tv, tr, k):
-    """``rates`` without a current (c_e = c_n = 0), flat, without the vanishing terms.
+def _generate(name: str, args: str, doc: str, *parts: str, ret: str):
+    src = f"def {name}({args}):\n    {doc!r}\n" + "".join(parts) + f"    return {ret}\n"
+    filename = f"<morvarid_model.rates.{name}>"
+    linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
+    ns: dict = {"math": math}
+    exec(compile(src, filename, "exec"), ns)
+    fn = ns[name]
+    fn.__module__ = __name__
+    return fn
 
-    Returns ``(c, s, xd, yd, ud, vd, rd, uu, uv, ur, vu, vv, vr, ru, rv, rr)`` with
-    c, s = cos, sin(psi) and ``uv`` = d(u')/dv and so on. In still water nu' does not
-    depend on psi, so those partials are zero and left out; the values are ``deriv``'s
-    with no current (the EKF's default, current-free filter uses this form).
-    """
-    im11, im22, im33, m22, m11, m12 = k[:6]
-    xd, yd, ud, vd, rd = deriv(psi, u, v, r, tu, tv, tr, 0.0, 0.0, k)
-    ddu, ddv, ddr = _damping_slopes(u, v, r, k)
-    return (
-        math.cos(psi),
-        math.sin(psi),
-        xd,
-        yd,
-        ud,
-        vd,
-        rd,
-        -ddu,
-        m22 * r * im11,
-        m22 * v * im11,
-        -m11 * r * im22,
-        -ddv,
-        -m11 * u * im22,
-        m12 * v * im33,
-        m12 * u * im33,
-        -ddr,
-    )
+
+deriv = _generate(
+    "deriv",
+    "psi, u, v, r, tu, tv, tr, ce, cn, k",
+    "Eq 2 + 5: (x', y', u', v', r') for body force (tu, tv, tr) and ENU current (ce, cn)"
+    " (psi' = r); k = hull_coeffs(p).",
+    _UNPACK, _RELATIVE, _EQ5, _EQ2,
+    ret="xd, yd, ud, vd, rd",
+)  # fmt: skip
+
+rates = _generate(
+    "rates",
+    "psi, u, v, r, tu, tv, tr, ce, cn, k",
+    "deriv's rates and their analytic partials: (xd, yd, ud, vd, rd, Ju, Jv, Jr), Ju the"
+    " partials of u' by (psi, u, v, r, c_e, c_n), likewise Jv, Jr.",
+    _UNPACK, _RELATIVE, _EQ5, _EQ2, _SLOPES, _CURRENT_PARTIALS,
+    ret="xd, yd, ud, vd, rd, Ju, Jv, Jr",
+)  # fmt: skip
+
+still_water_rates = _generate(
+    "still_water_rates",
+    "psi, u, v, r, tu, tv, tr, k",
+    "rates with no current, flat and without the partials that vanish (by psi, by the"
+    " current): (c, s, xd, yd, ud, vd, rd, uu, uv, ur, vu, vv, vr, ru, rv, rr), uv ="
+    " d(u')/dv and so on; the EKF's default, current-free filter.",
+    _UNPACK, _STILL_WATER, _EQ5, _EQ2, _SLOPES,
+    ret="(c, s, xd, yd, ud, vd, rd, -ddu, m22 * r * im11, m22 * vr * im11, -m11 * r * im22,"
+    " -ddv, -m11 * ur * im22, m12 * vr * im33, m12 * ur * im33, -ddr)",
+)  # fmt: skip
 
 
 class ThrustLines(NamedTuple):
@@ -183,6 +173,7 @@ def tau(t_port: float, t_stbd: float, g: ThrustLines) -> tuple[float, float, flo
     yaws both thrust lines: the forward part shrinks by cos m, a side force T sin m
     appears and makes a yaw moment x_t T sin m about the centre.
     """
+    half_b, cos_m, sin_m, x_t = g
     total = t_port + t_stbd
-    tv = total * g.sin_m
-    return total * g.cos_m, tv, (t_stbd - t_port) * g.half_b * g.cos_m + g.x_t * tv
+    tv = total * sin_m
+    return total * cos_m, tv, (t_stbd - t_port) * half_b * cos_m + x_t * tv
