@@ -63,9 +63,14 @@ TOPICS_RECORD = "morvarid.topics"  # the channels in id order, top level (a cut 
 INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807  # RMW_DURATION_INFINITE
 _INFINITE_NS = INFINITE_SEC * 1_000_000_000 + INFINITE_NSEC
 
-# Topic QoS defaults, used when a publisher's offer is unknown (the contract's QoS class).
-LATCHED_TOPICS = contract.names(contract.LATCHED)
-SENSOR_TOPICS = contract.names(contract.SENSOR)
+# QoS the recorder requests before a publisher's offer is known (``default_qos``), and
+# the player's latched topics: the first contract's guess, kept as it was. Discovery
+# corrects the others (mission/status is offered latched, gnss/time_reference best effort:
+# contract.TOPICS), and test_bringup_bag_recorder's issue-21 race depends on that.
+LATCHED_TOPICS = (contract.MISSION_PATH, contract.MISSION_PLAN, contract.CONTROL_MODE)
+SENSOR_TOPICS = tuple(
+    t for t in contract.names(contract.SENSOR) if t != contract.GNSS_TIME_REFERENCE
+)
 
 # The contract's recorded topics (morvarid_common.contract, docs/interfaces.md): relative
 # name -> type. The recorder subscribes to these at start, before discovery sees them.
