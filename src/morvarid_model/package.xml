@@ -7,7 +7,6 @@
   <maintainer email="morvarid-dev@example.org">Morvarid developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>morvarid_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

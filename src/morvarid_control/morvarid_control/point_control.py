@@ -31,8 +31,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from morvarid_common.angles import wrap_pi
 from morvarid_common.config import param
-from morvarid_model.dynamics import tau_to_thrust, wrap_angle
+from morvarid_model.dynamics import tau_to_thrust
 from morvarid_model.params import MORVARID, HullParams
 
 
@@ -147,7 +148,7 @@ def point_control(
         if mem.held_heading is None:
             mem.held_heading = psi
         psi_d = mem.held_heading
-    e = float(wrap_angle(psi_d - psi))
+    e = float(wrap_pi(psi_d - psi))
     k = cfg.approach_gain
     if d > cfg.radius:
         c = math.cos(e)

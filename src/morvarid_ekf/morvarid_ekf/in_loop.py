@@ -20,8 +20,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 from morvarid_model.dynamics import f as hull_f
-from morvarid_model.dynamics import wrap_angle
 
 from .config import EkfConfig
 from .estimator import Estimator, ThrustCommand
@@ -68,7 +68,7 @@ class LoopEstimator:
             self._next["compass"] += self._period["compass"]
             h = sens.heading(t, s)
             if self.compass_bias:
-                h = h._replace(yaw=float(wrap_angle(h.yaw + self.compass_bias)))
+                h = h._replace(yaw=float(wrap_pi(h.yaw + self.compass_bias)))
             est.process(h)
         if t + eps >= self._next["gnss"]:
             self._next["gnss"] += self._period["gnss"]
@@ -88,7 +88,7 @@ class LoopEstimator:
             return None
         x, _, _ = self.est.state_at(t)
         out = x[:6].copy()
-        out[2] = float(wrap_angle(out[2]))
+        out[2] = float(wrap_pi(out[2]))
         return out
 
     def full_state(self) -> np.ndarray:

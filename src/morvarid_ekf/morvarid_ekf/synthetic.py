@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from morvarid_common.angles import wrap_pi
 from morvarid_model.dynamics import f as hull_f
-from morvarid_model.dynamics import tau_to_thrust, wrap_angle
+from morvarid_model.dynamics import tau_to_thrust
 from morvarid_model.environment import EnvironmentParams
 from morvarid_model.hull_sim import HullSimulator
 from morvarid_model.params import MORVARID, HullParams
@@ -92,7 +92,7 @@ class SimulatedSensors:
 
     def heading(self, t: float, s) -> Heading:
         m = self.model
-        yaw = float(wrap_angle(s[2] + self.rng.normal(0.0, m.compass_sigma)))
+        yaw = float(wrap_pi(s[2] + self.rng.normal(0.0, m.compass_sigma)))
         return Heading(t, yaw, m.compass_sigma**2)
 
     def imu(self, t: float, s, accel) -> ImuSample:
@@ -315,7 +315,7 @@ def errors(trace: FilterTrace, current: bool = False) -> np.ndarray:
     must then carry the current states.
     """
     e = trace.x[:, :6] - trace.truth
-    e[:, 2] = wrap_angle(e[:, 2])
+    e[:, 2] = wrap_pi(e[:, 2])
     if current:
         c = trace.estimator.layout.c
         if c < 0:

@@ -20,7 +20,6 @@ D(nu) nu = d1 x + d2 |x| x + d3 x^3 per axis.
 from __future__ import annotations
 
 import numpy as np
-from morvarid_common.angles import wrap_pi
 
 from . import rates as _rates
 from .params import HullParams
@@ -94,11 +93,6 @@ def rk4_step(
     k3 = f(s + 0.5 * dt * k2, tau, p, current, tau_w)
     k4 = f(s + dt * k3, tau, p, current, tau_w)
     return s + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
-def wrap_angle(a):
-    """Wrap an angle (or array) to [-pi, pi) (``morvarid_common.angles.wrap_pi``)."""
-    return wrap_pi(np.asarray(a))
 
 
 def sway_yaw_matrix(p: HullParams, u0: float) -> np.ndarray:

@@ -14,7 +14,7 @@ The RK4 here is a scalar (plain float) transcription of ``dynamics.rk4_step``: f
 costs more than the arithmetic, and the target is >= 2000x real time at 100 Hz on one
 core (``bench/bench_model.py`` measures it). A test checks that it matches
 ``dynamics.rk4_step`` to rounding. Yaw psi is kept continuous (not wrapped), so turns
-can be counted; wrap with ``dynamics.wrap_angle`` where a [-pi, pi) angle is needed.
+can be counted; wrap with ``morvarid_common.angles.wrap_pi`` where a [-pi, pi) angle is needed.
 
 Everything is deterministic: the same parameters, seed, x0 and command sequence give
 bit-identical trajectories.
