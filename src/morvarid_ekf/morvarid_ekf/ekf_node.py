@@ -37,13 +37,15 @@ from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped
+from morvarid_common import contract, qos
+from morvarid_common.angles import quaternion_from_yaw, yaw_from_quaternion
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp, stamp_to_sec
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -53,9 +55,7 @@ from .conversions import (
     current_covariance,
     geodetic_to_enu,
     pose_covariance,
-    quaternion_from_yaw,
     twist_covariance,
-    yaw_from_quaternion,
 )
 from .estimator import (
     ACCEPTED,
@@ -111,20 +111,22 @@ class EkfNode(Node):
         self.timer_skipped = 0
         self._last_gnss_pub: float | None = None  # node-clock time of the last fix-driven one
         sensor = qos_profile_sensor_data
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.create_subscription(NavSatFix, "gnss/fix", self._on_fix, sensor)
-        self.create_subscription(TwistWithCovarianceStamped, "gnss/vel", self._on_vel, sensor)
-        self.create_subscription(Imu, "compass/heading", self._on_heading, sensor)
-        self.create_subscription(Imu, "imu/data", self._on_imu, sensor)
-        self.create_subscription(Float64, "thrusters/port/thrust", self._on_port, reliable)
-        self.create_subscription(Float64, "thrusters/stbd/thrust", self._on_stbd, reliable)
-        self.odom_pub = self.create_publisher(Odometry, "odometry/filtered", reliable)
+        reliable = qos.reliable(10)
+        self.create_subscription(NavSatFix, contract.GNSS_FIX, self._on_fix, sensor)
+        self.create_subscription(
+            TwistWithCovarianceStamped, contract.GNSS_VEL, self._on_vel, sensor
+        )
+        self.create_subscription(Imu, contract.COMPASS_HEADING, self._on_heading, sensor)
+        self.create_subscription(Imu, contract.IMU_DATA, self._on_imu, sensor)
+        self.create_subscription(Float64, contract.THRUSTER_PORT, self._on_port, reliable)
+        self.create_subscription(Float64, contract.THRUSTER_STBD, self._on_stbd, reliable)
+        self.odom_pub = self.create_publisher(Odometry, contract.ODOMETRY, reliable)
         self.current_pub = None
         if cfg.water_current:
             self.current_pub = self.create_publisher(
-                TwistWithCovarianceStamped, "ekf/water_current", reliable
+                TwistWithCovarianceStamped, contract.EKF_WATER_CURRENT, reliable
             )
-        self.create_service(Trigger, "ekf/reset", self._on_reset)
+        self.create_service(Trigger, contract.EKF_RESET, self._on_reset)
         self.create_timer(1.0 / cfg.rate, self._on_timer)
         self.diagnostics = DiagnosticsTimer(self, self._status, period=cfg.diagnostics_period)
 
