@@ -41,6 +41,7 @@ from morvarid_bathy.georef import (
     roll_pitch_from_quaternion,
     yaw_from_quaternion,
 )
+from morvarid_common import contract as C
 
 from . import bag as bagmod
 
@@ -54,14 +55,14 @@ def load_survey(path, vcfg: vessel.VesselConfig) -> pipeline.SurveyData:
     """The chain's input from one bag (raises BagError when it has nothing to use)."""
     with bagmod.BagReader(path) as reader:
         topics = {
-            "odom": reader.find("odometry/filtered"),
-            "imu": reader.find("imu/data"),
-            "temp": reader.find("sonar/water_temperature"),
-            "fix": reader.find("gnss/fix"),
+            "odom": reader.find(C.ODOMETRY),
+            "imu": reader.find(C.IMU_DATA),
+            "temp": reader.find(C.SONAR_WATER_TEMPERATURE),
+            "fix": reader.find(C.GNSS_FIX),
         }
-        sonar = {name: reader.find(f"sonar/{name}/depth") for name in vcfg.names}
+        sonar = {name: reader.find(C.sonar_depth(name)) for name in vcfg.names}
         notes = []
-        nmea_topic = reader.find("sonar/nmea")
+        nmea_topic = reader.find(C.SONAR_NMEA)
         nmea_pings: dict = {}
         if not any(sonar.values()) and nmea_topic:
             nmea_pings = _nmea_pings(reader, nmea_topic, vcfg, notes)
