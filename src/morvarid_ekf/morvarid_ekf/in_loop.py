@@ -91,6 +91,16 @@ class LoopEstimator:
         out[2] = float(wrap_angle(out[2]))
         return out
 
+    def water_current(self, t: float) -> tuple[float, float, float] | None:
+        """(east, north, largest sigma per axis) of the water current estimated at ``t``
+        (what ``ekf_node`` publishes on ``ekf/water_current``), None without the states."""
+        c = self.est.layout.c
+        if not self.est.initialized or c < 0:
+            return None
+        x, P, _ = self.est.state_at(t)
+        sigma = math.sqrt(max(P[c, c], P[c + 1, c + 1], 0.0))
+        return float(x[c]), float(x[c + 1]), sigma
+
     def full_state(self) -> np.ndarray:
         return self.est.x.copy()
 

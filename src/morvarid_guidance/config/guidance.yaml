@@ -49,3 +49,5 @@ guidance:
     complete_hold_s: 5.0  # s stopped at the end before the mission is done
     exit_when_complete: false  # exit (code 0) once done (node)
     odom_timeout: 1.0  # s without odometry before zero wrench and ERROR (node)
+    current_max_sigma: 0.05  # m/s, use the estimator's water current (feed-forwards, crab warm start) when its sigma per axis is below this (0 = never)
+    current_timeout: 2.0  # s without a water current estimate before it is dropped (node)

@@ -111,7 +111,9 @@ def run_closed_loop(
     ``estimator``: None feeds the guidance the truth (plus ``noise``); else an object
     with ``observe(sim)`` (called before every simulator step), ``command(t, port,
     stbd)`` and ``state(t)`` (None until it has one: the thrusters then stay at zero),
-    such as ``morvarid_ekf.in_loop.LoopEstimator``; ``dt`` must then be short enough
+    such as ``morvarid_ekf.in_loop.LoopEstimator``, and optionally ``water_current(t)``
+    (east, north, sigma or None; given to the guidance as ``guidance_node`` gives it
+    ``ekf/water_current``); ``dt`` must then be short enough
     for its sensor rates (0.02 s for a 50 Hz IMU).
     """
     gcfg = replace(guidance_config or GuidanceConfig(), algorithm=algorithm)
@@ -159,6 +161,9 @@ def run_closed_loop(
             meas[2] += rng.normal(0.0, noise.heading)
             meas[3:5] += rng.normal(0.0, noise.velocity, 2)
             meas[5] += rng.normal(0.0, noise.yaw_rate)
+        if estimator is not None and hasattr(estimator, "water_current"):
+            cur = estimator.water_current(t)  # as guidance_node gets ekf/water_current
+            guidance.set_water_current(*(cur if cur is not None else (None, None)))
         c0 = time.perf_counter()
         out = guidance.update(t, meas)
         cost += time.perf_counter() - c0

@@ -13,7 +13,11 @@ lines, lead-outs, turns) -> ``complete`` (stop and hold at the last point).
   first line does not go back to the lead-in start. A boat farther than
   ``transit_distance`` from those points gets a transit leg to the path start that
   joins the first straight ``transit_run_up`` metres behind it, so the line is
-  captured on the run-up and the lead-in rather than at a corner.
+  captured on the run-up and the lead-in rather than at a corner. Each transit leg is
+  a straight of its own for ILOS/ALOS: at the corner onto the run-up the crab learnt on
+  the leg before it goes into the drift estimate with that leg's direction, and the
+  run-up starts from the crab the drift (or the current estimate) gives for its own
+  direction (``_transit_key``).
 - Algorithms (``config.algorithm``):
   ``search_ball``: the paper (eq 10-14, ``laws.search_ball_*``) drives the thrusters
   directly; its thrust pair is reported as the equivalent wrench tau_u = T_p + T_s,
@@ -34,7 +38,11 @@ lines, lead-outs, turns) -> ``complete`` (stop and hold at the last point).
   one, else from a world-frame drift estimate (the crab angle of the last straight
   turned into a drift velocity across it, assuming a current; the misalignment part is
   then learnt on the line). In turns the same drift estimate gives the crab along the
-  arc.
+  arc. With the estimator's water current (``set_water_current``, the EKF's
+  ``ekf/water_current``) the crab of a new direction comes from that current instead.
+- Water current: the hull model's forces act on the velocity through the water, the
+  odometry's velocities are over ground; with a current estimate the heading and speed
+  feed-forwards use u - u_c, v - v_c (without one, the water is taken as still).
 - Speed: ``path.TrackPath.speed_profile`` (mission speed on straights, sqrt(a_lat R)
   in turns, braking before turns and the end) and ``laws.SpeedController``.
 - End of mission: the paper's boat oscillated at the end of its third line because no
@@ -131,6 +139,14 @@ class GuidanceConfig:
     complete_hold_s: float = param(5.0, "s stopped at the end before the mission is done")
     exit_when_complete: bool = param(False, "exit (code 0) once done (node)")
     odom_timeout: float = param(1.0, "s without odometry before zero wrench and ERROR (node)")
+    current_max_sigma: float = param(
+        0.05,
+        "m/s, use the estimator's water current (feed-forwards, crab warm start) when its "
+        "sigma per axis is below this (0 = never)",
+    )
+    current_timeout: float = param(
+        2.0, "s without a water current estimate before it is dropped (node)"
+    )
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
@@ -160,6 +176,7 @@ class GuidanceConfig:
             "stop_speed",
             "stop_yaw_rate",
             "odom_timeout",
+            "current_timeout",
         )
         for name in positive:
             v = getattr(self, name)
@@ -184,6 +201,7 @@ class GuidanceConfig:
             "sb_kr",
             "hold_reverse_distance",
             "complete_hold_s",
+            "current_max_sigma",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -251,7 +269,43 @@ class Guidance:
         self.plan: Plan | None = None
         self.track: TrackPath | None = None
         self.state = "idle"
+        self._current: np.ndarray | None = None  # ENU water current estimate, m/s
         self._reset_run()
+
+    def set_water_current(self, east=None, north=None, sigma: float = 0.0) -> None:
+        """The estimator's water current (ENU, m/s) and its largest sigma per axis.
+
+        The hull model's forces depend on the velocity through the water, the odometry's
+        is over ground: in a current the feed-forwards computed from the odometry are
+        wrong (0.2 m/s across the lines: the Munk moment's feed-forward off by about
+        160 N m, a 10 deg heading error that ILOS/ALOS then have to learn as crab). With
+        an estimate (sigma below ``current_max_sigma``) the feed-forwards use u - u_c,
+        v - v_c, and a line or turn with no same-direction line to start from gets its
+        crab from the current. None, or a sigma above the limit, forgets it (the
+        feed-forwards then take the water as still, as without an estimator).
+        """
+        ok = (
+            east is not None
+            and north is not None
+            and math.isfinite(east)
+            and math.isfinite(north)
+            and math.isfinite(sigma)
+            and sigma <= self.cfg.current_max_sigma
+        )
+        self._current = np.array([float(east), float(north)]) if ok else None
+
+    @property
+    def water_current(self) -> np.ndarray | None:
+        return None if self._current is None else self._current.copy()
+
+    def _relative(self, psi: float, u: float, v: float) -> tuple[float, float, float, float]:
+        """(u_r, v_r, u_c, v_c): body velocities through the water and of the current."""
+        if self._current is None:
+            return u, v, 0.0, 0.0
+        c, sn = math.cos(psi), math.sin(psi)
+        uc = c * self._current[0] + sn * self._current[1]
+        vc = -sn * self._current[0] + c * self._current[1]
+        return u - uc, v - vc, uc, vc
 
     # ------------------------------------------------------------------ plan
     def _reset_run(self) -> None:
@@ -376,10 +430,12 @@ class Guidance:
         }
 
     def _crab_for(self, angle: float) -> float:
-        """Crab angle for a path direction from the drift estimate (world current)."""
+        """Crab angle for a path direction: from the estimator's water current when there
+        is one, else from the drift estimate learnt on the lines run so far."""
         n_left = np.array([-math.sin(angle), math.cos(angle)])
         u_ref = self.plan.speed if self.plan else 1.0
-        return math.asin(max(-0.9, min(0.9, float(self._drift @ n_left) / u_ref)))
+        w = self._drift if self._current is None else self._current
+        return math.asin(max(-0.9, min(0.9, float(w @ n_left) / u_ref)))
 
     def _learn_drift(self, angle: float, crab: float) -> None:
         n_left = np.array([-math.sin(angle), math.cos(angle)])
@@ -387,21 +443,36 @@ class Guidance:
         w_perp = u_ref * math.sin(crab)
         self._drift = self._drift - float(self._drift @ n_left) * n_left + w_perp * n_left
 
-    def _on_new_straight(self, proj) -> None:
-        """Warm start of the ILOS/ALOS state when a new line (or its lead-in) begins."""
+    def _on_new_straight(self, angle: float) -> None:
+        """Warm start of the ILOS/ALOS state when a new line (or its lead-in, or a transit
+        leg) in direction ``angle`` begins."""
         law = self._law()
         if self._cur_straight_angle is not None:
             self._memory.append((self._cur_straight_angle, law.crab))
             self._learn_drift(self._cur_straight_angle, law.crab)
-        self._cur_straight_angle = proj.angle
+        self._cur_straight_angle = angle
         if not self.cfg.warm_start:
             law.set_crab(0.0)
             return
         for heading, crab in reversed(self._memory):
-            if abs(wrap(proj.angle - heading)) < math.radians(20):
+            if abs(wrap(angle - heading)) < math.radians(20):
                 law.set_crab(crab)
                 return
-        law.set_crab(self._crab_for(proj.angle))
+        law.set_crab(self._crab_for(angle))
+
+    def _transit_key(self, proj) -> int:
+        """Straight key of a transit leg: -101 on the run-up (along the first straight),
+        -100 on the leg before it.
+
+        The crab learnt on the leg to the run-up point belongs to that leg's direction:
+        the field mission from the sim profile's start (12 m to the side of the path
+        start, a 117 deg corner onto the run-up, a 0.2 m/s current across the lines) had
+        carried -8.6 deg of it, learnt on a leg heading North-West, into the run-up
+        and line 1 as if learnt along them, where +10.5 deg was needed."""
+        tr = self.track
+        first = tr.angle[min(self._n_transit, tr.n_pieces - 1)]
+        aligned = abs(wrap(float(tr.angle[proj.index]) - first)) < math.radians(1.0)
+        return -101 if aligned else -100
 
     # ------------------------------------------------------------------ update
     def update(self, t: float, state) -> GuidanceOutput:
@@ -434,12 +505,15 @@ class Guidance:
         if proj.index >= self._n_transit:
             self.state = "running"
         straight = proj.kind in STRAIGHT_KINDS
-        if proj.kind == "transit" and self._cur_straight_angle is None:
-            self._cur_straight_angle = proj.angle
-        key = proj.line if proj.line >= 0 else -1
-        if straight and proj.kind != "transit" and key != self._cur_line:
+        if proj.kind == "transit":
+            key = self._transit_key(proj)
+            angle = float(tr.angle[proj.index])  # the leg's, not blended at its corner
+        else:
+            key = proj.line if proj.line >= 0 else -1
+            angle = proj.angle
+        if straight and key != self._cur_line:
             self._cur_line = key
-            self._on_new_straight(proj)
+            self._on_new_straight(angle)
         elif proj.kind == "turn" and self._cur_line != -1:
             law = self._law()
             if self._cur_straight_angle is not None:
@@ -449,7 +523,8 @@ class Guidance:
         # speed reference: interpolate the profile along the piece
         i = proj.index
         u_d = float(self._profile[i] + proj.t * (self._profile[i + 1] - self._profile[i]))
-        tau_u = self.speed_ctl.update(u_d, u, dt, v, r)
+        ur, vr, uc, vc = self._relative(psi, u, v)
+        tau_u = self.speed_ctl.update(u_d, u, dt, v, r, uc, vc)
         r_d = u * proj.curvature
         e = proj.e
         alg = c.algorithm
@@ -483,7 +558,7 @@ class Guidance:
             else:  # turn: frozen state, crab along the arc from the drift estimate
                 crab = self._crab_for(proj.angle) if c.warm_start else 0.0
                 psi_d = wrap(proj.angle - crab - math.atan2(e, c.lookahead))
-            tau_r = self.heading_ctl.update(psi_d, psi, r, dt, r_d, u, v)
+            tau_r = self.heading_ctl.update(psi_d, psi, r, dt, r_d, ur, vr)
         out = GuidanceOutput(
             tau_u=float(tau_u),
             tau_r=float(tau_r),
@@ -521,8 +596,9 @@ class Guidance:
             else:  # close behind: back up to it, stern first
                 psi_d = wrap(bearing + math.pi)
                 u_d = -min(approach, 0.5 * c.hold_speed_max)
-        tau_u = self.speed_ctl.update(u_d, u, dt, v, r)
-        tau_r = self.heading_ctl.update(psi_d, psi, r, dt, 0.0, u, v)
+        ur, vr, uc, vc = self._relative(psi, u, v)
+        tau_u = self.speed_ctl.update(u_d, u, dt, v, r, uc, vc)
+        tau_r = self.heading_ctl.update(psi_d, psi, r, dt, 0.0, ur, vr)
         speed = math.hypot(u, v)
         if speed < c.stop_speed and abs(r) < c.stop_yaw_rate:
             if self._stopped_since is None:

@@ -16,6 +16,13 @@ odometry is older than ``odom_timeout``), ``guidance/cross_track_error``
 fraction, segment, state, cte, remaining_m, speed, t = the node time in s) and
 ``diagnostics``.
 
+Also subscribes ``ekf/water_current`` (geometry_msgs/TwistWithCovarianceStamped, map
+ENU, when the EKF estimates it): while its sigma is below ``current_max_sigma`` the law's
+hull-model feed-forwards use the velocity through the water and new lines start with the
+crab the current needs (``Guidance.set_water_current``); a non-finite message is counted
+(``bad_water_current``) and dropped, and an estimate older than ``current_timeout`` is
+forgotten.
+
 When it computes (node parameter ``trigger``):
 
 - ``odometry`` (default): on every ``odometry/filtered`` message, at once, so a GNSS fix
@@ -47,7 +54,7 @@ import json
 import math
 from dataclasses import dataclass
 
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import TwistWithCovarianceStamped, WrenchStamped
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
@@ -109,6 +116,11 @@ class GuidanceNode(Node):
         self.pub_progress = self.create_publisher(String, "guidance/progress", reliable)
         self.create_subscription(Odometry, "odometry/filtered", self._on_odom, reliable)
         self.create_subscription(String, "mission/plan", self._on_plan, LATCHED)
+        self._t_current: float | None = None
+        self.bad_current = 0
+        self.create_subscription(
+            TwistWithCovarianceStamped, "ekf/water_current", self._on_current, reliable
+        )
         self.create_timer(1.0 / self.cfg.rate, self._step)
         self.diagnostics = DiagnosticsTimer(self, self._status)
         when = "on each odometry message" if self.on_odometry else f"at {self.cfg.rate:g} Hz"
@@ -145,6 +157,17 @@ class GuidanceNode(Node):
             self.stale = False
             self._compute(self._t_odom)
 
+    def _on_current(self, msg: TwistWithCovarianceStamped) -> None:
+        """The EKF's water current (map ENU): the model feed-forwards and crab warm starts."""
+        e, n = msg.twist.twist.linear.x, msg.twist.twist.linear.y
+        cov = msg.twist.covariance
+        var = max(float(cov[0]), float(cov[7]))
+        if not (math.isfinite(e) and math.isfinite(n) and math.isfinite(var) and var >= 0):
+            self.bad_current += 1
+            return
+        self.guidance.set_water_current(e, n, math.sqrt(var))
+        self._t_current = self._now()
+
     def _on_plan(self, msg: String) -> None:
         try:
             plan = Plan.from_json(msg.data)
@@ -169,6 +192,9 @@ class GuidanceNode(Node):
     def _step(self) -> None:
         """The rate timer: the zero wrench on stale odometry; the law in timer mode."""
         t = self._now()
+        if self._t_current is not None and t - self._t_current > self.cfg.current_timeout:
+            self.guidance.set_water_current(None, None)  # an old current is not used
+            self._t_current = None
         stale = self._t_odom is None or (t - self._t_odom) > self.cfg.odom_timeout
         self.stale = stale and self.guidance.plan is not None
         if stale:
@@ -218,6 +244,10 @@ class GuidanceNode(Node):
             "plans": self.plans,
             "bad_plans": self.bad_plans,
             "bad_odometry": self.bad_odom,
+            "bad_water_current": self.bad_current,
+            "water_current": "none"
+            if (wc := g.water_current) is None
+            else f"{wc[0]:+.3f},{wc[1]:+.3f}",
             "cte": round(g.last.e, 3),
             "done": g.done,
         }

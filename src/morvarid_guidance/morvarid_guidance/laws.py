@@ -246,7 +246,9 @@ class HeadingController:
 
     The hull of Table 2 (m22 > m11) has a destabilising Munk moment (m11 - m22) u v in
     eq 5; the model feed-forward cancels it with the estimated u, v, so the PID sees
-    m33 r' = -D_r(r) + tau (a stable first-order yaw) and tunes like one.
+    m33 r' = -D_r(r) + tau (a stable first-order yaw) and tunes like one. ``u``, ``v`` are
+    the velocities through the water (the Munk moment's), not over ground: in a current
+    the guidance passes the odometry's minus the current (``Guidance.set_water_current``).
     """
 
     def __init__(self, gains: HeadingGains, hull: HullParams):
@@ -293,7 +295,8 @@ class SpeedGains:
 
 
 class SpeedController:
-    """tau_u = D_u(u_d) - m22 v r + kp (u_d - u) + ki int (u_d - u) (eq 5 steady state)."""
+    """tau_u = D_u(u_d - u_c) - m22 v_r r + kp (u_d - u) + ki int (u_d - u) (eq 5 steady
+    state; u_c, v_r: the current along the body x axis and the sway through the water)."""
 
     def __init__(self, gains: SpeedGains, hull: HullParams):
         self.g = gains
@@ -307,10 +310,21 @@ class SpeedController:
         h = self.hull
         return _damp(u_d, h.du, h.du2, h.du3) - h.m22 * v * r
 
-    def update(self, u_d: float, u: float, dt: float, v: float = 0.0, r: float = 0.0) -> float:
+    def update(
+        self,
+        u_d: float,
+        u: float,
+        dt: float,
+        v: float = 0.0,
+        r: float = 0.0,
+        uc: float = 0.0,
+        vc: float = 0.0,
+    ) -> float:
+        """``u_d``, ``u``, ``v`` over ground; ``uc``, ``vc`` the water current in the body
+        frame (the damping acts on the speed through the water, u_d - uc at steady state)."""
         g = self.g
         err = u_d - u
-        ff = self.feedforward(u_d, v, r) if g.model_ff else 0.0
+        ff = self.feedforward(u_d - uc, v - vc, r) if g.model_ff else 0.0
         integral = min(max(self.integral + g.ki * err * dt, -g.i_max), g.i_max)
         tau = ff + g.kp * err + integral
         if (tau > g.tau_max and err > 0) or (tau < g.tau_min and err < 0):

@@ -12,7 +12,7 @@ import json
 
 import pytest
 import rclpy
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import TwistWithCovarianceStamped, WrenchStamped
 from morvarid_common.testing import NodeTestContext
 from morvarid_common.timeutil import fill_stamp, stamp_to_sec
 from morvarid_guidance.guidance_node import GuidanceNode, GuidanceNodeConfig
@@ -171,6 +171,45 @@ def test_guidance_on_odometry_still_sends_the_zero_wrench_when_odometry_stops():
         assert ctx.spin_until(lambda: helper.wrenches[-1][0] >= 101.1, 5.0)
         last = helper.wrenches[-1]
         assert last[1] == 0.0 and last[2] == 0.0 and node.computed == 1
+
+
+def _current_msg(e: float, n: float, sigma: float) -> TwistWithCovarianceStamped:
+    m = TwistWithCovarianceStamped()
+    m.header.frame_id = "map"
+    m.twist.twist.linear.x, m.twist.twist.linear.y = e, n
+    cov = [0.0] * 36
+    cov[0] = cov[7] = sigma * sigma
+    m.twist.covariance = cov
+    return m
+
+
+def test_guidance_takes_the_ekf_water_current_and_forgets_a_bad_or_old_one():
+    with NodeTestContext() as ctx:
+        node = _guidance(ctx, "odometry")
+        helper = Helper(ctx)
+        pub = helper.node.create_publisher(
+            TwistWithCovarianceStamped, "ekf/water_current", RELIABLE
+        )
+        _start(ctx, node, helper)
+        assert ctx.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
+        assert node.guidance.water_current is None
+        pub.publish(_current_msg(0.01, 0.2, 0.01))
+        assert ctx.spin_until(lambda: node.guidance.water_current is not None, 5.0)
+        assert node.guidance.water_current == pytest.approx([0.01, 0.2])
+        # not converged (sigma above current_max_sigma): not used
+        pub.publish(_current_msg(0.3, 0.0, 0.2))
+        assert ctx.spin_until(lambda: node.guidance.water_current is None, 5.0)
+        # non-finite: counted and dropped, the good estimate kept
+        pub.publish(_current_msg(0.01, 0.2, 0.01))
+        assert ctx.spin_until(lambda: node.guidance.water_current is not None, 5.0)
+        pub.publish(_current_msg(float("nan"), 0.2, 0.01))
+        assert ctx.spin_until(lambda: node.bad_current == 1, 5.0)
+        assert node.guidance.water_current == pytest.approx([0.01, 0.2])
+        # no estimate for more than current_timeout (2 s of sim time): forgotten
+        for k in range(1, 26):
+            helper.clock(round(100.0 + 0.1 * k, 6))
+            ctx.spin_for(0.02)
+        assert ctx.spin_until(lambda: node.guidance.water_current is None, 5.0)
 
 
 def test_guidance_node_refuses_an_unknown_trigger():
