@@ -42,7 +42,7 @@ ekf:
     q_yaw_rate: 1.0e-07  # yaw acceleration white noise, (rad/s)^2/s
     disturbance_sigma: [0.0075, 0.0035, 0.0025]  # Gauss-Markov sigma of tau_w/M: surge, sway m/s^2, yaw rad/s^2
     disturbance_tau: [1.0, 1.0, 1.0]  # Gauss-Markov time constants of the disturbance states, s
-    q_current: 1.0e-06  # water current random walk, (m/s)^2/s
+    q_current: 1.0e-08  # water current random walk, (m/s)^2/s
     q_thrust_bias: [1.0e-08, 1.0e-08, 1.0e-08]  # thrust-line bias random walk: k_u, k_v (1/s), k_r (m^2/s)
     init_position_sigma: 100.0  # prior position sigma before the first fix, m
     init_speed_sigma: 1.0  # initial surge/sway sigma without GNSS velocity, m/s
