@@ -464,11 +464,13 @@ class Guidance:
         """Straight key of a transit leg: -101 on the run-up (along the first straight),
         -100 on the leg before it.
 
-        The crab learnt on the leg to the run-up point belongs to that leg's direction:
-        the field mission from the sim profile's start (12 m to the side of the path
-        start, a 117 deg corner onto the run-up, a 0.2 m/s current across the lines) had
-        carried -8.6 deg of it, learnt on a leg heading North-West, into the run-up
-        and line 1 as if learnt along them, where +10.5 deg was needed."""
+        The crab learnt on the leg to the run-up point belongs to that leg's direction
+        and the one learnt on the run-up to the first line's: before, the whole transit
+        was one straight booked under the first leg's direction, so a crab learnt on
+        the run-up went into the drift estimate turned by the corner (117 deg from the
+        sim profile's start: the opposite sign for line 1). Now the run-up starts from
+        the crab the current estimate (or the drift learnt on the first leg) gives for
+        its direction, and hands its own crab to the lead-in (same direction)."""
         tr = self.track
         first = tr.angle[min(self._n_transit, tr.n_pieces - 1)]
         aligned = abs(wrap(float(tr.angle[proj.index]) - first)) < math.radians(1.0)

@@ -6,8 +6,10 @@ run. Two causes in the guidance (pure, no ROS here):
   velocities through the water: holding the line crabbed 10.5 deg into the current, the
   Munk moment's feed-forward was off by about 160 N m, a 10 deg heading error that
   ILOS/ALOS had to learn as crab (21 deg instead of 11) on the first line;
-- the transit leg before the run-up adapted the ILOS/ALOS state from rest while turning
-  onto it, and ended with the wrong sign.
+- line 1 started from the crab learnt on the first transit leg (117 deg away, inflated
+  by the above) turned into its direction, and the whole transit was booked under that
+  leg's direction, so a crab learnt on the run-up was turned the wrong way. Now each
+  transit leg is a straight of its own and the run-up starts from the current's crab.
 """
 
 from __future__ import annotations
