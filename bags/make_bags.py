@@ -129,6 +129,8 @@ class Run:
 #   (and became a default, issue 12); pinned so that this script and a replay with the
 #   bag's replay_sets give the filter that made them (regenerating all four with the
 #   new default did not fit in that change; when they are regenerated, drop this);
+#   likewise q_current=1e-06, the current's random walk when they were made (1e-8 by
+#   default since issue 12's calm-water fix);
 # - rates lowered so that a bag stays under 5 MB: the estimate at 10 Hz (default 20)
 #   and only from the EKF's timer (publish_on_gnss off), the IMU at 10 Hz (default 50),
 #   the truth at 5 Hz (default 50), the thrust from the mixer's 20 Hz timer only
@@ -141,6 +143,7 @@ EKF_SETS = (
     "ekf.rate=10.0",
     "ekf.publish_on_gnss=false",
     "ekf.thrust_bias=false",
+    "ekf.q_current=1e-06",
 )
 COMMON_SETS = (
     *EKF_SETS,

@@ -271,6 +271,6 @@ rosbag2_bagfile_information:
     morvarid.sim.thruster_misalignment_deg: '2'
     morvarid.sim.seed: '13'
     morvarid.guidance: search_ball
-    morvarid.replay_sets: ekf.water_current=true;ekf.rate=10.0;ekf.publish_on_gnss=false;ekf.thrust_bias=false
+    morvarid.replay_sets: ekf.water_current=true;ekf.rate=10.0;ekf.publish_on_gnss=false;ekf.thrust_bias=false;ekf.q_current=1e-06
     morvarid.source: simulated
   ros_distro: jazzy
