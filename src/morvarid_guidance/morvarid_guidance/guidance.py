@@ -12,7 +12,9 @@ lines, lead-outs, turns) -> ``complete`` (stop and hold at the last point).
   boat "first finds the nearest path point and goes to it"), so a boat already on the
   first line does not go back to the lead-in start. A boat farther than
   ``transit_distance`` from those points gets a transit leg to the path start that
-  joins the first straight ``transit_run_up`` metres behind it, so the line is
+  joins the first straight ``transit_run_up`` metres behind it (a boat nearer than that
+  but more than ``lookahead`` to the side of the nearest point's straight gets one to
+  that point), so the line is
   captured on the run-up and the lead-in rather than at a corner. Each transit leg is
   a straight of its own for ILOS/ALOS: at the corner onto the run-up the crab learnt on
   the leg before it goes into the drift estimate with that leg's direction, and the
@@ -356,6 +358,17 @@ class Guidance:
             if dq[start] > self.cfg.transit_distance:
                 # far from the path: transit to its first point and use the lead-in
                 start, transit = 0, True
+            else:
+                d = pts[start + 1] - pts[start]
+                rel = np.array([state[0], state[1]]) - pts[start]
+                side = float(d[0] * rel[1] - d[1] * rel[0]) / max(float(np.hypot(*d)), 1e-12)
+                if abs(side) > self.cfg.lookahead:
+                    # near a path point but more than a lookahead to the side of its
+                    # straight: a capture from there crosses the line's start at an
+                    # angle, so join that straight from behind, as from far away. (The
+                    # sim profile's start is 15.6 m from the path start and 12 m to the
+                    # side: which way it went hung on the first fix's 0.7 m noise.)
+                    transit = True
         self._plan_start = start
         tp, tk, tl = pts[start:], kinds[start:], lines[start:]
         self._n_transit = 0

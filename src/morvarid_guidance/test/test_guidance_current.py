@@ -136,3 +136,19 @@ def test_the_crab_of_the_leg_before_the_run_up_stays_with_that_leg(alg):
     out = g.update(t + 0.2, [li[0], li[1], 0.0, U, 0.0, 0.0])
     assert out.segment == "lead_in"
     assert g._law().crab == pytest.approx(0.15, abs=1e-9)
+
+
+def test_a_boat_near_the_start_but_far_to_the_side_gets_the_run_up():
+    # the sim profile's start is 15.6 m from the path start (transit_distance 15 m) and
+    # 12 m to the side of it; an estimate 0.8 m nearer used to start the lead-in 11.5 m
+    # off without a run-up. Both now get the same transit.
+    for start in ([-20.0, -12.0, 0.4, 0.0, 0.0, 0.0], [-19.3, -11.5, 0.4, 0.0, 0.0, 0.0]):
+        g = Guidance()
+        g.set_plan(PLAN, start)
+        assert g.state == "transit", start
+        run_up = g.track.points[g._n_transit - 16]
+        assert run_up == pytest.approx([PLAN.points[0][0] - 16.0, PLAN.points[0][1]], abs=1e-3)
+    # near and beside the line by less than a lookahead: joins it directly
+    g = Guidance()
+    g.set_plan(PLAN, [30.0, -5.0, 0.0, 1.0, 0.0, 0.0])
+    assert g.state == "running"
