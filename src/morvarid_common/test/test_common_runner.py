@@ -42,9 +42,9 @@ NODE_SCRIPT = textwrap.dedent(
 )
 
 
-def _start(tmp_path, env_extra=None):
-    script = tmp_path / "ticker.py"
-    script.write_text(NODE_SCRIPT)
+def _start(tmp_path, env_extra=None, text=NODE_SCRIPT):
+    script = tmp_path / "node.py"
+    script.write_text(text)
     lease = allocate_domain_id()
     env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), **(env_extra or {}))
     proc = subprocess.Popen(
@@ -317,18 +317,7 @@ SLOW_CLOSE_SCRIPT = textwrap.dedent(
 
 
 def test_a_second_sigint_does_not_cut_the_close_short(tmp_path):
-    script = tmp_path / "slow.py"
-    script.write_text(SLOW_CLOSE_SCRIPT)
-    lease = allocate_domain_id()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
-    proc = subprocess.Popen(
-        [sys.executable, str(script)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        env=env,
-        start_new_session=True,
-        text=True,
-    )
+    proc, lease = _start(tmp_path, text=SLOW_CLOSE_SCRIPT)
     try:
         assert proc.stdout.readline().strip() == "up"
         os.kill(proc.pid, signal.SIGINT)
