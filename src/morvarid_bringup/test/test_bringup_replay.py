@@ -112,7 +112,12 @@ def _play(sensor_bag, extra, topics_to_watch, timeout=30.0):
         )
         ctx.add(sub, player)
         assert ctx.spin_until(player.done, timeout)
-        ctx.spin_for(0.3)  # let the last messages arrive
+        # the subscriber shares the executor (one callback per spin): on a loaded machine
+        # its reliable queues hold most of the bag when the player finishes
+        with bag.BagReader(sensor_bag) as r:
+            want = {t: r.counts.get(t, 0) for t in topics_to_watch if t not in derived}
+        ctx.spin_until(lambda: all(len(got[t]) >= n for t, n in want.items()), timeout)
+        ctx.spin_for(0.3)  # and the best-effort ones still queued
         counts = dict(player.counts)
     return got, clocks, counts
 
