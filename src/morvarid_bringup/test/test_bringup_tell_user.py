@@ -12,6 +12,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -112,6 +113,11 @@ def test_a_healthy_sim_shows_its_health_logs_no_error_and_serves_observers_and_r
          "--read-only", "--count", "100000"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )  # fmt: skip
+    # read its output as it comes: a pipe left full (64 kB of telemetry on a slow run)
+    # would block the watcher in print()
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(watcher.stdout), daemon=True)
+    reader.start()
     try:
         # a mission the planner refuses, sent over the shore link with the run's secret
         bowtie = _mission(
@@ -125,11 +131,20 @@ def test_a_healthy_sim_shows_its_health_logs_no_error_and_serves_observers_and_r
         assert run.wait_for_output("| mission REFUSED: ", timeout=30), run.output()[-2000:]
         t_watch = time.monotonic()
         while time.monotonic() - t_watch < 12.0:
-            assert watcher.poll() is None, watcher.stdout.read()
+            assert watcher.poll() is None, "".join(lines)
             time.sleep(0.5)
     finally:
         watcher.send_signal(signal.SIGINT)
-        seen, _ = watcher.communicate(timeout=30)
+        try:
+            watcher.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            watcher.kill()
+            watcher.wait()
+            raise AssertionError(
+                "morvarid shore --read-only ignored SIGINT: " + "".join(lines[-20:])
+            ) from None
+        reader.join(10)
+    seen = "".join(lines)
     assert "observing read-only" in seen, seen
     telemetry = [ln for ln in seen.splitlines() if ln.startswith("#")]
     assert len(telemetry) > 50, seen[-2000:]
