@@ -66,6 +66,14 @@ LOAD_ERRORS = (
 )
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT at its default and unblocked, as from a terminal. In the
+    full suite (not alone) the watcher has twice kept running after SIGINT, as if it
+    inherited SIGINT ignored or blocked from the pytest process; the cause is not found."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _errors(out: str) -> list[str]:
     return [ln for ln in _lines(out, "] ERROR") if not any(e in ln for e in LOAD_ERRORS)]
 
@@ -112,6 +120,7 @@ def test_a_healthy_sim_shows_its_health_logs_no_error_and_serves_observers_and_r
         [sys.executable, "-m", "morvarid_bringup.cli", "shore", str(run.run_dir),
          "--read-only", "--count", "100000"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        preexec_fn=_default_sigint,
     )  # fmt: skip
     # read its output as it comes: a pipe left full (64 kB of telemetry on a slow run)
     # would block the watcher in print()
