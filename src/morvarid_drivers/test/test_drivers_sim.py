@@ -205,7 +205,9 @@ def test_drivers_follow_the_simulated_hull(tmp_path):
     assert_rate(rx, 5.0, "gnss/time_reference")
     assert np.all(np.diff(utc) > 0)
     assert np.abs(utc * 5 - np.round(utc * 5)).max() < 0.06
-    assert np.abs(utc - rx).max() < 1.0
+    # (beside a CPU hog that lag reached 1.66 s of sim time at the run's start; an epoch
+    # error - a wrong date, the 18 s of leap seconds - is far larger)
+    assert np.abs(utc - rx).max() < 2.5
 
     # ---- compass: yaw within its noise; data again after the pty came back --------------
     hts = np.array([stamp_to_sec(h.header.stamp) for h in got["heading"]])
