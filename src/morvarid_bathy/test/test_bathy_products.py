@@ -60,8 +60,8 @@ def test_geotiff_reopens_with_utm_crs_nodata_and_depth_positive_down(made):
 
 def test_bag_reopens_with_elevation_positive_up_and_the_chart_datum(made):
     out, s, g, _ = made
-    if not products.bag_available():
-        pytest.skip("this GDAL has no BAG driver")
+    # the locked rasterio wheel bundles a GDAL with the BAG driver: its absence is a fault
+    assert products.bag_available(), "the installed GDAL has no BAG driver"
     with rasterio.open(out / "grid.bag") as ds:
         assert ds.driver == "BAG"
         assert ds.nodata == products.NODATA_BAG
