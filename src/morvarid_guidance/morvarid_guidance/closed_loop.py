@@ -108,7 +108,8 @@ def run_closed_loop(
     mixer's output goes through before the hull gets it (the motor board's PWM
     round trip in bench/bench_board.py); it is called once per control step.
 
-    ``estimator``: None feeds the guidance the truth (plus ``noise``); else an object
+    ``estimator``: None feeds the guidance the truth (plus ``noise``) and the true water
+    current; else an object
     with ``observe(sim)`` (called before every simulator step), ``command(t, port,
     stbd)`` and ``state(t)`` (None until it has one: the thrusters then stay at zero),
     such as ``morvarid_ekf.in_loop.LoopEstimator``, and optionally ``water_current(t)``
@@ -164,6 +165,8 @@ def run_closed_loop(
         if estimator is not None and hasattr(estimator, "water_current"):
             cur = estimator.water_current(t)  # as guidance_node gets ekf/water_current
             guidance.set_water_current(*(cur if cur is not None else (None, None)))
+        elif estimator is None:  # truth-fed: the true current too, as the state is true
+            guidance.set_water_current(*sim.environment.current_tuple(t), 0.0)
         c0 = time.perf_counter()
         out = guidance.update(t, meas)
         cost += time.perf_counter() - c0

@@ -103,9 +103,12 @@ def test_ilos_and_alos_remove_the_offset(disturbed, disturbed_north):
             for s, p in zip(stats(runs[alg]), paper, strict=True):
                 assert s.rmse <= 0.3, (alg, s)
                 assert s.rmse <= p.rmse / 3.0, (alg, s, p)
-    # plain LOS keeps the offset that the current makes: Delta tan(crab)
+    # plain LOS keeps the offset that the current makes, Delta tan(crab) (the loop gives
+    # the guidance the true current, so no heading error of the feed-forwards adds to it)
+    crab = math.asin(0.2 / PLAN.speed)
+    offset = GuidanceConfig().lookahead * math.tan(crab)
     los = stats(disturbed["los"])
-    assert all(abs(s.mean) > 2.0 for s in los)
+    assert all(0.7 * offset < abs(s.mean) < 1.3 * offset for s in los), (offset, los)
 
 
 def test_alos_with_measurement_noise():

@@ -88,6 +88,9 @@ class SimConfig:
         0.0, "lockstep: sim s allowed past the newest guidance answer (0 = off: fixes only)"
     )
     lockstep_fix_lead: float = param(0.01, "lockstep: sim s allowed past an unanswered fix")
+    lockstep_imu_lead: float = param(
+        0.02, "lockstep: sim s allowed past an IMU sample not yet back as imu/data (0 = off)"
+    )
     lockstep_timeout: float = param(0.5, "lockstep: wall s a hold lasts before it is let go")
     # where the devices appear
     run_dir: str = param("", "run directory; '' = $MORVARID_RUN_DIR or a fresh temp dir")
@@ -247,8 +250,10 @@ class SimConfig:
             )
         if not (math.isfinite(self.board_watchdog) and self.board_watchdog > 0):
             raise ValueError(f"board_watchdog must be > 0, got {self.board_watchdog}")
-        if not (self.lockstep_lead >= 0 and self.lockstep_fix_lead >= 0):
-            raise ValueError("lockstep_lead must be >= 0 and lockstep_fix_lead >= 0")
+        if not (
+            self.lockstep_lead >= 0 and self.lockstep_fix_lead >= 0 and self.lockstep_imu_lead >= 0
+        ):
+            raise ValueError("lockstep_lead, lockstep_fix_lead and lockstep_imu_lead must be >= 0")
         if not self.lockstep_timeout > 0:
             raise ValueError("lockstep_timeout must be > 0")
         parse_windows(self.gnss_outages)

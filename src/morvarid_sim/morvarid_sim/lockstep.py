@@ -21,7 +21,14 @@ Gazebo's lockstep does, ``Lockstep`` tells the simulator when it may take its ne
   time, 0.3-1.2x reached; the fix gate alone: no timeout, about 4x on the loaded
   machine). The fix-driven answer is a pure event chain (fix -> EKF -> guidance ->
   arbiter -> mixer) and needs no timer.
-- Neither gate blocks before the chain has answered once (start-up: drivers not yet
+- Sensor gate (``sensor_lead`` > 0): after an IMU sample is written intact, the
+  simulator may run at most ``sensor_lead`` s of sim time past it until the driver's
+  ``imu/data`` came back. The drivers stamp on receipt; without this gate a driver
+  starved of CPU read its pty late and stamped the samples late in sim time, so the
+  filter's input depended on the machine's load (the EKF's ``imu: stale`` bursts in
+  every loaded run of bench_speedup.py). One sample's lead (0.02 s at 50 Hz) lets the
+  simulator write the next sample while the last is on its way.
+- No gate blocks before the chain has answered once (start-up: drivers not yet
   on their ptys, filter not initialised). A gate held longer than ``timeout`` wall
   seconds is let go and counted (``timeouts``); after ``disarm_after`` of them in a
   row the lockstep stands down (``armed`` False, counted in ``disarms``) until the
@@ -33,6 +40,7 @@ Wall time is read only for those timeouts, through the injectable ``clock``.
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
 
 EPS = 1e-9
@@ -46,8 +54,11 @@ class Lockstep:
         timeout: float = 0.5,
         thrust_grace: float = 0.05,
         disarm_after: int = 3,
+        sensor_lead: float = 0.0,
         clock: Callable[[], float] = time.monotonic,
     ):
+        if sensor_lead < 0:
+            raise ValueError("need sensor_lead >= 0")
         if lead < 0 or fix_lead < 0 or timeout <= 0 or thrust_grace < 0 or disarm_after < 1:
             raise ValueError("need lead >= 0, fix_lead >= 0, timeout > 0, disarm_after >= 1")
         self.lead = float(lead)
@@ -55,6 +66,9 @@ class Lockstep:
         self.timeout = float(timeout)
         self.thrust_grace = float(thrust_grace)
         self.disarm_after = int(disarm_after)
+        self.sensor_lead = float(sensor_lead)
+        self._sensor_pending: deque[float] = deque()  # sim times of samples not yet back
+        self.sensor_answers = 0
         self.clock = clock
         self.armed = False
         self.auto = False  # control mode auto: a fix's answer ends with the mixer's thrust
@@ -80,6 +94,23 @@ class Lockstep:
         self._epoch = float(t)
         self._fix_stamp = None
         self._thrust_wait_since = None
+
+    def sensor_written(self, t: float) -> None:
+        """An IMU sample was written intact at sim time ``t`` (gated while armed)."""
+        if self.armed and self.sensor_lead > 0:
+            self._sensor_pending.append(float(t))
+
+    def on_sensor(self, stamp: float) -> None:
+        """The driver's ``imu/data`` stamped ``stamp`` came back: it answers every
+        sample written at or before its stamp, and at least the oldest one (a driver
+        whose clock lags stamps early; a sample lost on the way is answered by the next)."""
+        pend = self._sensor_pending
+        if not pend:
+            return
+        self.sensor_answers += 1
+        pend.popleft()
+        while pend and pend[0] <= stamp + EPS:
+            pend.popleft()
 
     def on_fix(self, stamp: float, valid: bool = True) -> None:
         """The driver's ``gnss/fix`` came back (``valid`` False: no position in it)."""
@@ -145,6 +176,9 @@ class Lockstep:
                     return lim
             f = self._epoch + self.fix_lead
             lim = f if lim is None else min(lim, f)
+        if self._sensor_pending:
+            f = self._sensor_pending[0] + self.sensor_lead
+            lim = f if lim is None else min(lim, f)
         return lim
 
     def may_step(self, t_next: float) -> bool:
@@ -167,7 +201,11 @@ class Lockstep:
             return False
         # the chain did not answer in time: let go, count it (and say what it waited for)
         self.timeouts += 1
-        if self._epoch is None:
+        if self._sensor_pending and self._sensor_pending[0] + self.sensor_lead < t_next - EPS:
+            self.last_timeout = (
+                f"no imu/data back for the sample at {self._sensor_pending[0]:.2f} s"
+            )
+        elif self._epoch is None:
             self.last_timeout = f"no answer after {self.answered_until:.2f} s"
         elif self._fix_stamp is None:
             self.last_timeout = f"no gnss/fix back for the epoch at {self._epoch:.2f} s"
@@ -182,6 +220,7 @@ class Lockstep:
         self.held_wall += now - self._blocked_since
         self._blocked_since = None
         self._clear_epoch()
+        self._sensor_pending.clear()
         self.answered_until = t_next  # from here the lead counts again
         if self._in_a_row >= self.disarm_after:
             self.armed = False
@@ -199,6 +238,7 @@ class Lockstep:
             "lockstep_timeouts": self.timeouts,
             "lockstep_disarms": self.disarms,
             "lockstep_fix_answers": self.fix_answers,
+            "lockstep_imu_answers": self.sensor_answers,
             "lockstep_held_wall_s": round(self.held_wall, 2),
             "lockstep_last_timeout": self.last_timeout,
         }

@@ -30,7 +30,8 @@ Lockstep (``lockstep``, default on with sim time; ``lockstep.Lockstep``): the pa
 steps are also held back until the control chain has answered, so sim time never
 outruns the graph: the simulator then also subscribes ``gnss/fix`` (the driver's
 stamp of each fix), ``guidance/cmd_wrench`` (the answer, stamped with the odometry it
-was computed from) and ``control_mode``. The speed-up actually reached is
+was computed from), ``control_mode`` and ``imu/data`` (each IMU sample back from the
+driver, ``lockstep_imu_lead``). The speed-up actually reached is
 ``speedup_achieved`` on diagnostics (WARN when below 90 % of the asked one while the
 lockstep held the simulator back).
 """
@@ -53,7 +54,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import BatteryState, NavSatFix, NavSatStatus
+from sensor_msgs.msg import BatteryState, Imu, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64, String
 
 from . import board as sim_board
@@ -146,8 +147,13 @@ class SimHullNode(Node):
     # ------------------------------------------------------------------ lockstep
     def _setup_lockstep(self, cfg: SimConfig) -> None:
         self.lock = Lockstep(
-            lead=cfg.lockstep_lead, fix_lead=cfg.lockstep_fix_lead, timeout=cfg.lockstep_timeout
+            lead=cfg.lockstep_lead,
+            fix_lead=cfg.lockstep_fix_lead,
+            timeout=cfg.lockstep_timeout,
+            sensor_lead=cfg.lockstep_imu_lead,
         )
+        if cfg.lockstep_imu_lead > 0:
+            self.create_subscription(Imu, contract.IMU_DATA, self._on_imu, qos_profile_sensor_data)
         self.create_subscription(
             NavSatFix, contract.GNSS_FIX, self._on_fix, qos_profile_sensor_data
         )
@@ -165,6 +171,11 @@ class SimHullNode(Node):
         st = msg.header.stamp
         valid = msg.status.status >= NavSatStatus.STATUS_FIX and math.isfinite(msg.latitude)
         self.lock.on_fix(st.sec + st.nanosec * 1e-9, valid)
+        self._wake()
+
+    def _on_imu(self, msg: Imu) -> None:
+        st = msg.header.stamp
+        self.lock.on_sensor(st.sec + st.nanosec * 1e-9)
         self._wake()
 
     def _on_answer(self, msg: WrenchStamped) -> None:
@@ -249,8 +260,9 @@ class SimHullNode(Node):
     def _step(self) -> None:
         eng = self.engine
         t = eng.t
-        gnss = eng.counters.devices["gnss"]
+        gnss, imu = eng.counters.devices["gnss"], eng.counters.devices["imu"]
         faults = gnss.corrupted + gnss.truncated
+        imu_faults = imu.corrupted + imu.truncated
         if self.board is not None:
             thrust = self._board_exchange(t)
             out = eng.step(*thrust)
@@ -261,7 +273,10 @@ class SimHullNode(Node):
         if eng.dropouts:
             self._sync_presence()
         for dev, data in out:
-            self.devices.write(dev, data)
+            written = self.devices.write(dev, data)
+            if dev == "imu" and self.lock is not None:
+                if written and imu.corrupted + imu.truncated == imu_faults:
+                    self.lock.sensor_written(eng.t)  # a sample the IMU driver will publish
             if dev == "gnss" and self.lock is not None:
                 # a position the chain will answer (not a no-fix epoch, nothing mangled)
                 if not eng.in_outage(eng.t) and gnss.corrupted + gnss.truncated == faults:

@@ -123,3 +123,46 @@ def test_bad_arguments():
         Lockstep(timeout=0.0)
     with pytest.raises(ValueError):
         Lockstep(lead=-1.0)
+
+
+def test_imu_gate_holds_one_sample_past_the_last_not_yet_back():
+    lock, wall = armed(sensor_lead=0.02)
+    lock.sensor_written(1.00)
+    assert lock.may_step(1.02)  # the next sample may be written while this one travels
+    lock.sensor_written(1.02)
+    assert not lock.may_step(1.03)  # the driver is behind: hold
+    lock.on_sensor(0.99)  # its clock lags: stamped early, still answers the oldest
+    assert lock.may_step(1.03) and lock.may_step(1.04)
+    assert not lock.may_step(1.05)
+    lock.on_sensor(1.02)
+    assert lock.may_step(1.05)
+    assert lock.sensor_answers == 2 and lock.timeouts == 0
+
+
+def test_a_lost_imu_sample_is_answered_by_the_next():
+    lock, _ = armed(sensor_lead=0.02)
+    for t in (1.00, 1.02, 1.04):
+        lock.sensor_written(t)
+    lock.on_sensor(1.04)  # 1.00 and 1.02 never came back: the newer sample answers them
+    assert lock.may_step(10.0)
+
+
+def test_imu_gate_lets_go_after_the_timeout_and_says_why():
+    lock, wall = armed(sensor_lead=0.02, timeout=0.5)
+    lock.sensor_written(1.00)
+    assert not lock.may_step(1.03)
+    wall.t += 0.6
+    assert lock.may_step(1.03)
+    assert lock.timeouts == 1
+    assert "imu/data" in lock.last_timeout
+    assert lock.may_step(1.04)  # the pending sample was let go with it
+
+
+def test_imu_gate_off_by_zero_lead_and_before_arming():
+    lock, _ = armed()  # sensor_lead 0
+    lock.sensor_written(1.0)
+    assert lock.may_step(5.0)
+    idle = Lockstep(clock=FakeWall(), sensor_lead=0.02)
+    idle.sensor_written(1.0)  # not armed: start-up, the driver may not be on its pty yet
+    idle.on_answer(0.5)
+    assert idle.may_step(5.0)
