@@ -29,7 +29,7 @@ so each bag stays under 5 MB. With the default ``--out`` the tables are also wri
 between the markers of ``bags/README.md``.
 
 The bags hold the estimate of the EKF as it was when they were made: regenerate them
-after a change of the EKF or the graph (``test_bringup_replay_fidelity`` replays one
+after a change of the EKF or the graph (``test_report_replay_fidelity`` replays one
 and fails when the replayed EKF no longer reproduces the recorded estimate).
 """
 
@@ -293,7 +293,7 @@ def bag_table(out_dir: Path, numbers) -> str:
     project's port convention (+ to port of each line's direction), the convention in
     which this reproduction matches Table 3's printed signs (see README.md).
     """
-    from morvarid_bringup import report
+    from morvarid_report import report
 
     settings = [
         "| run | bag | size (MB) | current N (m/s) | variation (m/s, period s) "

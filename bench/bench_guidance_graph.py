@@ -31,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 import pymap3d
-from morvarid_bringup.report import analyse, fixed_sign, load_run
+from morvarid_report.report import analyse, fixed_sign, load_run
 
-from morvarid_bringup import bag as bagmod
+from morvarid_bag import bag as bagmod
 
 DATUM = (36.856451, 53.369, 0.0)  # the sim profile's map origin (ekf.yaml, sim_hull.yaml)
 

@@ -23,7 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from morvarid_bringup import bag, report, synthetic
+from morvarid_bag import bag, synthetic
+from morvarid_report import report
 
 
 def make_bag(path: Path, hours: float) -> None:

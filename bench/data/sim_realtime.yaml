@@ -88,7 +88,7 @@ nodes:
     parameters:
     - morvarid_control/config/shore_link.yaml
   recorder:
-    package: morvarid_bringup
+    package: morvarid_bag
     executable: recorder_node
     set:
       output: $(run_dir)/bag

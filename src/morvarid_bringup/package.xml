@@ -3,7 +3,7 @@
 <package format="3">
   <name>morvarid_bringup</name>
   <version>0.1.0</version>
-  <description>Morvarid launcher, profiles, parameters, the morvarid command line, recorder, player and report.</description>
+  <description>Morvarid launcher, profiles, parameters, the morvarid command line and demo.</description>
   <maintainer email="morvarid-dev@example.org">Morvarid developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,6 +15,8 @@
   <exec_depend>morvarid_guidance</exec_depend>
   <exec_depend>morvarid_control</exec_depend>
   <exec_depend>morvarid_bathy</exec_depend>
+  <exec_depend>morvarid_bag</exec_depend>
+  <exec_depend>morvarid_report</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -22,16 +24,11 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-rosbags-pip</exec_depend>
-  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pymap3d</test_depend>
   <test_depend>nav_msgs</test_depend>
   <test_depend>python3-psutil</test_depend>
-  <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-setuptools</test_depend>
   <test_depend>python3-colcon-common-extensions</test_depend>
 

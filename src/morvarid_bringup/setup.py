@@ -18,18 +18,11 @@ setup(
     zip_safe=True,
     maintainer="Morvarid developers",
     maintainer_email="morvarid-dev@example.org",
-    description="Morvarid launcher, profiles, parameters, the morvarid command line, recorder, player and report.",
+    description="Morvarid launcher, profiles, parameters, the morvarid command line and demo.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "morvarid = morvarid_bringup.cli:main",
-            "recorder_node = morvarid_bringup.recorder_node:main",
-            "player_node = morvarid_bringup.player_node:main",
-        ],
-        # the node classes, for morvarid_container (morvarid_common.container)
-        "morvarid_components": [
-            "recorder_node = morvarid_bringup.recorder_node:RecorderNode",
-            "player_node = morvarid_bringup.player_node:PlayerNode",
         ],
     },
 )

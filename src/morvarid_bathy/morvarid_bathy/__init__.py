@@ -2,5 +2,5 @@
 
 Pure modules (no rclpy): ``vessel`` (the vessel file), ``georef``, ``soundspeed``,
 ``vertical``, ``uncertainty``, ``s44``, ``qc``, ``grid``, ``pipeline``, ``products``.
-``morvarid bathy`` (morvarid_bringup.bathy) reads bags and writes the products.
+``morvarid bathy`` (morvarid_report.bathy) reads bags and writes the products.
 """

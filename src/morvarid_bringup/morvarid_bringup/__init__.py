@@ -1,1 +1,1 @@
-"""Morvarid launcher, profiles, parameters, the morvarid command line, recorder, player and report."""
+"""Morvarid launcher, profiles, parameters, the morvarid command line and demo."""

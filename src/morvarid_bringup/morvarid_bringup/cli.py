@@ -154,12 +154,16 @@ def cmd_profiles(_args: argparse.Namespace) -> int:
 
 # subcommand -> (module, function, help): argument parsing is the module's own
 TOOLS = {
-    "report": ("morvarid_bringup.report", "main", "per-line cross-track statistics of a bag"),
-    "replay": ("morvarid_bringup.replay", "main", "publish a recorded bag again, with clock"),
+    "report": ("morvarid_report.report", "main", "per-line cross-track statistics of a bag"),
+    "replay": (
+        "morvarid_bag.player_node",
+        "replay_main",
+        "publish a recorded bag again, with clock",
+    ),
     "shore": ("morvarid_control.shore_client", "main", "terminal client of the shore link"),
     "demo": ("morvarid_bringup.demo", "main", "the main job: a simulated survey, reported"),
     "bathy": (
-        "morvarid_bringup.bathy",
+        "morvarid_report.bathy",
         "main",
         "soundings, S-44 uncertainty and depth grids of bags",
     ),
@@ -170,8 +174,8 @@ TOOLS = {
     ),
 }
 BAG_TOOLS = {
-    "info": ("morvarid_bringup.bag", "info_main"),
-    "repair": ("morvarid_bringup.repair", "main"),
+    "info": ("morvarid_bag.bag", "info_main"),
+    "repair": ("morvarid_bag.repair", "main"),
 }
 
 

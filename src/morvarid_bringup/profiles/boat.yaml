@@ -58,7 +58,7 @@ nodes:
     max_restarts: 5
     restart_delay: 1.0
   recorder:
-    package: morvarid_bringup
+    package: morvarid_bag
     executable: recorder_node
     # one .mcap file per 30 min: the MCAP writer holds a chunk index per closed chunk
     # (about 2.5 kB per second of log time) until its file is finished

@@ -4,7 +4,7 @@ use_sim_time: true
 arguments: [bag]
 nodes:
   player:
-    package: morvarid_bringup
+    package: morvarid_bag
     executable: player_node
     set:
       bag: $(arg bag)
@@ -34,7 +34,7 @@ nodes:
     executable: guidance_node
     parameters: [morvarid_guidance/config/guidance.yaml]
   recorder:
-    package: morvarid_bringup
+    package: morvarid_bag
     executable: recorder_node
     set: {output: $(run_dir)/bag, custom_data: "morvarid.replay_of=$(arg bag)"}
     on_exit: restart          # not critical: a restarted recorder adds a split to the bag

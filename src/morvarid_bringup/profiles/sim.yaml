@@ -75,7 +75,7 @@ nodes:
     # simulated runs side by side never collide and `morvarid shore RUN_DIR` connects
     set: {port: 0, generate_secret: true, info_file: $(run_dir)/shore.json}
   recorder:
-    package: morvarid_bringup
+    package: morvarid_bag
     executable: recorder_node
     # one .mcap file per 30 min of sim time: the MCAP writer holds a chunk index per
     # closed chunk (about 2.5 kB per second of log time) until its file is finished

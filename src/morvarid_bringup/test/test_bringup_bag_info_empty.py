@@ -5,7 +5,7 @@ import sys
 
 import yaml
 
-from morvarid_bringup import bag
+from morvarid_bag import bag
 
 
 def _info(path) -> subprocess.CompletedProcess:

@@ -8,7 +8,8 @@ import json
 import pytest
 from std_msgs.msg import Float64
 
-from morvarid_bringup import bag, profiles, repair
+from morvarid_bag import bag, repair
+from morvarid_bringup import profiles
 
 S = 1_000_000_000
 

@@ -14,7 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from morvarid_bringup.bag import BagReader
+from morvarid_bag.bag import BagReader
 
 MISSION = Path(__file__).parent / "data" / "missions" / "corner_ns.yaml"
 BOAT = (-20.0, -12.0)  # the sim profile's x0

@@ -147,7 +147,7 @@ def rewrite(scan: ScanResult, dest: Path, custom_data: dict, info_for_record: di
 
     with open(dest, "wb") as f:
         w = Writer(f, compression=CompressionType.ZSTD)
-        w.start(profile="ros2", library=f"morvarid_bringup repair/mcap-{version('mcap')}")
+        w.start(profile="ros2", library=f"morvarid_bag repair/mcap-{version('mcap')}")
         schema_map = {}
         for sid, s in sorted(scan.schemas.items()):
             schema_map[sid] = w.register_schema(s.name, s.encoding, s.data)

@@ -35,7 +35,8 @@ from pathlib import Path
 import numpy as np
 from morvarid_common import contract
 
-from . import bag as bagmod
+from morvarid_bag import bag as bagmod
+
 from . import stats
 
 REL_TOPICS = {

@@ -43,7 +43,7 @@ from morvarid_bathy.georef import (
 )
 from morvarid_common import contract as C
 
-from . import bag as bagmod
+from morvarid_bag import bag as bagmod
 
 
 def _stamp(header, log_ns: int) -> float:

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from morvarid_bringup import bag, report
+from morvarid_bag import bag
+from morvarid_report import report
 
 ROOT = Path(__file__).resolve().parents[3]
 BAGS = ROOT / "bags"

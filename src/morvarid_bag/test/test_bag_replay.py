@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 
 import pytest
-from morvarid_bringup.player_node import PlayerNode
+from morvarid_bag.player_node import PlayerNode
 from morvarid_common.testing import NodeTestContext
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from morvarid_bringup import bag, replay, synthetic
+from morvarid_bag import bag, player_node, replay, synthetic
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +85,7 @@ def _play(sensor_bag, extra, topics_to_watch, timeout=30.0):
     clocks = []
     with NodeTestContext() as ctx:
         sub = Node("sub", context=ctx.context)
-        from morvarid_bringup.recorder_node import message_class
+        message_class = bag.message_class
 
         with bag.BagReader(sensor_bag) as r:
             types = dict(r.types)
@@ -161,58 +161,9 @@ def test_player_reparses_raw_sentences(sensor_bag):
 
 
 def test_cli_refuses_a_missing_bag_and_bad_rate(tmp_path, capsys):
-    assert replay.main([str(tmp_path / "none")]) == 1
+    assert player_node.replay_main([str(tmp_path / "none")]) == 1
     assert "not a bag directory" in capsys.readouterr().err
-    assert replay.main([str(tmp_path), "--rate", "0"]) == 2
-
-
-def test_replayed_run_is_recorded_on_sim_time_and_reports_like_the_original(sensor_bag, tmp_path):
-    from morvarid_bringup.recorder_node import RecorderNode
-
-    from morvarid_bringup import report
-
-    out = tmp_path / "replayed"
-    with NodeTestContext() as ctx:
-        rec = RecorderNode(
-            context=ctx.context,
-            parameter_overrides=[
-                Parameter("output", value=str(out)),
-                Parameter("use_sim_time", value=True),
-                Parameter("discovery_period", value=0.1),
-                Parameter("source_label", value="replay"),
-                Parameter("exclude_topics", value="/parameter_events,/clock,/rosout,/diagnostics"),
-            ],
-        )
-        player = PlayerNode(
-            context=ctx.context,
-            parameter_overrides=[
-                Parameter("bag", value=str(sensor_bag)),
-                Parameter("rate", value=8.0),
-                Parameter("start_delay", value=0.2),
-                Parameter("topics", value="odometry/filtered,mission/plan,mission/path"),
-                Parameter("wait_for_subscribers", value="*,clock"),
-            ],
-        )
-        ctx.add(rec, player)
-        assert ctx.spin_until(player.done, 30.0)
-        with bag.BagReader(sensor_bag) as r:
-            n_odo = r.counts["/odometry/filtered"]
-        topic = rec.writer.topics.get
-        assert ctx.spin_until(lambda: topic("/odometry/filtered") is not None
-                              and topic("/odometry/filtered").count == n_odo, 10.0)  # fmt: skip
-        rec.close()
-    with bag.BagReader(out) as a, bag.BagReader(sensor_bag) as b:
-        ta = [t for _, t, _ in a.messages(["/odometry/filtered"])]
-        tb = [t for _, t, _ in b.messages(["/odometry/filtered"])]
-        assert a.custom_data["morvarid.source"] == "replay"
-    # logged on the player's clock at the original times, or later when the recorder
-    # (here sharing one executor with the player) took a newer clock message first;
-    # never earlier: the player sends clock = a message's time before the message
-    dev = [x - y for x, y in zip(ta, tb, strict=True)]
-    assert len(ta) == len(tb) and min(dev) >= 0
-    ra = report.analyse(report.load_run(out), lead_in=2.0)
-    rb = report.analyse(report.load_run(sensor_bag), lead_in=2.0)
-    assert ra.lines[0].estimate == rb.lines[0].estimate  # header stamps and poses unchanged
+    assert player_node.replay_main([str(tmp_path), "--rate", "0"]) == 2
 
 
 def test_player_turns_off_sim_time_for_itself(sensor_bag):

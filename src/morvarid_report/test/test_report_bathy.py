@@ -6,14 +6,15 @@ import json
 
 import numpy as np
 
-from morvarid_bringup import bathy, cli, synthetic
+from morvarid_bag import synthetic
+from morvarid_report import bathy
 
 
 def test_bathy_on_a_simulated_bag_with_sonars_writes_the_products(tmp_path):
     bag_dir = tmp_path / "bag"
     synthetic.write_survey_bag(bag_dir, n_lines=2, length=60.0, sensors=True)
     out = tmp_path / "out"
-    assert cli.main(["bathy", str(bag_dir), "--out", str(out), "--resolution", "2"]) == 0
+    assert bathy.main([str(bag_dir), "--out", str(out), "--resolution", "2"]) == 0
     rep = json.loads((out / "report.json").read_text())
     assert rep["simulated"] is True and rep["label"].startswith("SIMULATED")
     assert rep["datums"]["horizontal"].endswith("(EPSG:32639)")
@@ -33,7 +34,7 @@ def test_bathy_on_a_simulated_bag_with_sonars_writes_the_products(tmp_path):
     assert len(lines) - 3 == s["total"]
     # the same bag and configuration give the same bytes (the BAG: HDF5 stamps headers)
     again = tmp_path / "again"
-    assert cli.main(["bathy", str(bag_dir), "--out", str(again), "--resolution", "2"]) == 0
+    assert bathy.main([str(bag_dir), "--out", str(again), "--resolution", "2"]) == 0
     for name in ("soundings.csv", "grid.tif", "grid_cube.tif", "surface.tif", "report.json"):
         assert (out / name).read_bytes() == (again / name).read_bytes(), name
 
@@ -57,7 +58,7 @@ def test_bathy_refuses_a_bad_vessel_file(tmp_path, capsys):
 
 
 def test_bathy_reads_the_raw_sonar_sentences_when_the_depth_topics_are_absent(tmp_path):
-    from morvarid_bringup import bag as bagmod
+    from morvarid_bag import bag as bagmod
 
     full = tmp_path / "full"
     synthetic.write_survey_bag(full, n_lines=1, length=40.0, sensors=True)

@@ -7,7 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from morvarid_bringup import report, synthetic
+from morvarid_bag import synthetic
+from morvarid_report import report
 
 
 @pytest.fixture(scope="module")
@@ -163,7 +164,7 @@ def test_errors_are_clear(tmp_path, capsys):
 
 def test_column_decoding_equals_rosbags_for_every_layout():
     """The report's fixed-layout Odometry/Float64 decoding against rosbags' deserialiser."""
-    from morvarid_bringup import bag
+    from morvarid_bag import bag
 
     rng = np.random.default_rng(4)
     items = []

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from morvarid_bringup import bag, repair, synthetic
+from morvarid_bag import bag, repair, synthetic
 
 QOS_KEYS = {
     "history",

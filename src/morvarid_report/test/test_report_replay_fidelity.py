@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from morvarid_bringup import bag, replay, report, synthetic
+from morvarid_bag import bag, replay, synthetic
+from morvarid_report import report
 
 ROOT = Path(__file__).resolve().parents[3]
 SHIPPED = ROOT / "bags" / "sim_caspian_run3"

@@ -61,7 +61,6 @@ from __future__ import annotations
 import argparse
 import heapq
 import re
-import sys
 from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -467,48 +466,3 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--max-lead", type=float, default=0.3,
                     help="s of bag time the clock may lead the --pace-topic stamps")  # fmt: skip
     return ap
-
-
-def main(argv=None) -> int:
-    """``morvarid replay BAG [--rate X] [--reparse] [--topics ...]``."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ros_args = []
-    if "--ros-args" in argv:
-        i = argv.index("--ros-args")
-        argv, ros_args = argv[:i], argv[i:]
-    args = build_parser().parse_args(argv)
-    if not args.rate > 0:
-        print("error: --rate must be > 0", file=sys.stderr)
-        return 2
-    if args.start < 0 or args.duration < 0 or not args.max_lead > 0:
-        print("error: --start and --duration must be >= 0, --max-lead > 0", file=sys.stderr)
-        return 2
-    try:
-        bagmod.BagReader(args.bag).close()  # fail early with a clear message
-    except bagmod.BagError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    from morvarid_common.runner import run_node
-    from rclpy.parameter import Parameter
-
-    from .player_node import PlayerNode
-
-    overrides = [
-        Parameter("bag", Parameter.Type.STRING, str(args.bag)),
-        Parameter("rate", Parameter.Type.DOUBLE, float(args.rate)),
-        Parameter("reparse", Parameter.Type.BOOL, bool(args.reparse)),
-        Parameter("topics", Parameter.Type.STRING, ",".join(args.topics or [])),
-        Parameter("start_delay", Parameter.Type.DOUBLE, float(args.delay)),
-        Parameter("publish_clock", Parameter.Type.BOOL, not args.no_clock),
-        Parameter("driver_params", Parameter.Type.STRING, args.driver_params or ""),
-        Parameter("wait_for_subscribers", Parameter.Type.STRING, ",".join(args.wait_for)),
-        Parameter("timing", Parameter.Type.STRING, args.timing),
-        Parameter("start", Parameter.Type.DOUBLE, float(args.start)),
-        Parameter("duration", Parameter.Type.DOUBLE, float(args.duration)),
-        Parameter("start_at_estimate", Parameter.Type.BOOL, bool(args.start_at_estimate)),
-        Parameter("pace_topic", Parameter.Type.STRING, args.pace_topic),
-        Parameter("max_lead", Parameter.Type.DOUBLE, float(args.max_lead)),
-    ]
-    return run_node(
-        lambda: PlayerNode(parameter_overrides=overrides), ["morvarid-replay", *ros_args]
-    )

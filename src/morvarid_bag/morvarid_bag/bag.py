@@ -41,6 +41,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import functools
+import importlib
 import json
 import os
 import re
@@ -66,7 +67,7 @@ _INFINITE_NS = INFINITE_SEC * 1_000_000_000 + INFINITE_NSEC
 # QoS the recorder requests before a publisher's offer is known (``default_qos``), and
 # the player's latched topics: the first contract's guess, kept as it was. Discovery
 # corrects the others (mission/status is offered latched, gnss/time_reference best effort:
-# contract.TOPICS), and test_bringup_bag_recorder's issue-21 race depends on that.
+# contract.TOPICS), and test_bag_recorder's issue-21 race depends on that.
 LATCHED_TOPICS = (contract.MISSION_PATH, contract.MISSION_PLAN, contract.CONTROL_MODE)
 SENSOR_TOPICS = tuple(
     t for t in contract.names(contract.SENSOR) if t != contract.GNSS_TIME_REFERENCE
@@ -165,6 +166,17 @@ def typestore():
     from rosbags.typesys import Stores, get_typestore
 
     return get_typestore(Stores.ROS2_JAZZY)
+
+
+def message_class(msgtype: str):
+    """The ROS message class of ``pkg/msg/Name`` (imported on first use)."""
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def split_list(text: str) -> list[str]:
+    """``"a, b c"`` -> ``["a", "b", "c"]`` (a list parameter given as one string)."""
+    return [s for s in re.split(r"[,\s]+", text.strip()) if s]
 
 
 def _share_dirs() -> list[Path]:
@@ -375,7 +387,7 @@ class _McapFile:
         self.writer = Writer(self.stream, chunk_size=chunk_size, compression=comp)
         from importlib.metadata import version
 
-        self.writer.start(profile="ros2", library=f"morvarid_bringup/mcap-{version('mcap')}")
+        self.writer.start(profile="ros2", library=f"morvarid_bag/mcap-{version('mcap')}")
         self.schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
         self.record = FileRecord(path.name)
@@ -654,7 +666,7 @@ class BagWriter:
         if names:
             import subprocess
 
-            cmd = [sys.executable, "-m", "morvarid_bringup.repair", str(self.path)]
+            cmd = [sys.executable, "-m", "morvarid_bag.repair", str(self.path)]
             for n in names:
                 cmd += ["--only", n]
             cmd += ["--merge-when-whole", str(os.getpid())]

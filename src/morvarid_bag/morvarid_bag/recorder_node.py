@@ -36,7 +36,6 @@ Labels (``custom_data``): ``morvarid.source`` is ``simulated`` when the paramete
 
 from __future__ import annotations
 
-import importlib
 import os
 import re
 from dataclasses import dataclass
@@ -49,10 +48,6 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from . import bag as bagmod
-
-
-def _split_list(text: str) -> list[str]:
-    return [s for s in re.split(r"[,\s]+", text.strip()) if s]
 
 
 @dataclass(frozen=True)
@@ -98,14 +93,14 @@ class RecorderConfig:
             raise ValueError("chunk_size_kb and queue_depth must be > 0, hold_limit >= 0")
         if self.split_size_mb < 0 or self.split_duration < 0:
             raise ValueError("split_size_mb and split_duration must be >= 0")
-        for item in _split_list(self.custom_data):
+        for item in bagmod.split_list(self.custom_data):
             if "=" not in item:
                 raise ValueError(f"custom_data item {item!r} is not key=value")
         if self.exclude_regex:
             re.compile(self.exclude_regex)
 
     def custom_pairs(self) -> dict:
-        return dict(item.split("=", 1) for item in _split_list(self.custom_data))
+        return dict(item.split("=", 1) for item in bagmod.split_list(self.custom_data))
 
 
 def qos_to_dict(profile) -> dict:
@@ -167,11 +162,6 @@ def _restart_count() -> int:
         return 0
 
 
-def message_class(msgtype: str):
-    pkg, kind, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-
-
 class RecorderNode(Node):
     def __init__(self, **kwargs):
         super().__init__("recorder", **kwargs)
@@ -181,7 +171,7 @@ class RecorderNode(Node):
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         out = self._output_path()
         custom = {
-            "morvarid.recorder": "morvarid_bringup recorder_node",
+            "morvarid.recorder": "morvarid_bag recorder_node",
             "morvarid.clock": "sim" if self.sim_time else "ros",
         }
         custom.update(self.cfg.custom_pairs())
@@ -202,8 +192,8 @@ class RecorderNode(Node):
             split_duration=self.cfg.split_duration,
             custom_data=custom,
         )
-        self.only = set(_split_list(self.cfg.topics))
-        self.exclude = set(_split_list(self.cfg.exclude_topics))
+        self.only = set(bagmod.split_list(self.cfg.topics))
+        self.exclude = set(bagmod.split_list(self.cfg.exclude_topics))
         self.exclude_re = re.compile(self.cfg.exclude_regex) if self.cfg.exclude_regex else None
         self.subs: dict[str, _Sub] = {}
         self.offers: dict[str, list] = {}  # topic -> publishers' QoS offers (discovery)
@@ -281,7 +271,7 @@ class RecorderNode(Node):
     def _subscribe(self, topic: str, msgtype: str, want: dict) -> bool:
         """(Re)create the raw subscription of ``topic`` with the QoS ``want``."""
         try:
-            cls = message_class(msgtype)
+            cls = bagmod.message_class(msgtype)
         except (ImportError, AttributeError, ValueError) as exc:
             self._skip(topic, f"cannot import {msgtype}: {exc}")
             return False

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import pytest
-from morvarid_bringup.recorder_node import RecorderNode
+from morvarid_bag.recorder_node import RecorderNode
 from morvarid_common.testing import NodeTestContext
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rclpy.serialization import serialize_message
 
-from morvarid_bringup import bag
+from morvarid_bag import bag
 
 
 def _param(name, value):

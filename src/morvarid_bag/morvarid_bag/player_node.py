@@ -39,6 +39,7 @@ Publishes the selected topics under their recorded names, ``clock`` and
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from morvarid_common import contract, qos
@@ -48,7 +49,6 @@ from rclpy.node import Node
 
 from . import bag as bagmod
 from . import replay
-from .recorder_node import _split_list, message_class
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,7 @@ class PlayerNode(Node):
         except bagmod.BagError as exc:
             raise ValueError(str(exc)) from exc
         topics, missing = replay.select_topics(
-            self.reader, _split_list(self.cfg.topics) or None, self.cfg.reparse
+            self.reader, bagmod.split_list(self.cfg.topics) or None, self.cfg.reparse
         )
         if missing and self.cfg.topics:
             self.get_logger().warning(f"not in the bag: {', '.join(missing)}")
@@ -155,7 +155,7 @@ class PlayerNode(Node):
         self.pubs = {}
         for p in topics:
             self.pubs[p.name] = self.create_publisher(
-                message_class(p.msgtype), p.name, self._profile(p.qos, self.cfg.queue_depth)
+                bagmod.message_class(p.msgtype), p.name, self._profile(p.qos, self.cfg.queue_depth)
             )
         self.derived_pubs = {}
         if self.reparser is not None:
@@ -245,7 +245,7 @@ class PlayerNode(Node):
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
         rel = bagmod.relative_name(self.cfg.pace_topic)
-        cls = message_class(bagmod.CONTRACT_TYPES.get(rel, "nav_msgs/msg/Odometry"))
+        cls = bagmod.message_class(bagmod.CONTRACT_TYPES.get(rel, "nav_msgs/msg/Odometry"))
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         return self.create_subscription(cls, self.cfg.pace_topic, self._on_pace, qos, raw=True)
 
@@ -262,7 +262,7 @@ class PlayerNode(Node):
         ``{key: (publisher, node or "")}``; an item ``topic@node`` needs a subscription
         of that node (e.g. ``imu/data@ekf``: the recorder subscribing is not enough).
         """
-        names = _split_list(self.cfg.wait_for_subscribers)
+        names = bagmod.split_list(self.cfg.wait_for_subscribers)
         pubs = {}
         for item in names:
             name, _, node = item.partition("@")
@@ -470,6 +470,49 @@ class PlayerNode(Node):
         if getattr(self, "reader", None) is not None:
             self.reader.close()
             self.reader = None
+
+
+def replay_main(argv=None) -> int:
+    """``morvarid replay BAG [--rate X] [--reparse] [--topics ...]``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = []
+    if "--ros-args" in argv:
+        i = argv.index("--ros-args")
+        argv, ros_args = argv[:i], argv[i:]
+    args = replay.build_parser().parse_args(argv)
+    if not args.rate > 0:
+        print("error: --rate must be > 0", file=sys.stderr)
+        return 2
+    if args.start < 0 or args.duration < 0 or not args.max_lead > 0:
+        print("error: --start and --duration must be >= 0, --max-lead > 0", file=sys.stderr)
+        return 2
+    try:
+        bagmod.BagReader(args.bag).close()  # fail early with a clear message
+    except bagmod.BagError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    from morvarid_common.runner import run_node
+    from rclpy.parameter import Parameter
+
+    overrides = [
+        Parameter("bag", Parameter.Type.STRING, str(args.bag)),
+        Parameter("rate", Parameter.Type.DOUBLE, float(args.rate)),
+        Parameter("reparse", Parameter.Type.BOOL, bool(args.reparse)),
+        Parameter("topics", Parameter.Type.STRING, ",".join(args.topics or [])),
+        Parameter("start_delay", Parameter.Type.DOUBLE, float(args.delay)),
+        Parameter("publish_clock", Parameter.Type.BOOL, not args.no_clock),
+        Parameter("driver_params", Parameter.Type.STRING, args.driver_params or ""),
+        Parameter("wait_for_subscribers", Parameter.Type.STRING, ",".join(args.wait_for)),
+        Parameter("timing", Parameter.Type.STRING, args.timing),
+        Parameter("start", Parameter.Type.DOUBLE, float(args.start)),
+        Parameter("duration", Parameter.Type.DOUBLE, float(args.duration)),
+        Parameter("start_at_estimate", Parameter.Type.BOOL, bool(args.start_at_estimate)),
+        Parameter("pace_topic", Parameter.Type.STRING, args.pace_topic),
+        Parameter("max_lead", Parameter.Type.DOUBLE, float(args.max_lead)),
+    ]
+    return run_node(
+        lambda: PlayerNode(parameter_overrides=overrides), ["morvarid-replay", *ros_args]
+    )
 
 
 def main(args=None) -> int:

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from morvarid_bringup import stats
+from morvarid_report import stats
 
 
 def test_line_stats_by_hand():

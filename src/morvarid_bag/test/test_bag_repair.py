@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from morvarid_bringup import bag, repair, synthetic
+from morvarid_bag import bag, repair, synthetic
 
 
 def _recorded(tmp_path, n=300, rate=50.0):

@@ -1,0 +1,29 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>morvarid_bag</name>
+  <version>0.1.0</version>
+  <description>Morvarid bags: rosbag2 MCAP writer, reader, repair and replay time line (rclpy-free), the recorder and player nodes.</description>
+  <maintainer email="morvarid-dev@example.org">Morvarid developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>morvarid_common</exec_depend>
+  <exec_depend>morvarid_drivers</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>nav_msgs</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""Morvarid reports of bags: cross-track statistics, plots, bathymetric products."""
