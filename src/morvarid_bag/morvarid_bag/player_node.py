@@ -49,6 +49,13 @@ from rclpy.node import Node
 
 from . import bag as bagmod
 from . import replay
+from .play_clock import PlayClock
+
+# PlayerConfig fields that are PlayClock's own parameters
+PLAY_CLOCK_PARAMS = (
+    "rate", "clock_period", "publish_clock", "start_delay", "wait_timeout", "match_settle",
+    "max_lead", "pace_stall", "pace_timeout", "pace_topic",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -170,27 +177,15 @@ class PlayerNode(Node):
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._t_created = self.steady.now().nanoseconds
         self.timeline = self._timeline()
-        self._iter = self.timeline.play(self.reader.messages(self.topics))
-        self._next = None
-        self._started = False
-        self._matched_at = None
-        self._bag_now = 0
-        self._t_last = 0
-        self._last_clock = -1
-        self._clock_period_ns = int(self.cfg.clock_period * 1e9)
-        self.counts = {
-            "published": 0,
-            "reparsed": 0,
-            "late_max_ms": 0.0,
-            "held_s": 0.0,
-            "stall_breaks": 0,
-        }
-        self._pace_stamp = None  # newest header stamp heard on pace_topic (ns)
-        self._pace_heard = 0  # steady ns when it was heard
-        self._pace_extra = 0  # ns of lead added by stall breaks since that message
-        self._stall_mark = 0  # steady ns of that message or of the last stall break
-        self._pacing = bool(self.cfg.pace_topic)
-        if self._pacing:
+        c = self.cfg
+        self.play = PlayClock(
+            self.timeline.play(self.reader.messages(self.topics)),
+            self._t_created,
+            **{k: getattr(c, k) for k in PLAY_CLOCK_PARAMS},
+            pace=bool(c.pace_topic),
+        )
+        self.counts = {"published": 0, "reparsed": 0}
+        if c.pace_topic:
             self._pace_sub = self._make_pace_subscription()
         self._done = False
         self.exit_code = 0
@@ -250,11 +245,7 @@ class PlayerNode(Node):
         return self.create_subscription(cls, self.cfg.pace_topic, self._on_pace, qos, raw=True)
 
     def _on_pace(self, raw: bytes) -> None:
-        st = replay.header_stamp_ns(raw)
-        if st is not None and st > 0 and (self._pace_stamp is None or st > self._pace_stamp):
-            self._pace_stamp = st
-            self._pace_extra = 0
-        self._pace_heard = self._stall_mark = self.steady.now().nanoseconds
+        self.play.heard(replay.header_stamp_ns(raw), self.steady.now().nanoseconds)
 
     def _wait_set(self) -> dict:
         """What must be subscribed before playing (``wait_for_subscribers``).
@@ -336,87 +327,23 @@ class PlayerNode(Node):
         return self._done and self.cfg.exit_when_done
 
     def _publish_clock(self, log_ns: int) -> None:
-        if self.clock_pub is None or log_ns <= self._last_clock:
-            return
         msg = self._clock_cls()
         msg.clock.sec, msg.clock.nanosec = divmod(int(log_ns), 1_000_000_000)
         self.clock_pub.publish(msg)
-        self._last_clock = int(log_ns)
 
     def step(self) -> None:
         if self._done:
             return
-        now = self.steady.now().nanoseconds
-        if not self._started:
-            waited = (now - self._t_created) * 1e-9
-            if waited < self.cfg.start_delay:
-                return
-            missing = self._unmatched()
-            if missing:
-                if waited < self.cfg.start_delay + self.cfg.wait_timeout:
-                    return
-                self.get_logger().warning(
-                    f"playing although nothing subscribes to {', '.join(missing)} yet"
-                )
-                self._wait_pubs = {}
-            if self._matched_at is None:
-                self._matched_at = now
-            if (now - self._matched_at) * 1e-9 < self.cfg.match_settle:
-                return  # the subscribers' side of the match may still be under way
-            self._next = next(self._iter, None)
-            if self._next is None:
-                self._finish()
-                return
-            self._started = True
-            self._bag_now = self._next[0]
-            self._t_last = now
-            self._publish_clock(self._next[0])
-        step = int((now - self._t_last) * self.cfg.rate)
-        self._t_last = now
-        target = self._bag_now + step
-        limit = self._pace_limit(now)
-        if limit is not None and target > limit:
-            target = max(self._bag_now, limit)
-            self.counts["held_s"] = round(self.counts["held_s"] + step / self.cfg.rate * 1e-9, 3)
-        self._bag_now = target
-        # the clock advances first (never past the next message), then the due messages
-        # go out, each preceded by clock = its play time when that is ahead of the clock
-        if self._next is not None and target - self._last_clock >= self._clock_period_ns:
-            self._publish_clock(min(target, self._next[0]))
-        while self._next is not None and self._next[0] <= target:
-            play_ns, topic, log_ns, raw = self._next
-            if play_ns > self._last_clock:
-                self._publish_clock(play_ns)
-            self._play(topic, play_ns, raw)
-            late = (target - play_ns) / (self.cfg.rate * 1e6)
-            if late > self.counts["late_max_ms"]:
-                self.counts["late_max_ms"] = round(late, 2)
-            self._next = next(self._iter, None)
-        if self._next is None:
+        for kind, value in self.play.step(self.steady.now().nanoseconds, self._unmatched):
+            if kind == "clock":
+                self._publish_clock(value)
+            elif kind == "play":
+                play_ns, topic, _log_ns, raw = value
+                self._play(topic, play_ns, raw)
+            else:
+                self.get_logger().warning(value)
+        if self.play.done:
             self._finish()
-
-    def _pace_limit(self, now: int) -> int | None:
-        """The bag time the clock may not pass (pacing on ``pace_topic``), or None."""
-        if not self._pacing or self._pace_stamp is None:
-            return None
-        silent = (now - self._pace_heard) * 1e-9
-        if silent > self.cfg.pace_timeout:
-            self._pacing = False
-            self.get_logger().warning(
-                f"{self.cfg.pace_topic} silent for {self.cfg.pace_timeout:g} s: pacing stopped"
-            )
-            return None
-        lead = int(self.cfg.max_lead * 1e9)
-        limit = self._pace_stamp + lead + self._pace_extra
-        # a consumer that publishes only when its clock passes its next period (an EKF
-        # timer) can wait for a clock the player holds back: after pace_stall of silence
-        # at the limit, allow one more max_lead (a real stall keeps stretching slowly)
-        if self._bag_now >= limit and (now - self._stall_mark) * 1e-9 > self.cfg.pace_stall:
-            self._pace_extra += lead
-            self._stall_mark = now
-            self.counts["stall_breaks"] += 1
-            limit += lead
-        return limit
 
     def _unmatched(self) -> list[str]:
         out = []
@@ -449,14 +376,14 @@ class PlayerNode(Node):
         )
 
     def status(self) -> Status:
-        values = dict(self.counts)
+        values = {**self.counts, **self.play.counts}
         values["bag"] = self.cfg.bag
-        values["clock_ns"] = self._last_clock
+        values["clock_ns"] = self.play.last_clock
         values["timing"] = self.cfg.timing
         values["window_ns"] = f"{self._window[0]}..{self._window[1] or 'end'}"
         values["reordered_late"] = self.timeline.late
         values["skipped_before_start"] = self.timeline.skipped
-        values["pacing"] = self._pacing
+        values["pacing"] = self.play.pacing
         if self.reparser is not None:
             values["reparse_rejected"] = self.reparser.rejected()
             values["reparse_unrouted"] = self.reparser.unrouted

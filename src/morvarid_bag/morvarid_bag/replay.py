@@ -353,7 +353,6 @@ class Reparser:
         except ImportError as exc:  # pragma: no cover - the drivers package ships with us
             raise bagmod.BagError(f"--reparse needs morvarid_drivers ({exc})") from exc
         self._rc = ros_convert
-        self._mods = {"gnss": gnss, "compass": compass, "imu": imu, "sonar": sonar}
         params = params or {}
 
         def cfg(cls, node):
@@ -402,29 +401,9 @@ class Reparser:
         return [m for o in outputs for m in self._convert(device, key, o, t)]
 
     def _convert(self, device: str, key: str, out, t: float) -> list:
-        rc, m = self._rc, self._mods
         c = self.cfg[device]
-        if device == "gnss":
-            if isinstance(out, m["gnss"].GnssFix):
-                return [(contract.GNSS_FIX, rc.navsatfix(out, t, c.frame_id))]
-            if isinstance(out, m["gnss"].GnssVelocity):
-                return [(contract.GNSS_VEL, rc.twist(out, t, c.frame_id))]
-            if isinstance(out, m["gnss"].GnssTime):
-                return [
-                    (contract.GNSS_TIME_REFERENCE, rc.time_reference(out, t, c.time_ref_source))
-                ]
-        elif device == "compass" and isinstance(out, m["compass"].Heading):
-            return [(contract.COMPASS_HEADING, rc.heading_imu(out, t, c.frame_id))]
-        elif device == "imu" and isinstance(out, m["imu"].ImuSample):
-            return [(contract.IMU_DATA, rc.imu(out, t, c.frame_id))]
-        elif device == "sonar":
-            frame = self.sonar_frames[key.split(":", 1)[1]]
-            if isinstance(out, m["sonar"].Depth):
-                msg = rc.range_msg(out, t, frame, c.field_of_view, c.min_range, c.max_range)
-                return [(f"sonar/{out.name}/depth", msg)]
-            if isinstance(out, m["sonar"].WaterTemperature):
-                return [(contract.SONAR_WATER_TEMPERATURE, rc.temperature(out, t, frame))]
-        return []
+        frame = self.sonar_frames[key.split(":", 1)[1]] if device == "sonar" else c.frame_id
+        return self._rc.messages(out, t, frame, c)
 
     def rejected(self) -> int:
         return sum(core.stats.rejected_total for core in self.cores.values())

@@ -48,6 +48,7 @@ from std_msgs.msg import Float64, String
 from . import protocol as P
 from .server import ServerLimits, ShoreServer
 from .shore_info import write_info
+from .shore_state import Requests, Telemetry
 
 
 @dataclass(frozen=True)
@@ -154,21 +155,9 @@ class ShoreLinkNode(Node):
             log=self._log_from_io,
         )
         self.counters = collections.Counter()
-        self._fix = None  # (t, lat, lon, status)
-        self._odom = None  # (t, e, n, yaw, speed)
-        self._depth: dict[str, tuple[float, float]] = {}
-        self._temp = None
-        self._battery = None
-        self._cte = None
-        self._progress: dict = {}
-        self._plan: dict | None = None
-        self._plan_id = 0
-        self._mode = None
-        self._failsafes: list = []
+        self.tel = Telemetry(cfg.stale_after)
+        self.requests = Requests(cfg.request_timeout, cfg.mission_timeout)
         self._seq = 0
-        self._req_n = 0
-        self._pending: dict[str, tuple] = {}  # request id -> (client, cmd id, cmd, deadline)
-        self._mission = None  # (client, cmd id, deadline)
         self._gui_client = None
 
         self.pub_gui = self.create_publisher(WrenchStamped, contract.CMD["gui"], 10)
@@ -238,12 +227,12 @@ class ShoreLinkNode(Node):
 
     # ------------------------------------------------------------------ telemetry in
     def _on_fix(self, m: NavSatFix) -> None:
-        self._fix = (self._now(), m.latitude, m.longitude, int(m.status.status))
+        self.tel.fix = (self._now(), m.latitude, m.longitude, int(m.status.status))
 
     def _on_odom(self, m: Odometry) -> None:
         p = m.pose.pose
         tw = m.twist.twist.linear
-        self._odom = (
+        self.tel.odom = (
             self._now(),
             p.position.x,
             p.position.y,
@@ -252,19 +241,19 @@ class ShoreLinkNode(Node):
         )
 
     def _on_depth(self, side: str, m: Range) -> None:
-        self._depth[side] = (self._now(), m.range)
+        self.tel.depth[side] = (self._now(), m.range)
 
     def _on_temp(self, m: Temperature) -> None:
-        self._temp = (self._now(), m.temperature)
+        self.tel.temp = (self._now(), m.temperature)
 
     def _on_battery(self, m: BatteryState) -> None:
-        self._battery = (self._now(), m.voltage, m.percentage)
+        self.tel.battery = (self._now(), m.voltage, m.percentage)
 
     def _on_cte(self, m: Float64) -> None:
-        self._cte = (self._now(), m.data)
+        self.tel.cte = (self._now(), m.data)
 
     def _on_mode(self, m: String) -> None:
-        self._mode = m.data[:32]
+        self.tel.mode = m.data[:32]
 
     def _json(self, text: str, what: str):
         try:
@@ -279,62 +268,35 @@ class ShoreLinkNode(Node):
     def _on_status(self, m: String) -> None:
         st = self._json(m.data, "status")
         if st is not None and isinstance(st.get("failsafes"), list):
-            self._failsafes = [str(f)[:40] for f in st["failsafes"][:20]]
+            self.tel.failsafes = [str(f)[:40] for f in st["failsafes"][:20]]
 
     def _on_progress(self, m: String) -> None:
         pr = self._json(m.data, "progress")
         if pr is not None:
-            self._progress = {"t": self._now(), **pr}
+            self.tel.progress = {"t": self._now(), **pr}
 
     def _on_plan(self, m: String) -> None:
         plan = self._json(m.data, "plan")
         if plan is None:
             return
         try:
-            self._plan_id += 1
-            msg = P.path_message(plan, self._plan_id, self.cfg.max_path_points)
+            self.tel.plan_id += 1
+            msg = P.path_message(plan, self.tel.plan_id, self.cfg.max_path_points)
         except (KeyError, TypeError, ValueError) as exc:
             self.counters["bad_plan"] += 1
             self.get_logger().warn(f"mission/plan not usable for the path message: {exc!r}")
             return
-        self._plan = plan
+        self.tel.plan = plan
         self.server.set_path(msg)
 
-    def _fresh(self, item, now: float):
-        return item is not None and now - item[0] <= self.cfg.stale_after
-
     def _telemetry(self) -> None:
-        st = self.server.stats()
-        if st["clients"] == 0:
+        if self.server.stats()["clients"] == 0:
             return
         now = self._now()
-        kw = {}
-        if self._fresh(self._fix, now):
-            _, kw["lat"], kw["lon"], kw["fix"] = self._fix
-        if self._fresh(self._odom, now):
-            _, kw["east"], kw["north"], yaw, kw["speed"] = self._odom
-            kw["yaw"] = yaw
-            kw["heading_deg"] = P.yaw_to_heading_deg(yaw)
-        for side in ("port", "center", "stbd"):
-            d = self._depth.get(side)
-            if self._fresh(d, now):
-                kw[f"depth_{side}"] = d[1]
-        if self._fresh(self._temp, now):
-            kw["water_temp"] = self._temp[1]
-        if self._fresh(self._battery, now):
-            kw["battery_voltage"], kw["battery_fraction"] = self._battery[1:]
-        if self._fresh(self._cte, now):
-            kw["cte"] = self._cte[1]
-        pr = self._progress
-        if pr and now - pr["t"] <= self.cfg.stale_after:
-            for k in ("line", "lines", "state", "fraction"):
-                kw[k] = pr.get(k)
-        if self._plan is not None:
-            kw["path_id"] = self._plan_id
-            kw["target"] = P.line_target(self._plan, kw.get("line"))
+        kw = self.tel.fields(now)
         self._seq += 1
         msg = P.telemetry_message(
-            self._seq, now, mode=self._mode, failsafes=self._failsafes, obstacles=(), **kw
+            self._seq, now, mode=self.tel.mode, failsafes=self.tel.failsafes, obstacles=(), **kw
         )
         self.server.broadcast_telemetry(msg)
 
@@ -358,33 +320,9 @@ class ShoreLinkNode(Node):
             except Exception:  # queue.Empty
                 break
             self._command(*item)
-        now = self._now()
-        for rid, (client, cid, name, deadline) in list(self._pending.items()):
-            if now > deadline:
-                del self._pending[rid]
-                self.counters["arbiter_timeouts"] += 1
-                self.server.send(
-                    client,
-                    P.ack(
-                        cid,
-                        name,
-                        False,
-                        f"no answer from the mode arbiter within {self.cfg.request_timeout:g} s",
-                    ),
-                )
-        if self._mission is not None and now > self._mission[2]:
-            client, cid, _ = self._mission
-            self._mission = None
-            self.counters["planner_timeouts"] += 1
-            self.server.send(
-                client,
-                P.ack(
-                    cid,
-                    "mission",
-                    False,
-                    f"no answer from the planner within {self.cfg.mission_timeout:g} s",
-                ),
-            )
+        for client, cid, name, why in self.requests.expired(self._now()):
+            self.counters["planner_timeouts" if name == "mission" else "arbiter_timeouts"] += 1
+            self.server.send(client, P.ack(cid, name, False, why))
 
     def _command(self, client: int, cid, name: str, args: dict) -> None:
         now = self._now()
@@ -411,18 +349,15 @@ class ShoreLinkNode(Node):
             self.server.send(client, P.ack(cid, name, True, "published on the gui source"))
             return
         if name in P.ARBITER_COMMANDS:
-            self._req_n += 1
-            rid = f"shore-{self._req_n}"
-            self._pending[rid] = (client, cid, name, now + self.cfg.request_timeout)
+            rid = self.requests.to_arbiter(client, cid, name, now)
             self._publish_request({"id": rid, "request": name, **args})
             return
         if name == "mission":
-            if self._mission is not None:
+            if not self.requests.to_planner(client, cid, now):
                 self.server.send(
                     client, P.ack(cid, name, False, "a mission request is already pending")
                 )
                 return
-            self._mission = (client, cid, now + self.cfg.mission_timeout)
             self.pub_mission.publish(String(data=json.dumps(P.mission_request(args))))
             return
         self.server.send(client, P.ack(cid, name, False, f"command {name!r} not handled"))
@@ -434,10 +369,10 @@ class ShoreLinkNode(Node):
         resp = self._json(m.data, "response")
         if resp is None:
             return
-        entry = self._pending.pop(resp.get("id"), None) if isinstance(resp.get("id"), str) else None
+        entry = self.requests.arbiter_answer(resp.get("id"))
         if entry is None:
             return
-        client, cid, name, _ = entry
+        client, cid, name = entry
         ok = bool(resp.get("ok"))
         reason = str(resp.get("reason", ""))[:300]
         mode = resp.get("mode") if isinstance(resp.get("mode"), str) else None
@@ -450,9 +385,9 @@ class ShoreLinkNode(Node):
         accepted = bool(st.get("accepted"))
         reason = str(st.get("reason", ""))[:300]
         lines = st.get("lines") if isinstance(st.get("lines"), int) else None
-        if self._mission is not None:
-            client, cid, _ = self._mission
-            self._mission = None
+        answered = self.requests.planner_answer()
+        if answered is not None:
+            client, cid = answered
             self.server.send(client, P.ack(cid, "mission", accepted, reason, lines=lines))
         self.server.broadcast(
             {
@@ -490,7 +425,7 @@ class ShoreLinkNode(Node):
         values.update(self.counters)
         values["rss_mb"] = round(rss / 1e6, 1)
         values["port"] = self.port
-        values["pending_requests"] = len(self._pending)
+        values["pending_requests"] = len(self.requests.pending)
         return Status(level=level, message=message, values=values)
 
 

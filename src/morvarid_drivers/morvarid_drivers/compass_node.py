@@ -14,7 +14,7 @@ from morvarid_common.runner import run_node
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
-from . import compass, ros_convert
+from . import compass
 from .core import DriverCore
 from .driver_node import RAW_QOS, SENSOR_QOS, SerialDriverNode
 
@@ -23,15 +23,13 @@ class CompassNode(SerialDriverNode):
     def __init__(self, node_name: str = "compass", **kwargs):
         super().__init__(node_name, **kwargs)
         self.cfg = cfg = declare_config(self, compass.CompassConfig)
-        self.heading_pub = self.create_publisher(Imu, contract.COMPASS_HEADING, SENSOR_QOS)
+        self.outputs[contract.COMPASS_HEADING] = self.create_publisher(
+            Imu, contract.COMPASS_HEADING, SENSOR_QOS
+        )
         raw = self.create_publisher(String, contract.COMPASS_NMEA, RAW_QOS)
         core = DriverCore(compass.CompassMapper(cfg), compass.SUPPORTED, cfg)
         self.add_input("compass", cfg.port, cfg.frame_id, core, cfg, raw)
         self.start_inputs()
-
-    def publish_output(self, inp, out, stamp: float) -> None:
-        if isinstance(out, compass.Heading):
-            self.heading_pub.publish(ros_convert.heading_imu(out, stamp, inp.frame_id))
 
 
 def main(args=None) -> int:

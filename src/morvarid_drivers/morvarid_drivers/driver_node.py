@@ -47,12 +47,14 @@ class DriverInput:
 
 
 class SerialDriverNode(Node):
-    """Base class: subclasses declare their config, call ``add_input`` per port, then
-    ``start_inputs()``, and implement ``publish_output(inp, output, stamp)``."""
+    """Base class: subclasses declare their config (``self.cfg``), fill ``self.outputs``
+    (relative topic -> publisher), call ``add_input`` per port, then ``start_inputs()``;
+    outputs go out through ``ros_convert.messages``."""
 
     def __init__(self, node_name: str, **kwargs):
         super().__init__(node_name, **kwargs)
         self.inputs: list[DriverInput] = []
+        self.outputs: dict = {}  # relative topic -> publisher (ros_convert.messages)
         self._link_cfg: LinkConfig | None = None
         self._drain_lock = threading.Lock()
         self._closed = False
@@ -85,7 +87,8 @@ class SerialDriverNode(Node):
         )
 
     def publish_output(self, inp: DriverInput, output, stamp: float) -> None:
-        raise NotImplementedError
+        for topic, msg in ros_convert.messages(output, stamp, inp.frame_id, self.cfg):
+            self.outputs[topic].publish(msg)
 
     def diagnostics_extra(self, inp: DriverInput) -> dict:
         fn = getattr(inp.core.mapper, "diagnostics", None)

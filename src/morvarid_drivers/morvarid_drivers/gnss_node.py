@@ -17,7 +17,7 @@ from morvarid_common.runner import run_node
 from sensor_msgs.msg import NavSatFix, TimeReference
 from std_msgs.msg import String
 
-from . import gnss, ros_convert
+from . import gnss
 from .core import DriverCore
 from .driver_node import RAW_QOS, SENSOR_QOS, SerialDriverNode
 
@@ -26,25 +26,16 @@ class GnssNode(SerialDriverNode):
     def __init__(self, node_name: str = "gnss", **kwargs):
         super().__init__(node_name, **kwargs)
         self.cfg = cfg = declare_config(self, gnss.GnssConfig)
-        self.fix_pub = self.create_publisher(NavSatFix, contract.GNSS_FIX, SENSOR_QOS)
-        self.vel_pub = self.create_publisher(
-            TwistWithCovarianceStamped, contract.GNSS_VEL, SENSOR_QOS
-        )
-        self.time_pub = self.create_publisher(
-            TimeReference, contract.GNSS_TIME_REFERENCE, SENSOR_QOS
-        )
+        for cls, topic in (
+            (NavSatFix, contract.GNSS_FIX),
+            (TwistWithCovarianceStamped, contract.GNSS_VEL),
+            (TimeReference, contract.GNSS_TIME_REFERENCE),
+        ):
+            self.outputs[topic] = self.create_publisher(cls, topic, SENSOR_QOS)
         raw = self.create_publisher(String, contract.GNSS_NMEA, RAW_QOS)
         core = DriverCore(gnss.GnssMapper(cfg), gnss.SUPPORTED, cfg)
         self.add_input("gnss", cfg.port, cfg.frame_id, core, cfg, raw)
         self.start_inputs()
-
-    def publish_output(self, inp, out, stamp: float) -> None:
-        if isinstance(out, gnss.GnssFix):
-            self.fix_pub.publish(ros_convert.navsatfix(out, stamp, inp.frame_id))
-        elif isinstance(out, gnss.GnssVelocity):
-            self.vel_pub.publish(ros_convert.twist(out, stamp, inp.frame_id))
-        elif isinstance(out, gnss.GnssTime):
-            self.time_pub.publish(ros_convert.time_reference(out, stamp, self.cfg.time_ref_source))
 
 
 def main(args=None) -> int:

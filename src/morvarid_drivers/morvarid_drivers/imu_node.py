@@ -14,7 +14,7 @@ from morvarid_common.runner import run_node
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
-from . import imu, ros_convert
+from . import imu
 from .core import DriverCore
 from .driver_node import RAW_QOS, SENSOR_QOS, SerialDriverNode
 
@@ -23,15 +23,11 @@ class ImuNode(SerialDriverNode):
     def __init__(self, node_name: str = "imu", **kwargs):
         super().__init__(node_name, **kwargs)
         self.cfg = cfg = declare_config(self, imu.ImuConfig)
-        self.imu_pub = self.create_publisher(Imu, contract.IMU_DATA, SENSOR_QOS)
+        self.outputs[contract.IMU_DATA] = self.create_publisher(Imu, contract.IMU_DATA, SENSOR_QOS)
         raw = self.create_publisher(String, contract.IMU_RAW, RAW_QOS)
         core = DriverCore(imu.ImuMapper(cfg), imu.SUPPORTED, cfg)
         self.add_input("imu", cfg.port, cfg.frame_id, core, cfg, raw)
         self.start_inputs()
-
-    def publish_output(self, inp, out, stamp: float) -> None:
-        if isinstance(out, imu.ImuSample):
-            self.imu_pub.publish(ros_convert.imu(out, stamp, inp.frame_id))
 
 
 def main(args=None) -> int:

@@ -147,6 +147,31 @@ def temperature(t: WaterTemperature, stamp: float, frame_id: str):
     return msg
 
 
+def messages(out, stamp: float, frame_id: str, cfg) -> list[tuple[str, object]]:
+    """One driver output -> its ``[(relative topic, ROS message)]`` (none for others).
+
+    The one mapping of the four drivers, used by their nodes and by the bag re-parser
+    (``morvarid_bag.replay.Reparser``). ``cfg`` is the driver's config: GNSS
+    ``time_ref_source``; sonar ``field_of_view``, ``min_range``, ``max_range``.
+    """
+    if isinstance(out, GnssFix):
+        return [(contract.GNSS_FIX, navsatfix(out, stamp, frame_id))]
+    if isinstance(out, GnssVelocity):
+        return [(contract.GNSS_VEL, twist(out, stamp, frame_id))]
+    if isinstance(out, GnssTime):
+        return [(contract.GNSS_TIME_REFERENCE, time_reference(out, stamp, cfg.time_ref_source))]
+    if isinstance(out, Heading):
+        return [(contract.COMPASS_HEADING, heading_imu(out, stamp, frame_id))]
+    if isinstance(out, ImuSample):
+        return [(contract.IMU_DATA, imu(out, stamp, frame_id))]
+    if isinstance(out, Depth):
+        fov, lo, hi = cfg.field_of_view, cfg.min_range, cfg.max_range
+        return [(contract.sonar_depth(out.name), range_msg(out, stamp, frame_id, fov, lo, hi))]
+    if isinstance(out, WaterTemperature):
+        return [(contract.SONAR_WATER_TEMPERATURE, temperature(out, stamp, frame_id))]
+    return []
+
+
 def raw(text: str):
     from std_msgs.msg import String
 

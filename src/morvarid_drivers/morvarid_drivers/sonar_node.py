@@ -17,7 +17,7 @@ from morvarid_common.runner import run_node
 from sensor_msgs.msg import Range, Temperature
 from std_msgs.msg import String
 
-from . import ros_convert, sonar
+from . import sonar
 from .core import DriverCore
 from .driver_node import RAW_QOS, SENSOR_QOS, SerialDriverNode
 from .framing import tag_block
@@ -28,28 +28,16 @@ class SonarNode(SerialDriverNode):
         super().__init__(node_name, **kwargs)
         self.cfg = cfg = declare_config(self, sonar.SonarConfig)
         raw = self.create_publisher(String, contract.SONAR_NMEA, RAW_QOS)
-        self.temp_pub = self.create_publisher(
+        self.outputs[contract.SONAR_WATER_TEMPERATURE] = self.create_publisher(
             Temperature, contract.SONAR_WATER_TEMPERATURE, SENSOR_QOS
         )
-        self.depth_pubs = {}
         for i, (name, url) in enumerate(zip(cfg.names, cfg.ports, strict=True)):
-            self.depth_pubs[name] = self.create_publisher(
-                Range, contract.sonar_depth(name), SENSOR_QOS
-            )
+            topic = contract.sonar_depth(name)
+            self.outputs[topic] = self.create_publisher(Range, topic, SENSOR_QOS)
             mapper = sonar.SonarMapper(cfg, name, cfg.offset(i))
             core = DriverCore(mapper, sonar.SUPPORTED, cfg)
             self.add_input(name, url, cfg.frame_id(i), core, cfg, raw, tag=tag_block(name))
         self.start_inputs()
-
-    def publish_output(self, inp, out, stamp: float) -> None:
-        cfg = self.cfg
-        if isinstance(out, sonar.Depth):
-            msg = ros_convert.range_msg(
-                out, stamp, inp.frame_id, cfg.field_of_view, cfg.min_range, cfg.max_range
-            )
-            self.depth_pubs[out.name].publish(msg)
-        elif isinstance(out, sonar.WaterTemperature):
-            self.temp_pub.publish(ros_convert.temperature(out, stamp, inp.frame_id))
 
 
 def main(args=None) -> int:

@@ -70,3 +70,16 @@ def test_range_and_temperature():
     assert m.range == pytest.approx(6.5) and m.max_range == 200.0
     t = ros_convert.temperature(sonar.WaterTemperature("center", 19.8, 0.04), 1.0, "x")
     assert t.temperature == pytest.approx(19.8) and t.variance == pytest.approx(0.04)
+
+
+def test_messages_maps_each_output_to_its_contract_topic():
+    """The one output -> message mapping (driver nodes and the bag re-parser)."""
+    gcfg, scfg = gnss.GnssConfig(time_ref_source="gps"), sonar.SonarConfig()
+    ((topic, m),) = ros_convert.messages(gnss.GnssTime(1.7e9, "ZDA"), 2.0, "gnss_link", gcfg)
+    assert topic == "gnss/time_reference" and m.source == "gps"
+    ((topic, m),) = ros_convert.messages(sonar.Depth("stbd", 6.5, 6.2, 0.3, "DPT"), 1.0, "f", scfg)
+    assert topic == "sonar/stbd/depth" and m.header.frame_id == "f"
+    assert m.max_range == scfg.max_range and m.field_of_view == pytest.approx(scfg.field_of_view)
+    temp = sonar.WaterTemperature("center", 19.8, 0.04)
+    assert [t for t, _ in ros_convert.messages(temp, 1.0, "f", scfg)] == ["sonar/water_temperature"]
+    assert ros_convert.messages(object(), 1.0, "f", scfg) == []

@@ -1,0 +1,58 @@
+"""shore_state: the shore link's telemetry freshness and request bookkeeping (pure)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from morvarid_control.shore_state import Requests, Telemetry
+
+
+def test_telemetry_sends_fresh_values_and_leaves_stale_ones_out():
+    tel = Telemetry(stale_after=2.0)
+    assert tel.fields(0.0) == {}
+    tel.fix = (10.0, 36.9, 50.6, 2)
+    tel.odom = (11.0, 5.0, -3.0, 0.0, 1.1)  # yaw 0 = East = heading 90 deg
+    tel.depth["port"] = (9.0, 6.5)  # stale at t = 12
+    tel.cte = (12.0, -0.4)
+    tel.progress = {"t": 11.5, "line": 2, "lines": 3, "state": "line", "fraction": 0.5}
+    kw = tel.fields(12.0)
+    assert (kw["lat"], kw["lon"], kw["fix"]) == (36.9, 50.6, 2)
+    assert kw["east"] == 5.0 and kw["heading_deg"] == pytest.approx(90.0)
+    assert "depth_port" not in kw and kw["cte"] == -0.4
+    assert kw["line"] == 2 and kw["fraction"] == 0.5
+    assert "lat" not in tel.fields(12.5) and "line" not in tel.fields(14.0)
+
+
+def test_telemetry_gives_the_target_of_the_current_line_from_the_plan():
+    tel = Telemetry(stale_after=2.0)
+    tel.plan = {"datum": {"lat": 37.0, "lon": 50.0, "alt": 0.0},
+                "lines": [{"end": [0.0, 0.0]}, {"end": [0.0, 111.0]}]}  # fmt: skip
+    tel.plan_id = 4
+    tel.progress = {"t": 0.0, "line": 2}
+    kw = tel.fields(1.0)
+    assert kw["path_id"] == 4 and kw["target"][0] == pytest.approx(37.001, abs=1e-4)
+    tel.progress = {}
+    assert tel.fields(1.0)["target"] is None and math.isfinite(tel.fields(1.0)["path_id"])
+
+
+def test_requests_are_answered_by_id_once_and_time_out_with_the_reason():
+    rq = Requests(request_timeout=3.0, mission_timeout=10.0)
+    a = rq.to_arbiter(1, "c1", "start", now=0.0)
+    b = rq.to_arbiter(2, "c2", "pause", now=1.0)
+    assert a != b
+    assert rq.arbiter_answer(a) == (1, "c1", "start")
+    assert rq.arbiter_answer(a) is None and rq.arbiter_answer(7) is None  # once; not ours
+    assert rq.expired(3.5) == []
+    assert rq.expired(4.5) == [(2, "c2", "pause", "no answer from the mode arbiter within 3 s")]
+    assert rq.pending == {}
+
+
+def test_one_mission_request_at_a_time():
+    rq = Requests(request_timeout=3.0, mission_timeout=10.0)
+    assert rq.to_planner(1, "m1", now=0.0)
+    assert not rq.to_planner(2, "m2", now=1.0)  # refused: one already pending
+    assert rq.planner_answer() == (1, "m1") and rq.planner_answer() is None
+    assert rq.to_planner(2, "m2", now=2.0)
+    assert rq.expired(12.5) == [(2, "m2", "mission", "no answer from the planner within 10 s")]
+    assert rq.mission is None
