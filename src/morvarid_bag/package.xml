@@ -9,6 +9,7 @@
 
   <exec_depend>morvarid_common</exec_depend>
   <exec_depend>morvarid_drivers</exec_depend>
+  <exec_depend>morvarid_guidance</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>

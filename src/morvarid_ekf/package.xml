@@ -9,6 +9,7 @@
 
   <exec_depend>morvarid_common</exec_depend>
   <exec_depend>morvarid_model</exec_depend>
+  <exec_depend>morvarid_guidance</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
@@ -25,7 +26,6 @@
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>morvarid_sim</test_depend>
   <test_depend>morvarid_drivers</test_depend>
-  <test_depend>morvarid_guidance</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -34,44 +34,13 @@ def survey_plan(
     point_spacing: float = 1.0,
     lead_in: float = 0.0,
 ) -> dict:
-    """A ``morvarid.plan/1`` boustrophedon: line 0 W->E at y = 0, then north by spacing."""
-    points: list[list[float]] = []
-    lines, segments = [], []
-    n_pts = int(round(length / point_spacing))
-    for k in range(n_lines):
-        y = k * spacing
-        xs = np.linspace(0.0, length, n_pts + 1)
-        if k % 2:
-            xs = xs[::-1]
-        if k > 0:  # turn points (half circle) from the previous line end
-            prev = points[-1]
-            cx = length if k % 2 else 0.0
-            r = spacing / 2.0
-            first = len(points)
-            for a in np.linspace(-math.pi / 2, math.pi / 2, 12)[1:-1]:
-                sgn = 1.0 if k % 2 else -1.0
-                points.append([cx + sgn * r * math.cos(a), prev[1] + r + r * math.sin(a)])
-            segments.append({"kind": "turn", "line": None, "first": first - 1,
-                             "last": len(points)})  # fmt: skip
-        first = len(points)
-        points += [[float(x), float(y)] for x in xs]
-        start, end = points[first], points[-1]
-        lines.append({
-            "index": k, "start": start, "end": end,
-            "heading": 0.0 if k % 2 == 0 else math.pi,
-            "direction": "W->E" if k % 2 == 0 else "E->W",
-        })  # fmt: skip
-        segments.append({"kind": "line", "line": k, "first": first, "last": len(points) - 1})
-    return {
-        "schema": "morvarid.plan/1",
-        "datum": dict(zip(("lat", "lon", "alt"), contract.DEFAULT_DATUM, strict=True)),
-        "speed": speed,
-        "line_spacing": spacing,
-        "point_spacing": point_spacing,
-        "points": points,
-        "lines": lines,
-        "segments": segments,
-    }
+    """A ``morvarid.plan/1`` boustrophedon: line 0 W->E at y = 0, then north by spacing.
+
+    The planner's own (``morvarid_guidance.planner.boustrophedon``).
+    """
+    from morvarid_guidance.planner import boustrophedon
+
+    return boustrophedon(n_lines, length, spacing, point_spacing, lead_in, speed=speed).to_dict()
 
 
 @dataclass

@@ -119,27 +119,12 @@ def survey_path(
     """A lawnmower pattern: W->E and E->W lines joined by half-circle turns (simulated).
 
     Points every ``step`` m; the first line starts ``lead_in`` m west of ``start`` and the
-    lines are stacked northwards, like the paper's field runs (150 m lines, 25 m apart).
+    lines are stacked northwards, like the paper's field runs (150 m lines, 25 m apart):
+    the planner's ``boustrophedon`` (morvarid_guidance.planner).
     """
-    pts = []
-    x0, y0 = start
-    rad = 0.5 * spacing
-    for k in range(lines):
-        y = y0 + k * spacing
-        if k % 2:
-            xs = np.arange(x0 + length, x0 - 1e-9, -step)
-        else:
-            xs = np.arange(x0 - (lead_in if k == 0 else 0.0), x0 + length + 1e-9, step)
-        pts += [(float(x), y) for x in xs]
-        if k + 1 < lines:
-            n = max(4, int(math.pi * rad / step))
-            east = k % 2 == 0
-            cx = x0 + length if east else x0
-            for i in range(1, n):
-                ang = -math.pi / 2 + math.pi * i / n
-                px = cx + rad * math.cos(ang) if east else cx - rad * math.cos(ang)
-                pts.append((px, y + rad + rad * math.sin(ang)))
-    return np.array(pts)
+    from morvarid_guidance.planner import boustrophedon
+
+    return boustrophedon(lines, length, spacing, step, lead_in, tuple(start)).points
 
 
 @dataclass

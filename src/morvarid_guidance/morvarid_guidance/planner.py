@@ -452,6 +452,57 @@ def plan_survey(
     )
 
 
+def boustrophedon(
+    n_lines: int = 3,
+    length: float = 150.0,
+    spacing: float = 25.0,
+    point_spacing: float = 1.0,
+    lead_in: float = 0.0,
+    origin: tuple[float, float] = (0.0, 0.0),
+    speed: float = 1.1,
+    datum: tuple[float, float, float] = DEFAULT_DATUM,
+) -> Plan:
+    """A rectangular survey in the map frame: the paper's field pattern, no corners.
+
+    Line 0 runs W->E from ``origin`` (after ``lead_in`` m of lead-in), the others
+    alternate E->W, W->E, stacked north ``spacing`` apart and joined by the paper's
+    semicircle turns (``turn_points``, radius spacing/2). The one survey-path generator
+    of the synthetic bags (morvarid_bag.synthetic) and the EKF's simulated runs.
+    """
+    x0, y0 = origin
+    pieces: list[tuple[str, int | None, np.ndarray]] = []
+    lines: list[SurveyLine] = []
+    for k in range(n_lines):
+        g = 1.0 if k % 2 == 0 else -1.0
+        heading = 0.0 if g > 0 else math.pi
+        y = y0 + k * spacing
+        start = np.array([x0 if g > 0 else x0 + length, y])
+        end = np.array([x0 + length if g > 0 else x0, y])
+        lines.append(SurveyLine(k, start, end, heading, compass_direction(heading)))
+        if k == 0 and lead_in > 0:
+            pieces.append(("lead_in", k, _straight(start - [lead_in, 0.0], start, point_spacing)))
+        pieces.append(("line", k, _straight(start, end, point_spacing)))
+        if k + 1 < n_lines:  # the next line is to port after W->E, to starboard after E->W
+            turn = turn_points(end, heading, g, spacing, 0.5 * spacing, point_spacing)
+            pieces.append(("turn", None, turn))
+    pts = [pieces[0][2][0]]
+    segments = []
+    for kind, line, p in pieces:
+        first = len(pts) - 1
+        pts.extend(p[1:])
+        segments.append(Segment(kind, line, first, len(pts) - 1))
+    return Plan(
+        points=np.asarray(pts),
+        lines=lines,
+        segments=segments,
+        speed=speed,
+        line_spacing=spacing,
+        point_spacing=point_spacing,
+        datum=tuple(float(v) for v in datum),
+        turn_radius=0.5 * spacing,
+    )
+
+
 def start_choice(first, area, line: SurveyLine, boat, dist: float) -> dict:
     """Which path end the plan starts at, and why (the plan's ``start`` entry)."""
     centre = np.asarray(area, float).mean(axis=0)

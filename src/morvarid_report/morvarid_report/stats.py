@@ -178,12 +178,14 @@ def lines_from_plan(plan: dict) -> list[SurveyLine]:
     return [by_index[k] for k in sorted(by_index)]
 
 
-def lines_from_path(points, min_length: float = 20.0, angle_tol_deg: float = 3.0):
+def lines_from_path(points, min_length: float = 20.0, angle_tol_deg: float = 0.5):
     """Straight runs of a planned path (``mission/path`` poses) taken as survey lines.
 
     Consecutive legs whose direction stays within ``angle_tol_deg`` of the run's first
     leg are merged; runs at least ``min_length`` long are lines, the rest (turns,
-    short connectors) are left out. Used when the bag has no ``mission/plan``.
+    short connectors) are left out. Used when the bag has no ``mission/plan``. The
+    tolerance is below the first leg of a turn (half its chord angle: 2.3 deg for the
+    planner's 1 m points on a 12.5 m radius), above the path's rounding (0.01 deg).
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(pts) < 2:
