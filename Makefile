@@ -15,6 +15,10 @@ lint: setup
 test: setup lint
 	$(PY) -m pytest
 
+# the unit tier (pytest -m unit: no node, no process); node and process: -m node, -m process
+unit: setup
+	$(PY) -m pytest -m unit -q -p no:cacheprovider
+
 demo: setup
 	$(VENV)/bin/morvarid demo $(DEMO_ARGS)
 

@@ -6,10 +6,14 @@
   in its own session; at teardown every run is interrupted, then killed, and the test
   fails if any process of the run (found by its MORVARID_RUN_TAG environment
   variable MORVARID_RUN_DIR) is left behind.
+- test tiers (markers ``unit``, ``node``, ``process``, registered in pyproject.toml):
+  ``pytest_collection_modifyitems`` gives every test without an explicit tier mark the
+  tier of what it uses (``classify``); ``make unit`` runs ``-m unit``.
 """
 
 from __future__ import annotations
 
+import inspect
 import os
 import signal
 import subprocess
@@ -153,3 +157,62 @@ def launch(ros_domain, tmp_path):
 def node_processes(ros_domain, tmp_path):
     with NodeProcesses(ros_domain, log_dir=tmp_path / "logs") as procs:
         yield procs
+
+
+# --- test tiers ---------------------------------------------------------------------------
+TIERS = ("unit", "node", "process")
+_PROCESS_FIXTURES = {"launch", "node_processes"}
+_NODE_FIXTURES = {"ros_domain"}
+_PROCESS_WORDS = ("subprocess", "Popen", "sys.executable", "NodeProcesses", "LaunchFactory")
+_NODE_WORDS = ("NodeTestContext", "rclpy")
+_ROOT = Path(__file__).resolve().parents[3]
+
+
+def _sources(func, seen: set) -> list[str]:
+    """The source of ``func`` and of the workspace functions it names, transitively."""
+    func = inspect.unwrap(func)
+    code = getattr(func, "__code__", None)
+    if code is None or code in seen or not str(code.co_filename).startswith(str(_ROOT)):
+        return []
+    seen.add(code)
+    try:
+        out = [inspect.getsource(func)]
+    except (OSError, TypeError):
+        return []
+    names = set(code.co_names) | {c.co_name for c in code.co_consts if inspect.iscode(c)}
+    for name in names:
+        obj = func.__globals__.get(name)
+        if inspect.isfunction(obj):
+            out += _sources(obj, seen)
+        elif inspect.isclass(obj) and obj.__module__ == func.__module__:
+            for member in vars(obj).values():
+                if inspect.isfunction(member):
+                    out += _sources(member, seen)
+    return out
+
+
+def classify(item) -> str:
+    """``process`` (starts processes), ``node`` (rclpy nodes in the test's process) or
+    ``unit``: by the fixtures it uses and the source of the test, its fixtures and the
+    workspace functions they call."""
+    names = set(getattr(item, "fixturenames", ()))
+    if names & _PROCESS_FIXTURES:
+        return "process"
+    seen: set = set()
+    text = _sources(getattr(item, "obj", None), seen)
+    info = getattr(item, "_fixtureinfo", None)
+    for defs in info.name2fixturedefs.values() if info else ():
+        for d in defs:
+            text += _sources(d.func, seen)
+    body = "\n".join(text)
+    if any(w in body for w in _PROCESS_WORDS):
+        return "process"
+    if names & _NODE_FIXTURES or any(w in body for w in _NODE_WORDS):
+        return "node"
+    return "unit"
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if not any(item.get_closest_marker(t) for t in TIERS):
+            item.add_marker(getattr(pytest.mark, classify(item)))
