@@ -1,39 +1,12 @@
 """rosbag2 (MCAP) writing and reading for the recorder, player, repair and report.
 
-No rclpy import: the recorder and player nodes are thin adapters around this module.
-
-Why the MCAP is written with the ``mcap`` library and not ``rosbags.rosbag2.Writer``
-----------------------------------------------------------------------------------
-rosbags' MCAP storage (0.11) closes a chunk only when it reaches 1 MiB and keeps it in
-memory until then, with no way to flush by time; with ``CompressionMode.STORAGE`` it
-compresses chunks with zstd but cannot split files and writes ``ros_distro: rosbags``.
-A recorder killed with SIGKILL would lose up to a MiB of messages (minutes of a survey).
-The ``mcap`` library's ``Writer`` writes standard chunked, zstd-compressed MCAP with
-message indexes, chunk indexes, statistics and summary, and its ``flush()`` closes the
-current chunk on demand, so :class:`BagWriter` closes a chunk when its log-time span
-reaches ``chunk_interval`` (1 s) and whenever the node's flush timer asks. What the
-library does not write is the rosbag2 layer on top, which this module adds in the exact
-format rosbag2 (Jazzy, metadata version 9) writes, checked against rosbag2's
-``rosbag2_storage/yaml.hpp``, ``qos.cpp`` and ``rosbag2_storage_mcap/mcap_storage.cpp``:
-
-- MCAP profile ``ros2``; one schema per message type, encoding ``ros2msg``, the
-  concatenated ``.msg`` definition (rosbags' typestore generates it as rosbag2 does);
-- one channel per topic, message encoding ``cdr``, channel metadata
-  ``offered_qos_profiles`` (YAML of the version-9 QoS list) and ``topic_type_hash``
-  (RIHS01);
-- an MCAP metadata record ``rosbag2`` with ``serialized_metadata`` (the bag information
-  as YAML), which rosbag2 reads for the version when it opens the file;
-- ``metadata.yaml`` beside the ``<bag>_<n>.mcap`` files, ``rosbag2_bagfile_information``
-  with version 9, storage_identifier mcap, per-topic counts and QoS, per-file
-  information, compression fields empty (chunk compression is storage-internal, as
-  rosbag2's own ``zstd_fast`` preset), ``custom_data`` and ``ros_distro: jazzy``.
-
-Labels such as ``morvarid.source: simulated`` live in ``custom_data``; they are also
-written as an MCAP metadata record ``morvarid`` as soon as they change, so a bag cut
-short by SIGKILL keeps them (``repair.py`` reads them back).
-
-Reading goes through ``rosbags.rosbag2.Reader`` (the typestore deserialises CDR) and
-the MCAP message index, so the report only decodes the topics it needs.
+No rclpy import. ``BagWriter`` writes chunked, zstd-compressed MCAP with the ``mcap``
+library plus the rosbag2 layer (Jazzy, metadata version 9: schemas, channel QoS and
+type hashes, the ``rosbag2`` metadata record, ``metadata.yaml``), closing chunks by
+time so a killed recorder loses at most a second; ``BagReader`` reads through
+``rosbags``; labels (``morvarid.source``) live in ``custom_data``. Also QoS helpers,
+``bag_health`` and ``morvarid bag info``. Why not rosbags' writer, and the format
+checked against rosbag2: docs/design/bag.md (bag.py).
 """
 
 from __future__ import annotations

@@ -1,40 +1,11 @@
 """player_node: publish a bag's recorded topics with their timing and ``clock``.
 
-Thin adapter around ``replay.py`` (topic selection, ``Timeline``, ``Reparser``) and
-``bag.BagReader``. The player is the clock source of a replay, so it paces itself on
-the steady clock (a ROS clock of type STEADY_TIME) and never runs on sim time itself
-(a ``use_sim_time:=true`` given to it, e.g. profile-wide, is turned off with a
-warning). Every ``tick`` it advances its bag time by ``rate`` times the steady time
-since the last tick and publishes, in play-time order (``replay.Timeline``: header
-stamps, or log times with ``timing: log``), the messages whose play time has come,
-publishing ``clock`` = the message's play time before any message that is ahead of the
-last clock sent (so no subscriber ever sees data from its future); between messages
-the clock advances at the start of a tick, at least every ``clock_period`` of bag time,
-never past the next message. Recorded bytes go out as they are (``publish(bytes)``);
-re-parsed topics are published as messages, stamped with the play time of their
-sentence.
-
-Pacing on a consumer (``pace_topic``, e.g. ``odometry/filtered`` in the replay
-profile): once that topic has been heard, the bag time never leads its newest header
-stamp by more than ``max_lead`` s, so an EKF whose executor falls behind (a loaded
-machine, a high ``rate``) slows the replay down instead of losing sensor messages from
-its short best-effort queues; ``rate`` is then a maximum. If the topic falls silent for
-``pace_timeout`` s of steady time (the consumer died) pacing is dropped with a warning.
-A consumer that publishes only when its clock passes its next period (the EKF's timer)
-may itself wait for the clock the player holds back: after ``pace_stall`` s held
-without news the lead is extended by another ``max_lead`` (``stall_breaks``). ``held_s``
-in the diagnostics is the steady time spent held.
-
-Parameters: ``bag``, ``rate``, ``reparse``, ``topics``, ``start_delay``,
-``publish_clock``, ``clock_period``, ``tick``, ``exit_when_done``, ``queue_depth``,
-``driver_params``, ``wait_for_subscribers`` (start only once these topics have a
-subscriber, e.g. ``gnss/fix,imu/data,clock`` for the EKF; ``imu/data@ekf``: a
-subscription of the node ``ekf``), ``wait_timeout``, ``match_settle``,
-``timing``, ``start``, ``duration``, ``start_at_estimate`` (the window, see
-``replay``), ``reorder_window``, ``pace_topic``, ``max_lead``, ``pace_stall``,
-``pace_timeout``.
-Publishes the selected topics under their recorded names, ``clock`` and
-``diagnostics``. With ``exit_when_done`` the process exits 0 after the last message.
+Thin adapter around ``replay`` (topics, ``Timeline``, ``Reparser``), ``play_clock``
+(the clock and pacing state machine) and ``bag.BagReader``. It paces on the steady
+clock (never on sim time), publishes recorded bytes as they are and re-parsed topics as
+messages, ``clock`` and ``diagnostics``; ``replay_main`` is ``morvarid replay``.
+Parameters: ``PlayerConfig``. Pacing and the parameters in full: docs/design/bag.md
+(player_node.py).
 """
 
 from __future__ import annotations

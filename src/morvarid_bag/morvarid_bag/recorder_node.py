@@ -1,37 +1,11 @@
 """recorder_node: every topic of the graph into a rosbag2 MCAP bag (``bag.BagWriter``).
 
-Thin adapter. At start it subscribes to the contract's topics (``bag.CONTRACT_TYPES``,
-with the contract's QoS: transient local for ``mission/path``, ``mission/plan`` and
-``control_mode``, best effort for sensor data, reliable otherwise), so the first
-seconds of a run are not lost to discovery latency. Every ``discovery_period`` it lists
-the graph's topics (``get_topic_names_and_types``) and subscribes to each new one,
-requesting what the publishers offer (rosbag2's rule, ``bag.adapt_qos``: reliable and
-transient local only when every publisher offers it); an early subscription that
-cannot match a publisher's offer is recreated (the old one is destroyed at the next
-discovery; subscriptions carry no QoS event handlers, so the EventsExecutor never holds
-an event of a destroyed one: issue 21). All subscriptions are ``raw=True``: the
-serialised CDR bytes go to the bag untouched (no deserialise/serialise round trip). A
-topic enters the bag at its first message, with the publishers' offers as its
-``offered_qos_profiles``.
-
-Log time is the node clock at reception (``use_sim_time:=true`` in simulation: sim
-time). Messages that arrive before the first ``clock`` message under sim time are held
-(up to ``hold_limit``) and written with the first clock time (a clock jump callback),
-not with time zero.
-
-Durability: a chunk is closed when its log-time span reaches ``chunk_interval`` and at
-least every ``flush_period`` of steady (wall) time, by a timer on the steady clock: the
-flush is about the process being killed, which happens in wall time even when the sim
-clock stops. After SIGKILL, ``morvarid bag repair`` recovers all closed chunks.
-
-Restarted by the launcher (``on_exit: restart``, ``$MORVARID_RESTART_COUNT`` > 0) or
-with ``resume:=true``, it adds a new split to the existing bag (``bag.BagWriter``
-``resume``): nothing is overwritten, and at close the earlier files are repaired and
-the gap written into ``metadata.yaml`` (``morvarid.gaps``).
-
-Labels (``custom_data``): ``morvarid.source`` is ``simulated`` when the parameter
-``simulated`` is true or a ``sim/ground_truth`` topic appears in the graph, else
-``source_label`` (default ``field``); ``custom_data`` adds ``key=value`` pairs.
+Thin adapter: subscribes to the contract's topics at start, then to each new topic
+discovery finds, with the publishers' offered QoS (rosbag2's rule, ``bag.adapt_qos``),
+raw CDR bytes to the bag. Log time is the node clock (sim time in simulation); chunks
+close by log time and by a steady-clock flush timer; restarted, it adds a split to the
+same bag and records the gap. Labels in ``custom_data``. Parameters:
+``RecorderConfig``. The details: docs/design/bag.md (recorder_node.py).
 """
 
 from __future__ import annotations

@@ -1,59 +1,12 @@
-"""``morvarid replay BAG``: play a recorded run back so the EKF and guidance run again.
+"""``morvarid replay BAG``: the pure parts of playing a recorded run back.
 
-The player (``player_node``) publishes the recorded sensor topics (and the thruster
-commands the EKF uses as its control input, and the latched plan) with their original
-timing, ``--rate`` times faster on request, and publishes ``clock``
-(rosgraph_msgs/Clock) with the play time (below), so nodes started with
-``use_sim_time:=true`` run on the recorded time line. Messages are published as the
-recorded CDR bytes (``publisher.publish(bytes)``): no deserialise/serialise round trip.
-
-With ``--reparse`` the derived sensor topics are not taken from the bag; the recorded
-raw sentences (``gnss/nmea``, ``compass/nmea``, ``imu/raw``, ``sonar/nmea``) are fed
-through the drivers' own pure pipeline (``morvarid_drivers.core.DriverCore`` with the
-device mappers and ``ros_convert``) at their play times, which is how a crew checks a
-driver change against a field bag.
-
-Timing (``--timing``). ``header`` (the default): a message that carries a
-std_msgs/Header with a non-zero stamp is played at its header stamp, the time the
-driver (or the publishing node) gave it, which is the time the live EKF filtered it at;
-a message without one (the thruster commands, std_msgs/Float64; the raw sentences) is
-played at its log time less the recorder's current delay, estimated from the stamped
-messages logged just before it (``DelayEstimator``). ``received``: the log time, kept
-within ``MAX_LATENCY`` (0.9 s, inside the EKF's 1 s out-of-order window) after the
-stamp, which replays the live receive latency as the recorder saw it. ``log``: every
-message at its log time (the player's behaviour before). Why not log time for all:
-the log time is when the recorder's executor took the
-message, and on a loaded machine at a sim speed-up that lags the stamps by up to
-seconds (a 710 s run at x5 showed a median of 1 s and a maximum of 12 s on imu/data).
-Played on that time line the EKF gets its sensor data up to seconds out of order, past
-its 1 s out-of-order window, and rejects it: the replayed estimate then leaves the live
-one by metres (``Timeline`` re-orders within ``reorder_window``). The thruster
-commands have no stamp: the live EKF stamped them on receipt, which no bag records, so
-their play time is an estimate either way (shifting them by 50 ms moves the replayed
-estimate by about a centimetre in the turns).
-
-Pacing (``--pace-topic``, ``--max-lead``; the replay profile paces on
-``odometry/filtered``): the player's clock never leads the newest estimate by more than
-``max_lead`` s of bag time, so a loaded machine or a high ``--rate`` slows the replay
-down instead of overflowing the EKF's short best-effort sensor queues (depth 5).
-
-Window (``--start``, ``--duration``, ``--start-at-estimate``; the profile's
-``--start`` and ``--play-duration``): play only the messages whose play time is in
-[start, start + duration) s after the bag's first message; the
-latched topics (``mission/plan``, ``mission/path``, ``control_mode``) are always sent,
-at the window start. ``start_at_estimate`` leaves out the messages logged earlier than
-``ESTIMATE_START_MARGIN`` before the recorded estimate's first message
-(``odometry/filtered``), so the EKF of the replay starts on what the live one had
-received when it came up: the live EKF's process may start seconds after the
-recorder's, and an EKF started on earlier data initialises elsewhere and carries a
-different GNSS-bias and current estimate for minutes. The window is on log time, not on
-play time: in the seconds when a graph starts, drivers on a busy machine stamp a
-backlog of sentences with one stamp, and the live EKF got those late. A window that
-starts later does not reproduce the live estimate (the filter starts from another
-prior), it re-runs it.
-
-This module holds the pure parts (topic selection, time line, pacing, re-parsing) and
-the CLI; ``player_node.py`` is the thin rclpy adapter.
+Topic selection (``select_topics``, with QoS adapted from the recorded offers), the
+play time line (``Timeline``: header stamps, log time less the recorder's delay
+``DelayEstimator``, or log time; a window on log time; latched topics always sent),
+``Pacer`` and ``Reparser`` (raw sentences through the drivers' ``DriverCore`` and
+``ros_convert.messages``). ``build_parser`` is the command line; ``player_node`` the
+rclpy adapter and ``play_clock`` its clock. Why header timing, the window and pacing:
+docs/design/bag.md (replay.py).
 """
 
 from __future__ import annotations

@@ -1,43 +1,12 @@
 """Launch profiles: which nodes a run starts, with which parameters (pure, no rclpy).
 
-A profile is a YAML file in ``morvarid_bringup/profiles/``::
-
-    name: sim
-    description: simulated survey
-    namespace: ""                 # optional, e.g. /morvarid
-    use_sim_time: true            # given to every node as a parameter
-    container: graph              # optional: the nodes share one process of this name
-    nodes:
-      sim_hull:                   # the ROS node name
-        package: morvarid_sim
-        executable: sim_hull_node
-        parameters: [morvarid_sim/config/sim_hull.yaml]   # <package>/<path in its share>
-        set: {run_dir: $(run_dir), speedup: 10.0}         # parameter overrides
-        remappings: {thrusters/port/thrust: thrusters/port/cmd}
-        on_exit: fail             # fail (default) | shutdown (exit 0 ends the run) | ignore
-                                  # | restart (start it again, see below)
-        max_restarts: 5           # on_exit restart: restarts in a run before it fails
-        restart_delay: 0.5        # on_exit restart: s before the first restart, doubled
-                                  # for every restart of a node that ran < 30 s
-        wait: true                # must appear in the ROS graph (default true)
-        container: ""             # this node's process group: "" = a process of its own
-                                  # (default: the profile's ``container``)
-
-``on_exit: restart`` is launch_ros's ``respawn`` with ``respawn_delay`` and a bound:
-for a node that is not critical to control (the recorder; see ``docs/interfaces.md``
-for which nodes are), its death is logged with the tail of its log and the node
-started again, up to ``max_restarts`` times, after which its death ends the run like
-``fail``. It applies to a process: a node in a container shares the container's fate
-(a container restarts only when every node in it has ``on_exit: restart``; otherwise
-a death in it ends the run), which is why ``--isolated`` matters for it.
-
-Nodes with the same ``container`` name run in one ``morvarid_container`` process
-(``morvarid_common.container``: one executor, Fast DDS delivery inside the process);
-``--isolated`` (``isolate``) gives every node its own process again.
-
-Substitutions in any string: ``$(run_dir)``, ``$(env NAME)``, ``$(env NAME default)``
-and ``$(share package)``. Command-line overrides (``--set node.param=value``,
-``--remap node:from:=to``, ``--without node``) are applied by ``apply_overrides``.
+A profile is a YAML file in ``morvarid_bringup/profiles/`` (sim, boat, replay): nodes
+with package, executable, parameter files, overrides (``set``), remappings, ``on_exit``
+(fail | shutdown | ignore | restart) and ``wait``; optional namespace, use_sim_time,
+container, arguments and options (``--speedup``...). ``load_profile``,
+``apply_overrides`` (``--set``, ``--remap``, ``--without``, ``--only``) and
+``node_parameters`` are what the launcher uses. The format in full, with every key:
+docs/design/bringup.md (profiles.py).
 """
 
 from __future__ import annotations

@@ -1,46 +1,11 @@
 """Mode arbitration and failsafes (the paper's four modes; ArduPilot Rover's failsafes).
 
-Pure logic, no rclpy: the node feeds messages in with explicit times (node clock,
-seconds) and calls ``step(t)`` at a fixed rate; everything the boat does follows from
-those calls, so a test can drive it with any clock.
-
-Command sources, by priority (paper, "Operating modes and the shore link"): ``manual``
-(the local joystick/board) > ``rc`` (the radio transmitter) > ``gui`` (the office
-program through the shore link) > ``auto`` (the guidance). Each source sends a wrench
-tau = [tau_u, tau_r] (or a thrust pair, turned into one with eq 4) and has its own
-liveness time-out; the live source of highest priority drives the thrusters.
-
-Modes (``control_mode``): ``manual``, ``rc``, ``gui``, ``auto`` (a source drives),
-``hold`` (keep station where the mode began, ``point_control``), ``return`` (go back to
-the start point, then keep station there) and ``stop`` (zero thrust; also the mode with
-no source at all).
-
-The office (``request``) arms and disarms the auto source (``start``, ``pause``,
-``resume``, ``abort``) and selects ``set_mode`` auto | gui | hold | stop | return. An
-office hold/stop/return replaces gui and auto until another request; manual and rc
-always take over while they are live (a person at the boat or on the transmitter).
-
-Failsafes (actions ``stop`` | ``hold`` | ``continue``, plus ``return`` for the battery;
-defaults after ArduPilot Rover: FS_TIMEOUT 1.5 s, FS_EKF 1 s):
-
-- loss of a source that was driving (``<src>_loss_action``; default ``continue`` for
-  manual and rc, so the next live source such as auto takes over, ``hold`` for gui:
-  the shore link lost while in gui). Latched until the source is live again or the
-  office sends a request.
-- loss of every source (``no_source_action`` after ``no_source_timeout``, once any
-  source has been live). ``continue`` means the same as ``stop`` here: there is
-  nothing to continue.
-- EKF: ``odometry/filtered`` missing for ``ekf_timeout``, or its position standard
-  deviation above ``ekf_max_pos_std`` or yaw standard deviation above
-  ``ekf_max_yaw_std``, for ``ekf_bad_time``; clears after ``ekf_recover_time`` good.
-- GNSS lost (no valid fix) for longer than ``gnss_dead_reckoning_time``.
-  The EKF and GNSS failsafes act only on modes that need the position (auto, hold,
-  return); an EKF or GNSS ``hold`` keeps station on the EKF's position as it is.
-- battery low (voltage or fraction below the threshold for ``battery_time``; action
-  ``return`` by default; latched; acts on every mode but manual, rc, gui and an office
-  stop) and battery critical (acts on every mode but manual and rc).
-
-Several active failsafes combine to the most severe action: stop > return > hold.
+Pure logic, no rclpy: the node feeds messages in with explicit times and calls
+``step(t)`` at a fixed rate. Sources by priority manual > rc > gui > auto, each a
+wrench (or a thrust pair through eq 4) with its own liveness time-out; modes manual,
+rc, gui, auto, hold, return, stop; office requests arm and disarm auto and select a
+mode; failsafes (link loss, stale odometry, battery...) as ArduPilot Rover's. The rules
+in full: docs/design/control.md (arbiter.py).
 """
 
 from __future__ import annotations

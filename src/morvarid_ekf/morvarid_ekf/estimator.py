@@ -1,41 +1,11 @@
 """Asynchronous event handling around ``filter.HullEkf`` (pure, no rclpy).
 
-``Estimator.process(event)`` takes one timestamped sensor or input event
-(``GnssFix``, ``GnssVelocity``, ``Heading``, ``ImuSample``, ``ThrustCommand``) and
-returns what happened to it. It adds to the synchronous filter:
-
-- Initialisation from the first fix and heading: the first ``GnssFix`` with a
-  ``Heading`` no more than ``init_sync_s`` away (either order) starts the filter at the
-  fix time, heading from the compass (its variance grown by ``init_yaw_rate_sigma``
-  times the time gap), surge/sway from a recent GNSS velocity rotated into the body
-  (else 0 with ``init_speed_sigma``), yaw rate from a recent gyro sample; the position
-  is then set by an ordinary update of the fix against a wide prior
-  (``init_position_sigma``), which gives the right position/bias covariance.
-- Out-of-order messages are folded in correctly, not dropped: every processed event
-  is kept for ``history_s`` seconds with the filter state after it; an event older
-  than the filter time but inside that window rewinds the filter to the last event
-  at or before its stamp, applies it, and re-filters every later event (counted in
-  ``out_of_order_refiltered``). The result is the same as in-order processing to
-  rounding (a test checks it). Events older than the window, or older than the
-  initialisation, are rejected and counted (``out_of_order_rejected``).
-- Gating (per sensor chi-square thresholds in ``filter``) with counts; after
-  ``gnss_reinit_after`` consecutive rejected fixes the position is re-initialised from
-  the fix (a real jump, not an outlier), after ``compass_reinit_after`` rejected
-  headings the heading; both counted.
-- Thrust commands (no header: the node stamps them with its clock) are held until the
-  next one; after ``thrust_timeout`` without a command the thrusters are taken as
-  stopped from that moment on (the mixer's own watchdog does the same).
-- Dead reckoning through sensor gaps is simply prediction: the model, the commanded
-  thrust and whatever sensors remain (IMU, compass) carry the state while P grows by
-  the process noise, honestly (the outage test checks the NEES through it).
-- Non-finite values are refused and counted per sensor (``bad_input``), never fed in.
-
-Statistics per sensor (``SensorStats``): updates, rejections, re-initialisations,
-last and exponentially averaged NIS (normalised innovation squared, expected = the
-measurement's dof for a consistent filter) and the latest stamp, for the node's
-diagnostics. Counts stay exact through re-filtering (a re-filtered event's previous
-outcome is taken back before it is applied again); the NIS average is a monitor and
-does see re-filtered events twice.
+``Estimator.process(event)`` takes one timestamped ``GnssFix``, ``GnssVelocity``,
+``Heading``, ``ImuSample`` or ``ThrustCommand`` and returns what happened to it. It adds
+to the synchronous filter: initialisation from the first fix and heading, out-of-order
+events folded in by rewinding and re-filtering within ``history_s``, gating counts and
+re-initialisation after repeated rejected fixes, and time-outs. The rules in full:
+docs/design/ekf.md (estimator.py).
 """
 
 from __future__ import annotations

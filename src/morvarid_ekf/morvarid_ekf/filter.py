@@ -1,76 +1,13 @@
 """The extended Kalman filter over the Fossen hull model (paper eq 8-9), pure numpy.
 
-``HullEkf`` holds the state x (``model.StateLayout``), its covariance P, the filter time
-and the thruster lag; it predicts with ``model.ProcessModel`` and updates with one
-measurement model per sensor:
-
-- GNSS position  z = [x + b_e, y + b_n] + w        (ENU, after pymap3d at the node edge)
-- GNSS velocity  z = R(psi) [u, v] + w             (ENU velocity over ground, SOG/COG)
-- compass        z = psi + w                       (innovation wrapped to [-pi, pi))
-- IMU            z = [r, u' - r v, v' + r u] + w   (gyro z and horizontal specific
-                                                    force, FLU; accelerations optional)
-- paper stacked  z = [x, y, psi, u/T, v/T, r]      (eq 9's H = diag(1,1,1,1/T,1/T,1);
-                                                    option, not the default)
-
-Predict (eq 8): x^- = phi(x^+, tau, h) in Euler sub-steps h <= ``max_predict_dt`` with
-tau from the thrust commands through the thruster lag (``morvarid_model.thrusters``,
-the same model as the simulator) and eq 4; P^- = F P F^T + Q with F the exact Jacobian
-of the discrete step, evaluated as (F C)(F C)^T + Q with C the Cholesky factor of P that
-the last update's check produced (when there is one; see ``predict``).
-
-Update (eq 9) in Joseph form, K = P H^T S^-1, S = H P H^T + R,
-P+ = (I - K H) P (I - K H)^T + K R K^T, which stays valid for any gain (it is what
-makes the Schmidt "consider" option correct: the bias rows of K are zeroed); it is
-evaluated as P + N + N^T (see ``HullEkf.update``), the same expression with half the
-matrix products. Before the update the innovation's squared Mahalanobis distance
-nu^T S^-1 nu is compared with the sensor's chi-square gate; a rejected measurement
-leaves x and P untouched.
-
-P is exactly symmetric after every update and every prediction (by construction, or
-symmetrised where it is not), and checked by a Cholesky factorisation (LAPACK dpotrf) after every
-update; if that fails P is repaired by clipping its eigenvalues to ``pd_min_eig`` and
-the repair is counted in ``pd_repairs``. In normal operation the count stays 0 (tests
-check it).
-
-How it is made fast (``bench/bench_ekf.py`` compares it with filterpy's EKF on the same
-model and data, identical to 1e-9). By default (``compiled``, when numba is installed)
-each covariance step is one call of a numba-compiled kernel (``kernels.py``: the two
-prediction forms below and the whole gated Joseph update, from L = H P to the Cholesky
-check), and only the model, the innovation and the bookkeeping stay in Python. The
-numpy path below does the same algebra with numpy calls (``compiled: false``, and the
-fallback without numba); ``test_ekf_kernels.py`` checks the two agree to rounding over
-whole surveys. At 6..13 states every numpy call costs more than its arithmetic (about
-0.3..1 us each), so the numpy path is arranged to need few of them:
-
-- the update works with L = H P (m x n) instead of P H^T, because with P symmetric the
-  rows of P are its columns: for the compass and the gyro (H selects a state) L is a
-  row of P, a view, no product at all; for the fix it is the sum of two row blocks
-  (position and bias rows); for the GNSS velocity the 2 x 3 non-zero block of H times
-  the psi, u, v rows of P; only the IMU with accelerations uses its dense 3 x n H;
-- S = L H^T + R (m <= 3) is formed, inverted (adjugate) and gated with Python floats
-  from the few entries of L it needs, not with numpy on 1x1..3x3 arrays;
-- the Joseph form is P + N + N^T with N = K G^T, G = K S / 2 - P H^T (see
-  ``HullEkf.update``), on the transposes K^T, G^T (m x n): three m x n products, one
-  n x n product and two n x n additions; S^-1 and S / 2 go to the products through one
-  preallocated buffer;
-- the Cholesky factor C (P = C C^T) that the positive-definiteness check after each
-  update computes anyway is kept, and the next prediction propagates it:
-  F P F^T = (F C)(F C)^T, two products, the second an array times its own transpose,
-  which numpy's ``dot`` computes with BLAS syrk and mirrors, so the result is exactly
-  symmetric and PSD by construction: no symmetrisation (two n x n operations) needed;
-- products use ``ndarray.dot``, the least per-call overhead of numpy's products (the
-  ``@`` operator and ``numpy.dot`` cost more per call); LAPACK's dpotrf is called with
-  positional arguments (f2py's keyword parsing costs as much as the factorisation);
-- F has only its state-dependent entries written (``model.ProcessModel.step``).
-
-Where the time goes is printed by the bench: about a quarter of a predict + update is
-the event loop, the thruster lag and the hull model that filterpy's run calls alike; of
-the rest, each numpy call on these sizes costs 0.3..0.7 us and the IMU event (a predict
-and a 3-row update, 70 % of the updates) needs about 25 of them.
-
-The filter itself is synchronous: it must be fed in time order. Asynchronous
-sensors, out-of-order messages, initialisation, time-outs and re-initialisation live
-in ``estimator.Estimator``.
+``HullEkf`` holds the state x (``model.StateLayout``), its covariance P, the filter
+time and the thruster lag. Predict (eq 8): Euler sub-steps of ``model.ProcessModel``,
+P^- = F P F^T + Q. Update (eq 9): Joseph form, gated by each sensor's chi-square test;
+measurement models for GNSS position and velocity, compass, IMU and the paper's stacked
+z. The covariance algebra runs in the numba kernels (``kernels.py``); the numpy path is
+the test oracle and the fallback. Synchronous: ``estimator.Estimator`` handles
+asynchronous and out-of-order events. Why it is arranged as it is, and where the time
+goes: docs/design/ekf.md (filter.py).
 """
 
 from __future__ import annotations

@@ -1,58 +1,11 @@
 """Discrete process model of the EKF: the Fossen hull of eq 2 + 5 plus augmented states.
 
-State layout (``StateLayout``), always starting with the paper's x_k (eq 8):
-
-    [x, y, psi, u, v, r]          eta = (x, y, psi) in map ENU, nu = (u, v, r) body FLU
-    [d_u, d_v, d_r]               optional: unmodelled tau_w / M as Gauss-Markov
-                                  accelerations (m/s^2, m/s^2, rad/s^2)
-    [b_e, b_n]                    optional: GNSS position bias (first-order Gauss-Markov)
-    [c_e, c_n]                    optional: water current, ENU m/s (random walk)
-    [k_u, k_v, k_r]               optional: thrust-line bias per N of total thrust
-                                  T = T_p + T_s (random walk): a surge gain error
-                                  (tau_u += k_u T), a side force (tau_v += k_v T, k_v =
-                                  sin of the misalignment, with its moment x_t k_v T)
-                                  and a yaw moment arm (tau_r += k_r T, m: unequal
-                                  thrusters, (g_s - g_p) B / 4)
-
-Continuous model (``morvarid_model.rates``: ``rates`` and ``still_water_rates``, the
-rates of eq 2 + 5 and their analytic partials, which the simulator's ``deriv`` shares;
-Fossen 2011 eq 10.1-10.3 for the current, Do et al. 2004 for C(nu)):
-
-    eta' = R(psi) nu                                                   (eq 2)
-    nu'  = f_nu(psi, nu, tau, c) + d                                   (eq 5 + d)
-    d'   = -d / tau_d + w_d,   b' = -b / tau_b + w_b,   c' = w_c,   k' = w_k
-    tau  = eq 4 (T_p, T_s) + T [k_u, k_v, k_r + x_t k_v]     (with the k states)
-
-Discretisation (the paper's eq 8, ``x_k = x_{k-1} + T f(x_{k-1}, u_k)``): an explicit
-Euler step of length h <= ``max_predict_dt`` for eta and nu, and the exact solution
-e^{-h/tau} for the linear Gauss-Markov states. The transition matrix returned with it is
-the *exact* Jacobian of that discrete map, F = I + h J(x) for the hull rows (J the
-analytic Jacobian of f, the same expressions as ``morvarid_model.dynamics.jacobian``
-extended by the d and c columns) and diag(e^{-h/tau}) for the Gauss-Markov rows, so the
-EKF linearises the model it actually propagates (a test checks F against central finite
-differences of ``step``). Euler's own error at h = 0.02 s against the simulator's RK4 is
-under 5 cm and half a degree after 30 s of a hard turn with no measurement at all (see
-the tests), far below the GNSS noise; process noise (``discrete_q``) covers it.
-
-The model is evaluated with plain floats (``math``), not numpy: for a 6..13-state
-filter the per-call overhead of numpy on tiny arrays costs more than the arithmetic
-(the same choice as ``morvarid_model.hull_sim``), and the EKF runs it at 50 Hz plus
-every re-filtered step. ``test_ekf_model.py`` checks it against
-``morvarid_model.dynamics.f`` and ``jacobian`` to rounding.
-
-Cost per call matters here (``bench/bench_ekf.py``: this model, which filterpy's run
-there calls alike, is about a fifth of a predict + update of ``filter.HullEkf``), hence:
-
-- without the current states (the default) ``still_water_rates`` is used: ``rates``
-  with c = 0, so the current partials and the heading column of the nu rows
-  (identically zero in still water) are neither computed nor written into F;
-- F is a copy of the constant part ``_F0`` (identity, the h of psi' = r and of the
-  disturbance columns, e^{-h/tau}) with only the state-dependent entries written into
-  it, by ``ndarray.put`` on precomputed flat indices (half the overhead of
-  ``F.flat[idx] = ...``; one put instead of a Python loop of item assignments);
-- the constants of a step length h are cached, and the cache check is one chained
-  comparison against a +-1e-12 relative window (event stamps make h = 0.02 come out as
-  0.020000000000000018 and the like).
+State [x, y, psi, u, v, r] (eq 8's x_k) with optional disturbance d, GNSS bias b,
+water current c and thrust-line bias k. Rates from ``morvarid_model.rates`` (eq 2 + 5
+and their analytic partials, shared with the simulator); tau from eq 4. ``step`` is one
+explicit Euler step (eq 8) and returns the exact Jacobian F of that discrete map;
+``discrete_q`` the process noise. Plain floats, not numpy (per-call cost at 6..13
+states). Layout, equations and the speed choices: docs/design/ekf.md (model.py).
 """
 
 from __future__ import annotations

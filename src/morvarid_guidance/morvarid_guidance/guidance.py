@@ -1,61 +1,12 @@
 """Path-following guidance: the paper's search ball beside LOS, ILOS and ALOS (pure).
 
-``Guidance(config, hull)`` follows a ``planner.Plan``. Each ``update(t, state)`` takes
-the estimated state s = [x, y, psi, u, v, r] (map ENU, body FLU velocities over
-ground, as ``odometry/filtered`` carries it) and returns a ``GuidanceOutput`` with the
-wrench (tau_u, tau_r) for the mixer, the desired heading, the cross-track error and the
-progress. States: ``idle`` (no plan, zero wrench) -> ``transit`` (to the start point,
-when the boat is farther than ``transit_distance`` from it) -> ``running`` (lead-ins,
-lines, lead-outs, turns) -> ``complete`` (stop and hold at the last point).
-
-- Start: the path point nearest the boat among the lead-in and first line (the paper's
-  boat "first finds the nearest path point and goes to it"), so a boat already on the
-  first line does not go back to the lead-in start. A boat farther than
-  ``transit_distance`` from those points gets a transit leg to the path start that
-  joins the first straight ``transit_run_up`` metres behind it (a boat nearer than that
-  but more than ``lookahead`` to the side of the nearest point's straight gets one to
-  that point), so the line is
-  captured on the run-up and the lead-in rather than at a corner. Each transit leg is
-  a straight of its own for ILOS/ALOS: at the corner onto the run-up the crab learnt on
-  the leg before it goes into the drift estimate with that leg's direction, and the
-  run-up starts from the crab the drift (or the current estimate) gives for its own
-  direction (``_transit_key``).
-- Algorithms (``config.algorithm``):
-  ``search_ball``: the paper (eq 10-14, ``laws.search_ball_*``) drives the thrusters
-  directly; its thrust pair is reported as the equivalent wrench tau_u = T_p + T_s,
-  tau_r = (T_s - T_p) B/2 (eq 4), with prim_force = tau_u / 2 from the speed controller
-  (eq 15, "the preset thrust when on the path with the right heading", is not printed).
-  When no path point ahead is inside the ball (off the path by more than B_r) the ball
-  is doubled until one is (the paper: "a larger radius is allowed"). The unit choice
-  and the one addition (a yaw-rate term, ``sb_kr``; 0 = eq 14 as printed) are
-  explained in ``laws.SearchBallGains``.
-  ``los`` / ``ilos`` / ``alos``: desired heading from ``laws``, then the heading PID
-  (``laws.HeadingController``) with the path-curvature yaw-rate feed-forward r_d = u kappa.
-- Line capture and switching: the projection runs along the whole polyline (lines,
-  lead-outs, turns, lead-ins), so the reference switches as the boat passes from one
-  to the next. The ILOS/ALOS states adapt on straights only, and only once the line is
-  being held (|e| <= ``adapt_max_e`` and |e'| <= ``adapt_max_edot``; during a capture
-  transient an integrator would wind up), and are frozen in turns; at every new
-  line they are warm-started: from the last line run in the same direction if there is
-  one, else from a world-frame drift estimate (the crab angle of the last straight
-  turned into a drift velocity across it, assuming a current; the misalignment part is
-  then learnt on the line). In turns the same drift estimate gives the crab along the
-  arc. With the estimator's water current (``set_water_current``, the EKF's
-  ``ekf/water_current``) the crab of a new direction comes from that current instead.
-- Water current: the hull model's forces act on the velocity through the water, the
-  odometry's velocities are over ground; with a current estimate the heading and speed
-  feed-forwards use u - u_c, v - v_c (without one, the water is taken as still).
-- Speed: ``path.TrackPath.speed_profile`` (mission speed on straights, sqrt(a_lat R)
-  in turns, braking before turns and the end) and ``laws.SpeedController``.
-- End of mission: the paper's boat oscillated at the end of its third line because no
-  target point was left. Here, once the remaining path is below ``end_distance`` (or
-  the boat has passed the end), ``complete`` holds the last point: inside
-  ``hold_radius`` zero speed (active braking) and the heading frozen; farther out it
-  heads for the point at a speed proportional to the distance (with a current it
-  settles upstream-facing just outside the radius, like a boat on a tether); a point
-  close behind is approached in reverse instead of turning round. ``done`` once it has
-  been stopped (speed over ground below ``stop_speed``, yaw rate below
-  ``stop_yaw_rate``) for ``complete_hold_s``.
+``Guidance(config, hull)`` follows a ``planner.Plan``; ``update(t, state)`` takes the
+estimated [x, y, psi, u, v, r] and returns a ``GuidanceOutput`` (wrench tau_u, tau_r,
+desired heading, cross-track error, progress). States idle -> transit -> running ->
+complete. Laws (``config.algorithm``): ``search_ball`` (eq 10-14, ``laws``; reported as
+the eq 4 wrench), ``los`` / ``ilos`` / ``alos`` with the heading PID; speed from
+``path.TrackPath.speed_profile`` and eq 15's controller. Start, capture, warm starts,
+the water current and the end-of-mission hold: docs/design/guidance.md (guidance.py).
 """
 
 from __future__ import annotations

@@ -1,51 +1,11 @@
 """``guidance_node`` (node name ``guidance``): follow ``mission/plan`` with a chosen law.
 
-Thin adapter around ``guidance.Guidance`` (parameters: ``guidance.GuidanceConfig``; the
-law by ``algorithm``: search_ball | los | ilos | alos).
-
-Subscribes ``odometry/filtered`` (nav_msgs/Odometry: pose in map ENU, twist in
-base_link FLU over ground) and ``mission/plan`` (std_msgs/String morvarid.plan/1 JSON,
-transient local). A new plan restarts the guidance from the boat's position; a plan
-that does not parse is refused, counted and logged, and the current one kept.
-
-Publishes ``guidance/cmd_wrench`` (geometry_msgs/WrenchStamped in base_link: force.x =
-tau_u N, torque.z = tau_r N m; zero while idle, and zero with a diagnostics ERROR when
-odometry is older than ``odom_timeout``), ``guidance/cross_track_error``
-(std_msgs/Float64, m, + to port of the path direction), ``guidance/desired_heading``
-(std_msgs/Float64, rad ENU), ``guidance/progress`` (std_msgs/String JSON: line, lines,
-fraction, segment, state, cte, remaining_m, speed, t = the node time in s) and
-``diagnostics``.
-
-Also subscribes ``ekf/water_current`` (geometry_msgs/TwistWithCovarianceStamped, map
-ENU, when the EKF estimates it): while its sigma is below ``current_max_sigma`` the law's
-hull-model feed-forwards use the velocity through the water and new lines start with the
-crab the current needs (``Guidance.set_water_current``); a non-finite message is counted
-(``bad_water_current``) and dropped, and an estimate older than ``current_timeout`` is
-forgotten.
-
-When it computes (node parameter ``trigger``):
-
-- ``odometry`` (default): on every ``odometry/filtered`` message, at once, so a GNSS fix
-  the EKF publishes on (its ``publish_on_gnss``) reaches the thrusters without waiting
-  for a timer. The computing rate is then the odometry rate, which the EKF bounds (its
-  ``rate`` plus its fixes; it skips a timer message due less than half a period after
-  a fix-driven one). There is deliberately no further rate limit here: Odometry does not
-  say which messages carry a fix, and a limit that cannot tell would sometimes drop
-  exactly the fix-driven one. The ``rate`` timer still runs on the node clock: it
-  sends the zero wrench while odometry is missing or stale, and cross_track_error,
-  desired_heading and progress (for people and the recorder) are published at most
-  about ``rate`` Hz (when 3/4 of a period has passed since the last ones).
-- ``timer``: at ``rate`` Hz on the node clock, on the latest odometry (the behaviour
-  before the event-driven chain); every output at every tick.
-
-Either way the law is updated at the node clock's time of the computation, and the
-wrench is stamped with the stamp of the odometry it was computed from (the state's
-time: a command can be traced to its input; the node clock's now when idle on no
-odometry, stale, or the odometry is unstamped).
-
-With ``exit_when_complete`` the node's ``done()`` turns true once the mission is
-complete and the boat has been held stopped for ``complete_hold_s``: ``run_node`` then
-ends the process with ``exit_code`` 0, the launcher's normal end of a run.
+Thin adapter around ``guidance.Guidance`` (parameters ``guidance.GuidanceConfig``; law
+``algorithm``: search_ball | los | ilos | alos). Subscribes ``odometry/filtered``,
+``mission/plan``, ``ekf/water_current``; publishes ``guidance/cmd_wrench``,
+``guidance/cross_track_error``, ``guidance/desired_heading``, ``guidance/progress`` and
+``diagnostics`` (topics: docs/interfaces.md). What each message carries, timeouts and
+refusals: docs/design/guidance.md (guidance_node.py).
 """
 
 from __future__ import annotations

@@ -246,3 +246,20 @@ def test_an_area_of_ones_own_starts_at_the_line_nearest_the_boat_and_says_so():
         # the plan JSON carries it (morvarid.plan/1 "start"), and it round-trips
         back = Plan.from_json(plan.to_json())
         assert back.extra["start"] == st
+
+
+def test_boustrophedon_is_the_paper_pattern_with_semicircle_turns():
+    """The one rectangular survey-path generator (synthetic bags, EKF runs)."""
+    from morvarid_guidance.planner import boustrophedon
+
+    plan = boustrophedon(3, 150.0, 25.0, point_spacing=1.0, lead_in=10.0, origin=(5.0, 2.0))
+    assert [ln.direction for ln in plan.lines] == ["W->E", "E->W", "W->E"]
+    assert [s.kind for s in plan.segments] == ["lead_in", "line", "turn", "line", "turn", "line"]
+    assert plan.points[0].tolist() == [-5.0, 2.0] and plan.points[-1].tolist() == [155.0, 52.0]
+    steps = np.hypot(*np.diff(plan.points, axis=0).T)
+    assert steps.max() <= 1.0 + 1e-9 and steps.min() > 0.9
+    turn = plan.segments[2]
+    pts = plan.points[turn.first : turn.last + 1]
+    centre = np.array([155.0, 14.5])  # line 0 ends at (155, 2); radius spacing / 2
+    assert np.allclose(np.hypot(*(pts - centre).T), 12.5)
+    assert Plan.from_dict(plan.to_dict()).lines[1].start.tolist() == [155.0, 27.0]
