@@ -322,6 +322,18 @@ def _line_direction(c: np.ndarray, m: Mission) -> tuple[np.ndarray, int | None]:
     return edges[k] / lengths[k], k
 
 
+def _join(pieces: list[tuple[str, int | None, np.ndarray]]) -> tuple[np.ndarray, list[Segment]]:
+    """(kind, line, points) pieces end to end -> path points and their segments
+    (neighbouring pieces share their end point)."""
+    pts = [pieces[0][2][0]]
+    segments = []
+    for kind, line, p in pieces:
+        first = len(pts) - 1
+        pts.extend(p[1:])
+        segments.append(Segment(kind, line, first, len(pts) - 1))
+    return np.asarray(pts), segments
+
+
 def plan_survey(
     mission: Mission,
     datum: tuple[float, float, float] = DEFAULT_DATUM,
@@ -430,13 +442,7 @@ def plan_survey(
             f"too many path points: {total} at {ps:g} m spacing (limit {limits.max_points}); "
             "use a larger point_spacing"
         )
-    pts = [pieces[0][2][0]]
-    segments = []
-    for kind, line, p in pieces:
-        first = len(pts) - 1
-        pts.extend(p[1:])
-        segments.append(Segment(kind, line, first, len(pts) - 1))
-    points = np.asarray(pts)
+    points, segments = _join(pieces)
     return Plan(
         points=points,
         lines=lines,
@@ -485,14 +491,9 @@ def boustrophedon(
         if k + 1 < n_lines:  # the next line is to port after W->E, to starboard after E->W
             turn = turn_points(end, heading, g, spacing, 0.5 * spacing, point_spacing)
             pieces.append(("turn", None, turn))
-    pts = [pieces[0][2][0]]
-    segments = []
-    for kind, line, p in pieces:
-        first = len(pts) - 1
-        pts.extend(p[1:])
-        segments.append(Segment(kind, line, first, len(pts) - 1))
+    points, segments = _join(pieces)
     return Plan(
-        points=np.asarray(pts),
+        points=points,
         lines=lines,
         segments=segments,
         speed=speed,
