@@ -15,9 +15,10 @@ lint: setup
 test: setup lint
 	$(PY) -m pytest
 
-# the unit tier (pytest -m unit: no node, no process); node and process: -m node, -m process
+# the unit tier (no node, no process) without the slow survey simulations and fuzzing;
+# the other tiers: pytest -m node, -m process, -m slow
 unit: setup
-	$(PY) -m pytest -m unit -q -p no:cacheprovider
+	$(PY) -m pytest -m "unit and not slow" -q -p no:cacheprovider
 
 demo: setup
 	$(VENV)/bin/morvarid demo $(DEMO_ARGS)

@@ -212,7 +212,26 @@ def classify(item) -> str:
     return "unit"
 
 
+# Pure tests that simulate whole surveys, or fuzz with thousands of examples: tens of
+# seconds each. Marked ``slow`` (beside their tier) so ``make unit`` leaves them out;
+# ``make test`` runs them. A node id matches by prefix (a file, or one test of it).
+SLOW = (
+    "src/morvarid_ekf/test/test_ekf_survey.py",
+    "src/morvarid_guidance/test/test_guidance_closed_loop.py",
+    "src/morvarid_report/test/test_report_bathy.py::test_bathy_on_a_simulated_bag_with_sonars",
+    "src/morvarid_report/test/test_report.py::test_against_puts_two_runs_side_by_side",
+    "src/morvarid_report/test/test_report_bags.py",
+    "src/morvarid_sim/test/test_sim_sentences.py::test_gnss_error_model_statistics",
+    "src/morvarid_ekf/test/test_ekf_filter.py::test_ekf_out_of_order_input_is_folded_in_exactly",
+    "src/morvarid_ekf/test/test_ekf_kernels.py::test_compiled_and_numpy_paths_agree_over_a_survey",
+    "src/morvarid_drivers/test/test_drivers_board.py::test_fuzz_",
+    "src/morvarid_drivers/test/test_drivers_fuzz.py",
+)
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if not any(item.get_closest_marker(t) for t in TIERS):
             item.add_marker(getattr(pytest.mark, classify(item)))
+        if item.nodeid.startswith(SLOW):
+            item.add_marker(pytest.mark.slow)
