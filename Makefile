@@ -15,6 +15,11 @@ lint: setup
 test: setup lint
 	$(PY) -m pytest
 
+# the unit tier (no node, no process) without the slow survey simulations and fuzzing;
+# the other tiers: pytest -m node, -m process, -m slow
+unit: setup
+	$(PY) -m pytest -m "unit and not slow" -q -p no:cacheprovider
+
 demo: setup
 	$(VENV)/bin/morvarid demo $(DEMO_ARGS)
 

@@ -1,39 +1,12 @@
 """rosbag2 (MCAP) writing and reading for the recorder, player, repair and report.
 
-No rclpy import: the recorder and player nodes are thin adapters around this module.
-
-Why the MCAP is written with the ``mcap`` library and not ``rosbags.rosbag2.Writer``
-----------------------------------------------------------------------------------
-rosbags' MCAP storage (0.11) closes a chunk only when it reaches 1 MiB and keeps it in
-memory until then, with no way to flush by time; with ``CompressionMode.STORAGE`` it
-compresses chunks with zstd but cannot split files and writes ``ros_distro: rosbags``.
-A recorder killed with SIGKILL would lose up to a MiB of messages (minutes of a survey).
-The ``mcap`` library's ``Writer`` writes standard chunked, zstd-compressed MCAP with
-message indexes, chunk indexes, statistics and summary, and its ``flush()`` closes the
-current chunk on demand, so :class:`BagWriter` closes a chunk when its log-time span
-reaches ``chunk_interval`` (1 s) and whenever the node's flush timer asks. What the
-library does not write is the rosbag2 layer on top, which this module adds in the exact
-format rosbag2 (Jazzy, metadata version 9) writes, checked against rosbag2's
-``rosbag2_storage/yaml.hpp``, ``qos.cpp`` and ``rosbag2_storage_mcap/mcap_storage.cpp``:
-
-- MCAP profile ``ros2``; one schema per message type, encoding ``ros2msg``, the
-  concatenated ``.msg`` definition (rosbags' typestore generates it as rosbag2 does);
-- one channel per topic, message encoding ``cdr``, channel metadata
-  ``offered_qos_profiles`` (YAML of the version-9 QoS list) and ``topic_type_hash``
-  (RIHS01);
-- an MCAP metadata record ``rosbag2`` with ``serialized_metadata`` (the bag information
-  as YAML), which rosbag2 reads for the version when it opens the file;
-- ``metadata.yaml`` beside the ``<bag>_<n>.mcap`` files, ``rosbag2_bagfile_information``
-  with version 9, storage_identifier mcap, per-topic counts and QoS, per-file
-  information, compression fields empty (chunk compression is storage-internal, as
-  rosbag2's own ``zstd_fast`` preset), ``custom_data`` and ``ros_distro: jazzy``.
-
-Labels such as ``morvarid.source: simulated`` live in ``custom_data``; they are also
-written as an MCAP metadata record ``morvarid`` as soon as they change, so a bag cut
-short by SIGKILL keeps them (``repair.py`` reads them back).
-
-Reading goes through ``rosbags.rosbag2.Reader`` (the typestore deserialises CDR) and
-the MCAP message index, so the report only decodes the topics it needs.
+No rclpy import. ``BagWriter`` writes chunked, zstd-compressed MCAP with the ``mcap``
+library plus the rosbag2 layer (Jazzy, metadata version 9: schemas, channel QoS and
+type hashes, the ``rosbag2`` metadata record, ``metadata.yaml``), closing chunks by
+time so a killed recorder loses at most a second; ``BagReader`` reads through
+``rosbags``; labels (``morvarid.source``) live in ``custom_data``. Also QoS helpers,
+``bag_health`` and ``morvarid bag info``. Why not rosbags' writer, and the format
+checked against rosbag2: docs/design/bag.md (bag.py).
 """
 
 from __future__ import annotations
@@ -41,6 +14,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import functools
+import importlib
 import json
 import os
 import re
@@ -66,7 +40,7 @@ _INFINITE_NS = INFINITE_SEC * 1_000_000_000 + INFINITE_NSEC
 # QoS the recorder requests before a publisher's offer is known (``default_qos``), and
 # the player's latched topics: the first contract's guess, kept as it was. Discovery
 # corrects the others (mission/status is offered latched, gnss/time_reference best effort:
-# contract.TOPICS), and test_bringup_bag_recorder's issue-21 race depends on that.
+# contract.TOPICS), and test_bag_recorder's issue-21 race depends on that.
 LATCHED_TOPICS = (contract.MISSION_PATH, contract.MISSION_PLAN, contract.CONTROL_MODE)
 SENSOR_TOPICS = tuple(
     t for t in contract.names(contract.SENSOR) if t != contract.GNSS_TIME_REFERENCE
@@ -165,6 +139,17 @@ def typestore():
     from rosbags.typesys import Stores, get_typestore
 
     return get_typestore(Stores.ROS2_JAZZY)
+
+
+def message_class(msgtype: str):
+    """The ROS message class of ``pkg/msg/Name`` (imported on first use)."""
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def split_list(text: str) -> list[str]:
+    """``"a, b c"`` -> ``["a", "b", "c"]`` (a list parameter given as one string)."""
+    return [s for s in re.split(r"[,\s]+", text.strip()) if s]
 
 
 def _share_dirs() -> list[Path]:
@@ -375,7 +360,7 @@ class _McapFile:
         self.writer = Writer(self.stream, chunk_size=chunk_size, compression=comp)
         from importlib.metadata import version
 
-        self.writer.start(profile="ros2", library=f"morvarid_bringup/mcap-{version('mcap')}")
+        self.writer.start(profile="ros2", library=f"morvarid_bag/mcap-{version('mcap')}")
         self.schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
         self.record = FileRecord(path.name)
@@ -654,7 +639,7 @@ class BagWriter:
         if names:
             import subprocess
 
-            cmd = [sys.executable, "-m", "morvarid_bringup.repair", str(self.path)]
+            cmd = [sys.executable, "-m", "morvarid_bag.repair", str(self.path)]
             for n in names:
                 cmd += ["--only", n]
             cmd += ["--merge-when-whole", str(os.getpid())]

@@ -1,44 +1,16 @@
 """player_node: publish a bag's recorded topics with their timing and ``clock``.
 
-Thin adapter around ``replay.py`` (topic selection, ``Timeline``, ``Reparser``) and
-``bag.BagReader``. The player is the clock source of a replay, so it paces itself on
-the steady clock (a ROS clock of type STEADY_TIME) and never runs on sim time itself
-(a ``use_sim_time:=true`` given to it, e.g. profile-wide, is turned off with a
-warning). Every ``tick`` it advances its bag time by ``rate`` times the steady time
-since the last tick and publishes, in play-time order (``replay.Timeline``: header
-stamps, or log times with ``timing: log``), the messages whose play time has come,
-publishing ``clock`` = the message's play time before any message that is ahead of the
-last clock sent (so no subscriber ever sees data from its future); between messages
-the clock advances at the start of a tick, at least every ``clock_period`` of bag time,
-never past the next message. Recorded bytes go out as they are (``publish(bytes)``);
-re-parsed topics are published as messages, stamped with the play time of their
-sentence.
-
-Pacing on a consumer (``pace_topic``, e.g. ``odometry/filtered`` in the replay
-profile): once that topic has been heard, the bag time never leads its newest header
-stamp by more than ``max_lead`` s, so an EKF whose executor falls behind (a loaded
-machine, a high ``rate``) slows the replay down instead of losing sensor messages from
-its short best-effort queues; ``rate`` is then a maximum. If the topic falls silent for
-``pace_timeout`` s of steady time (the consumer died) pacing is dropped with a warning.
-A consumer that publishes only when its clock passes its next period (the EKF's timer)
-may itself wait for the clock the player holds back: after ``pace_stall`` s held
-without news the lead is extended by another ``max_lead`` (``stall_breaks``). ``held_s``
-in the diagnostics is the steady time spent held.
-
-Parameters: ``bag``, ``rate``, ``reparse``, ``topics``, ``start_delay``,
-``publish_clock``, ``clock_period``, ``tick``, ``exit_when_done``, ``queue_depth``,
-``driver_params``, ``wait_for_subscribers`` (start only once these topics have a
-subscriber, e.g. ``gnss/fix,imu/data,clock`` for the EKF; ``imu/data@ekf``: a
-subscription of the node ``ekf``), ``wait_timeout``, ``match_settle``,
-``timing``, ``start``, ``duration``, ``start_at_estimate`` (the window, see
-``replay``), ``reorder_window``, ``pace_topic``, ``max_lead``, ``pace_stall``,
-``pace_timeout``.
-Publishes the selected topics under their recorded names, ``clock`` and
-``diagnostics``. With ``exit_when_done`` the process exits 0 after the last message.
+Thin adapter around ``replay`` (topics, ``Timeline``, ``Reparser``), ``play_clock``
+(the clock and pacing state machine) and ``bag.BagReader``. It paces on the steady
+clock (never on sim time), publishes recorded bytes as they are and re-parsed topics as
+messages, ``clock`` and ``diagnostics``; ``replay_main`` is ``morvarid replay``.
+Parameters: ``PlayerConfig``. Pacing and the parameters in full: docs/design/bag.md
+(player_node.py).
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from morvarid_common import contract, qos
@@ -48,7 +20,13 @@ from rclpy.node import Node
 
 from . import bag as bagmod
 from . import replay
-from .recorder_node import _split_list, message_class
+from .play_clock import PlayClock
+
+# PlayerConfig fields that are PlayClock's own parameters
+PLAY_CLOCK_PARAMS = (
+    "rate", "clock_period", "publish_clock", "start_delay", "wait_timeout", "match_settle",
+    "max_lead", "pace_stall", "pace_timeout", "pace_topic",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -142,7 +120,7 @@ class PlayerNode(Node):
         except bagmod.BagError as exc:
             raise ValueError(str(exc)) from exc
         topics, missing = replay.select_topics(
-            self.reader, _split_list(self.cfg.topics) or None, self.cfg.reparse
+            self.reader, bagmod.split_list(self.cfg.topics) or None, self.cfg.reparse
         )
         if missing and self.cfg.topics:
             self.get_logger().warning(f"not in the bag: {', '.join(missing)}")
@@ -155,7 +133,7 @@ class PlayerNode(Node):
         self.pubs = {}
         for p in topics:
             self.pubs[p.name] = self.create_publisher(
-                message_class(p.msgtype), p.name, self._profile(p.qos, self.cfg.queue_depth)
+                bagmod.message_class(p.msgtype), p.name, self._profile(p.qos, self.cfg.queue_depth)
             )
         self.derived_pubs = {}
         if self.reparser is not None:
@@ -170,27 +148,15 @@ class PlayerNode(Node):
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._t_created = self.steady.now().nanoseconds
         self.timeline = self._timeline()
-        self._iter = self.timeline.play(self.reader.messages(self.topics))
-        self._next = None
-        self._started = False
-        self._matched_at = None
-        self._bag_now = 0
-        self._t_last = 0
-        self._last_clock = -1
-        self._clock_period_ns = int(self.cfg.clock_period * 1e9)
-        self.counts = {
-            "published": 0,
-            "reparsed": 0,
-            "late_max_ms": 0.0,
-            "held_s": 0.0,
-            "stall_breaks": 0,
-        }
-        self._pace_stamp = None  # newest header stamp heard on pace_topic (ns)
-        self._pace_heard = 0  # steady ns when it was heard
-        self._pace_extra = 0  # ns of lead added by stall breaks since that message
-        self._stall_mark = 0  # steady ns of that message or of the last stall break
-        self._pacing = bool(self.cfg.pace_topic)
-        if self._pacing:
+        c = self.cfg
+        self.play = PlayClock(
+            self.timeline.play(self.reader.messages(self.topics)),
+            self._t_created,
+            **{k: getattr(c, k) for k in PLAY_CLOCK_PARAMS},
+            pace=bool(c.pace_topic),
+        )
+        self.counts = {"published": 0, "reparsed": 0}
+        if c.pace_topic:
             self._pace_sub = self._make_pace_subscription()
         self._done = False
         self.exit_code = 0
@@ -245,16 +211,12 @@ class PlayerNode(Node):
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
         rel = bagmod.relative_name(self.cfg.pace_topic)
-        cls = message_class(bagmod.CONTRACT_TYPES.get(rel, "nav_msgs/msg/Odometry"))
+        cls = bagmod.message_class(bagmod.CONTRACT_TYPES.get(rel, "nav_msgs/msg/Odometry"))
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         return self.create_subscription(cls, self.cfg.pace_topic, self._on_pace, qos, raw=True)
 
     def _on_pace(self, raw: bytes) -> None:
-        st = replay.header_stamp_ns(raw)
-        if st is not None and st > 0 and (self._pace_stamp is None or st > self._pace_stamp):
-            self._pace_stamp = st
-            self._pace_extra = 0
-        self._pace_heard = self._stall_mark = self.steady.now().nanoseconds
+        self.play.heard(replay.header_stamp_ns(raw), self.steady.now().nanoseconds)
 
     def _wait_set(self) -> dict:
         """What must be subscribed before playing (``wait_for_subscribers``).
@@ -262,7 +224,7 @@ class PlayerNode(Node):
         ``{key: (publisher, node or "")}``; an item ``topic@node`` needs a subscription
         of that node (e.g. ``imu/data@ekf``: the recorder subscribing is not enough).
         """
-        names = _split_list(self.cfg.wait_for_subscribers)
+        names = bagmod.split_list(self.cfg.wait_for_subscribers)
         pubs = {}
         for item in names:
             name, _, node = item.partition("@")
@@ -336,87 +298,23 @@ class PlayerNode(Node):
         return self._done and self.cfg.exit_when_done
 
     def _publish_clock(self, log_ns: int) -> None:
-        if self.clock_pub is None or log_ns <= self._last_clock:
-            return
         msg = self._clock_cls()
         msg.clock.sec, msg.clock.nanosec = divmod(int(log_ns), 1_000_000_000)
         self.clock_pub.publish(msg)
-        self._last_clock = int(log_ns)
 
     def step(self) -> None:
         if self._done:
             return
-        now = self.steady.now().nanoseconds
-        if not self._started:
-            waited = (now - self._t_created) * 1e-9
-            if waited < self.cfg.start_delay:
-                return
-            missing = self._unmatched()
-            if missing:
-                if waited < self.cfg.start_delay + self.cfg.wait_timeout:
-                    return
-                self.get_logger().warning(
-                    f"playing although nothing subscribes to {', '.join(missing)} yet"
-                )
-                self._wait_pubs = {}
-            if self._matched_at is None:
-                self._matched_at = now
-            if (now - self._matched_at) * 1e-9 < self.cfg.match_settle:
-                return  # the subscribers' side of the match may still be under way
-            self._next = next(self._iter, None)
-            if self._next is None:
-                self._finish()
-                return
-            self._started = True
-            self._bag_now = self._next[0]
-            self._t_last = now
-            self._publish_clock(self._next[0])
-        step = int((now - self._t_last) * self.cfg.rate)
-        self._t_last = now
-        target = self._bag_now + step
-        limit = self._pace_limit(now)
-        if limit is not None and target > limit:
-            target = max(self._bag_now, limit)
-            self.counts["held_s"] = round(self.counts["held_s"] + step / self.cfg.rate * 1e-9, 3)
-        self._bag_now = target
-        # the clock advances first (never past the next message), then the due messages
-        # go out, each preceded by clock = its play time when that is ahead of the clock
-        if self._next is not None and target - self._last_clock >= self._clock_period_ns:
-            self._publish_clock(min(target, self._next[0]))
-        while self._next is not None and self._next[0] <= target:
-            play_ns, topic, log_ns, raw = self._next
-            if play_ns > self._last_clock:
-                self._publish_clock(play_ns)
-            self._play(topic, play_ns, raw)
-            late = (target - play_ns) / (self.cfg.rate * 1e6)
-            if late > self.counts["late_max_ms"]:
-                self.counts["late_max_ms"] = round(late, 2)
-            self._next = next(self._iter, None)
-        if self._next is None:
+        for kind, value in self.play.step(self.steady.now().nanoseconds, self._unmatched):
+            if kind == "clock":
+                self._publish_clock(value)
+            elif kind == "play":
+                play_ns, topic, _log_ns, raw = value
+                self._play(topic, play_ns, raw)
+            else:
+                self.get_logger().warning(value)
+        if self.play.done:
             self._finish()
-
-    def _pace_limit(self, now: int) -> int | None:
-        """The bag time the clock may not pass (pacing on ``pace_topic``), or None."""
-        if not self._pacing or self._pace_stamp is None:
-            return None
-        silent = (now - self._pace_heard) * 1e-9
-        if silent > self.cfg.pace_timeout:
-            self._pacing = False
-            self.get_logger().warning(
-                f"{self.cfg.pace_topic} silent for {self.cfg.pace_timeout:g} s: pacing stopped"
-            )
-            return None
-        lead = int(self.cfg.max_lead * 1e9)
-        limit = self._pace_stamp + lead + self._pace_extra
-        # a consumer that publishes only when its clock passes its next period (an EKF
-        # timer) can wait for a clock the player holds back: after pace_stall of silence
-        # at the limit, allow one more max_lead (a real stall keeps stretching slowly)
-        if self._bag_now >= limit and (now - self._stall_mark) * 1e-9 > self.cfg.pace_stall:
-            self._pace_extra += lead
-            self._stall_mark = now
-            self.counts["stall_breaks"] += 1
-            limit += lead
-        return limit
 
     def _unmatched(self) -> list[str]:
         out = []
@@ -449,14 +347,14 @@ class PlayerNode(Node):
         )
 
     def status(self) -> Status:
-        values = dict(self.counts)
+        values = {**self.counts, **self.play.counts}
         values["bag"] = self.cfg.bag
-        values["clock_ns"] = self._last_clock
+        values["clock_ns"] = self.play.last_clock
         values["timing"] = self.cfg.timing
         values["window_ns"] = f"{self._window[0]}..{self._window[1] or 'end'}"
         values["reordered_late"] = self.timeline.late
         values["skipped_before_start"] = self.timeline.skipped
-        values["pacing"] = self._pacing
+        values["pacing"] = self.play.pacing
         if self.reparser is not None:
             values["reparse_rejected"] = self.reparser.rejected()
             values["reparse_unrouted"] = self.reparser.unrouted
@@ -470,6 +368,49 @@ class PlayerNode(Node):
         if getattr(self, "reader", None) is not None:
             self.reader.close()
             self.reader = None
+
+
+def replay_main(argv=None) -> int:
+    """``morvarid replay BAG [--rate X] [--reparse] [--topics ...]``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = []
+    if "--ros-args" in argv:
+        i = argv.index("--ros-args")
+        argv, ros_args = argv[:i], argv[i:]
+    args = replay.build_parser().parse_args(argv)
+    if not args.rate > 0:
+        print("error: --rate must be > 0", file=sys.stderr)
+        return 2
+    if args.start < 0 or args.duration < 0 or not args.max_lead > 0:
+        print("error: --start and --duration must be >= 0, --max-lead > 0", file=sys.stderr)
+        return 2
+    try:
+        bagmod.BagReader(args.bag).close()  # fail early with a clear message
+    except bagmod.BagError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    from morvarid_common.runner import run_node
+    from rclpy.parameter import Parameter
+
+    overrides = [
+        Parameter("bag", Parameter.Type.STRING, str(args.bag)),
+        Parameter("rate", Parameter.Type.DOUBLE, float(args.rate)),
+        Parameter("reparse", Parameter.Type.BOOL, bool(args.reparse)),
+        Parameter("topics", Parameter.Type.STRING, ",".join(args.topics or [])),
+        Parameter("start_delay", Parameter.Type.DOUBLE, float(args.delay)),
+        Parameter("publish_clock", Parameter.Type.BOOL, not args.no_clock),
+        Parameter("driver_params", Parameter.Type.STRING, args.driver_params or ""),
+        Parameter("wait_for_subscribers", Parameter.Type.STRING, ",".join(args.wait_for)),
+        Parameter("timing", Parameter.Type.STRING, args.timing),
+        Parameter("start", Parameter.Type.DOUBLE, float(args.start)),
+        Parameter("duration", Parameter.Type.DOUBLE, float(args.duration)),
+        Parameter("start_at_estimate", Parameter.Type.BOOL, bool(args.start_at_estimate)),
+        Parameter("pace_topic", Parameter.Type.STRING, args.pace_topic),
+        Parameter("max_lead", Parameter.Type.DOUBLE, float(args.max_lead)),
+    ]
+    return run_node(
+        lambda: PlayerNode(parameter_overrides=overrides), ["morvarid-replay", *ros_args]
+    )
 
 
 def main(args=None) -> int:

@@ -1,42 +1,15 @@
 """recorder_node: every topic of the graph into a rosbag2 MCAP bag (``bag.BagWriter``).
 
-Thin adapter. At start it subscribes to the contract's topics (``bag.CONTRACT_TYPES``,
-with the contract's QoS: transient local for ``mission/path``, ``mission/plan`` and
-``control_mode``, best effort for sensor data, reliable otherwise), so the first
-seconds of a run are not lost to discovery latency. Every ``discovery_period`` it lists
-the graph's topics (``get_topic_names_and_types``) and subscribes to each new one,
-requesting what the publishers offer (rosbag2's rule, ``bag.adapt_qos``: reliable and
-transient local only when every publisher offers it); an early subscription that
-cannot match a publisher's offer is recreated (the old one is destroyed at the next
-discovery; subscriptions carry no QoS event handlers, so the EventsExecutor never holds
-an event of a destroyed one: issue 21). All subscriptions are ``raw=True``: the
-serialised CDR bytes go to the bag untouched (no deserialise/serialise round trip). A
-topic enters the bag at its first message, with the publishers' offers as its
-``offered_qos_profiles``.
-
-Log time is the node clock at reception (``use_sim_time:=true`` in simulation: sim
-time). Messages that arrive before the first ``clock`` message under sim time are held
-(up to ``hold_limit``) and written with the first clock time (a clock jump callback),
-not with time zero.
-
-Durability: a chunk is closed when its log-time span reaches ``chunk_interval`` and at
-least every ``flush_period`` of steady (wall) time, by a timer on the steady clock: the
-flush is about the process being killed, which happens in wall time even when the sim
-clock stops. After SIGKILL, ``morvarid bag repair`` recovers all closed chunks.
-
-Restarted by the launcher (``on_exit: restart``, ``$MORVARID_RESTART_COUNT`` > 0) or
-with ``resume:=true``, it adds a new split to the existing bag (``bag.BagWriter``
-``resume``): nothing is overwritten, and at close the earlier files are repaired and
-the gap written into ``metadata.yaml`` (``morvarid.gaps``).
-
-Labels (``custom_data``): ``morvarid.source`` is ``simulated`` when the parameter
-``simulated`` is true or a ``sim/ground_truth`` topic appears in the graph, else
-``source_label`` (default ``field``); ``custom_data`` adds ``key=value`` pairs.
+Thin adapter: subscribes to the contract's topics at start, then to each new topic
+discovery finds, with the publishers' offered QoS (rosbag2's rule, ``bag.adapt_qos``),
+raw CDR bytes to the bag. Log time is the node clock (sim time in simulation); chunks
+close by log time and by a steady-clock flush timer; restarted, it adds a split to the
+same bag and records the gap. Labels in ``custom_data``. Parameters:
+``RecorderConfig``. The details: docs/design/bag.md (recorder_node.py).
 """
 
 from __future__ import annotations
 
-import importlib
 import os
 import re
 from dataclasses import dataclass
@@ -49,10 +22,6 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from . import bag as bagmod
-
-
-def _split_list(text: str) -> list[str]:
-    return [s for s in re.split(r"[,\s]+", text.strip()) if s]
 
 
 @dataclass(frozen=True)
@@ -98,14 +67,14 @@ class RecorderConfig:
             raise ValueError("chunk_size_kb and queue_depth must be > 0, hold_limit >= 0")
         if self.split_size_mb < 0 or self.split_duration < 0:
             raise ValueError("split_size_mb and split_duration must be >= 0")
-        for item in _split_list(self.custom_data):
+        for item in bagmod.split_list(self.custom_data):
             if "=" not in item:
                 raise ValueError(f"custom_data item {item!r} is not key=value")
         if self.exclude_regex:
             re.compile(self.exclude_regex)
 
     def custom_pairs(self) -> dict:
-        return dict(item.split("=", 1) for item in _split_list(self.custom_data))
+        return dict(item.split("=", 1) for item in bagmod.split_list(self.custom_data))
 
 
 def qos_to_dict(profile) -> dict:
@@ -167,11 +136,6 @@ def _restart_count() -> int:
         return 0
 
 
-def message_class(msgtype: str):
-    pkg, kind, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-
-
 class RecorderNode(Node):
     def __init__(self, **kwargs):
         super().__init__("recorder", **kwargs)
@@ -181,7 +145,7 @@ class RecorderNode(Node):
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         out = self._output_path()
         custom = {
-            "morvarid.recorder": "morvarid_bringup recorder_node",
+            "morvarid.recorder": "morvarid_bag recorder_node",
             "morvarid.clock": "sim" if self.sim_time else "ros",
         }
         custom.update(self.cfg.custom_pairs())
@@ -202,8 +166,8 @@ class RecorderNode(Node):
             split_duration=self.cfg.split_duration,
             custom_data=custom,
         )
-        self.only = set(_split_list(self.cfg.topics))
-        self.exclude = set(_split_list(self.cfg.exclude_topics))
+        self.only = set(bagmod.split_list(self.cfg.topics))
+        self.exclude = set(bagmod.split_list(self.cfg.exclude_topics))
         self.exclude_re = re.compile(self.cfg.exclude_regex) if self.cfg.exclude_regex else None
         self.subs: dict[str, _Sub] = {}
         self.offers: dict[str, list] = {}  # topic -> publishers' QoS offers (discovery)
@@ -281,7 +245,7 @@ class RecorderNode(Node):
     def _subscribe(self, topic: str, msgtype: str, want: dict) -> bool:
         """(Re)create the raw subscription of ``topic`` with the QoS ``want``."""
         try:
-            cls = message_class(msgtype)
+            cls = bagmod.message_class(msgtype)
         except (ImportError, AttributeError, ValueError) as exc:
             self._skip(topic, f"cannot import {msgtype}: {exc}")
             return False
