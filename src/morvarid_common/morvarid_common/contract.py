@@ -50,6 +50,7 @@ def sonar_depth(transducer: str) -> str:
 SONAR_DEPTH = {name: sonar_depth(name) for name in SONAR_TRANSDUCERS}
 SONAR_WATER_TEMPERATURE = "sonar/water_temperature"
 SONAR_NMEA = "sonar/nmea"
+FIELD_NMEA = "field/nmea"  # ingested logs: sentences no driver reads, kept raw
 BATTERY = "battery"
 BOARD_PWM = "board/pwm"
 BOARD_ESTOP = "board/estop"
@@ -138,6 +139,8 @@ TOPICS: tuple[Topic, ...] = (
     ),
     Topic(SONAR_WATER_TEMPERATURE, "sensor_msgs/msg/Temperature", SENSOR, "sonar driver"),
     Topic(SONAR_NMEA, _STRING, RELIABLE, "sonar driver", depth=100),
+    Topic(FIELD_NMEA, _STRING, RELIABLE, "morvarid ingest", depth=100,
+          note="AIS, wind, proprietary and unknown sentences of a field log, raw"),
     Topic(BATTERY, "sensor_msgs/msg/BatteryState", SENSOR, "board driver or sim"),
     Topic(BOARD_PWM, "geometry_msgs/msg/Vector3Stamped", RELIABLE, "board driver",
           recorded=False),

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from morvarid_common.config import param
 from morvarid_common.diagnostics import ERROR, OK, WARN, Status
 
-from .framing import Frame, LineAssembler
+from .framing import NMEA_MAX_LENGTH, Frame, LineAssembler
 from .nmea import NoData, Reject, Rejected, SentenceDecoder
 
 # Variance used for "not measured" parts of a covariance that REP-145's -1 cannot mark
@@ -36,9 +36,11 @@ class LinkConfig:
         False, "accept sentences that carry no *hh checksum (else rejected: no_checksum)"
     )
     max_line_length: int = param(
-        80,
-        "longest accepted sentence, characters from '$' through the checksum without CR LF "
-        "(NMEA 0183: 82 with CR LF); longer ones are rejected as too_long",
+        160,
+        "longest accepted sentence, characters from '$' through the checksum without CR LF; "
+        "NMEA 0183 allows 80 (82 with CR LF) but real receivers send longer ones (many-"
+        "constellation GSA/GSV, high-precision GGA): those are accepted and counted in "
+        "long_sentences; longer than this: rejected as too_long",
     )
     stale_timeout: float = param(1.0, "s without good data before diagnostics WARN")
     lost_timeout: float = param(5.0, "s without a good sentence before diagnostics ERROR")
@@ -102,6 +104,7 @@ class LinkStats:
         self.no_data: dict[str, int] = {}
         self.rejected: dict[Reject, int] = {r: 0 for r in Reject}
         self.good_total = 0
+        self.long_sentences = 0  # accepted sentences longer than NMEA's 80 characters
         self.last_error = ""
         self.last_error_t: float | None = None
         self.last_sentence_t: float | None = None
@@ -188,6 +191,8 @@ class DriverCore:
             return []
         has_data = any(getattr(o, "has_data", True) for o in out) if out else True
         stats.sentence(kind, t, has_data)
+        if len(frame.text) > NMEA_MAX_LENGTH:
+            stats.long_sentences += 1
         return out
 
     def link_reset(self) -> None:
@@ -233,6 +238,7 @@ def link_status(
         "junk_bytes": core.assembler.junk_bytes,
         "dropped_chunks": port.dropped_chunks,
         "good": s.good_total,
+        "long_sentences": s.long_sentences,
         "rate_hz": f"{sum(rates.values()):.2f}",
     }
     for k, n in sorted(s.good.items()):

@@ -1,9 +1,20 @@
 """GNSS receiver sentences -> fix, ENU velocity and UTC time (no rclpy).
 
-Sentences used (any talker): GGA (fix), GLL (fix, only when no GGA was seen for
-``gll_fallback_after`` s), GST (error statistics -> fix covariance), GSA (HDOP for GLL
-fixes), RMC and VTG (velocity over ground; RMC preferred), ZDA, RMC and GGA (UTC time;
-ZDA preferred, GGA only once a date is known from ZDA/RMC).
+Sentences used (any talker): GGA, RMC and GLL (fix), GST (error statistics -> fix
+covariance), GSA (HDOP for RMC/GLL fixes), RMC and VTG (velocity over ground; RMC
+preferred), ZDA, RMC and GGA (UTC time; ZDA preferred, GGA only once a date is known
+from ZDA/RMC).
+
+One fix per GNSS epoch (the sentence's time of day): from GGA with a position and a
+valid quality, else from RMC with status A, else from GLL with status A; never two
+valid fixes for one epoch from two sentence types (the first valid one of the epoch is
+published, a later one of another type is counted in ``fix_same_epoch``; the same type
+again with new content is a receiver with a one-second time at a higher rate: a fix). So a receiver that sends GGA, RMC and GLL in turn (one
+per second), or leaves GGA's quality empty, still gives every fix it reports. A
+receiver that sends GGA *after* RMC/GLL in its epochs (learned from the first epoch
+where a valid GGA came second) has RMC/GLL wait for the GGA while its last valid GGA is
+less than ``gll_fallback_after`` s old. An invalid GGA (quality 0, empty, or no
+position) still gives a STATUS_NO_FIX message when the epoch has no valid fix.
 
 Fix status and covariance (the field's convention, as ROS' nmea_navsat_driver):
 - GGA quality 1 (GPS SPS) and 3 (PPS) -> STATUS_FIX, 2 (DGPS) and 9 (SBAS/WAAS) ->
@@ -111,7 +122,9 @@ class GnssConfig(LinkConfig):
     uere_sbas: float = param(0.8, "m per unit HDOP, quality 9 (SBAS/WAAS)")
     vertical_factor: float = param(2.0, "vertical sigma / horizontal sigma for HDOP covariances")
     gst_max_age: float = param(1.5, "s: a GST this close in UTC time to a fix gives its covariance")
-    gll_fallback_after: float = param(2.0, "s without GGA after which GLL fixes are published")
+    gll_fallback_after: float = param(
+        2.0, "s: RMC/GLL wait for the epoch's GGA while a late-GGA receiver's last one is younger"
+    )
     velocity_sigma: float = param(0.1, "m/s: sigma of each horizontal velocity component")
     velocity_source: str = param("auto", "auto (RMC, else VTG), RMC or VTG")
     time_source: str = param("auto", "auto (ZDA, else RMC, else GGA), ZDA, RMC or GGA")
@@ -166,7 +179,7 @@ class GnssFix:
     num_sats: int | None
     hdop: float | None
     utc: float | None  # POSIX seconds, when the date is known
-    source: str  # "GGA" or "GLL"
+    source: str  # "GGA", "RMC" or "GLL"
 
     @property
     def has_data(self) -> bool:
@@ -319,7 +332,12 @@ class GnssMapper:
         self.velocity_pref = Preference(("RMC", "VTG"), cfg.source_timeout, cfg.velocity_source)
         self.time_pref = Preference(("ZDA", "RMC", "GGA"), cfg.source_timeout, cfg.time_source)
         self._gst: _Gst | None = None
-        self._last_gga_t: float | None = None
+        self._last_gga_t: float | None = None  # receive time of the last valid GGA fix
+        self._any_gga_t: float | None = None  # receive time of the last GGA
+        self._fix_tod: float | None = None  # epoch (time of day) of the last valid fix
+        self._fix_src = ""
+        self._gga_late = False  # this receiver sends GGA after RMC/GLL in an epoch
+        self.fix_same_epoch = 0
         self._gsa_hdop: tuple[float, float] | None = None  # (hdop, t)
         self.last_fix: GnssFix | None = None  # the latest fix, for the diagnostics
         self._handlers = {
@@ -347,6 +365,7 @@ class GnssMapper:
             "time_resets": self.history.resets,
             "repeated_sentences": self.history.duplicates,
             "date_rollovers": self.clock.rollovers,
+            "fix_same_epoch": self.fix_same_epoch,
             **fix_diagnostics(self.last_fix),
         }
 
@@ -367,15 +386,53 @@ class GnssMapper:
         if hdop is not None and hdop < 0:
             raise ValueError(f"negative HDOP {hdop}")
         self.history.check("GGA", tod, s.text)
-        self._last_gga_t = t
+        self._any_gga_t = t
         utc = self.clock.resolve(tod)
         out: list = []
         if utc is not None and self.time_pref.use("GGA", t):
             out.append(GnssTime(utc, "GGA"))
         if alt is not None and sep is not None:
             alt = alt + sep
+        valid = lat is not None and lon is not None and quality in QUALITY_STATUS
+        if self._epoch_taken(tod, "GGA"):
+            if valid:
+                self._gga_late = True
+                self.fix_same_epoch += 1
+            return out
+        if valid:
+            self._last_gga_t = t
+            self._fix_tod, self._fix_src = tod, "GGA"
         out.append(self._fix(s.talker, "GGA", lat, lon, alt, quality, nsat, hdop, tod, utc, t))
         return out
+
+    def _epoch_taken(self, tod: float | None, source: str) -> bool:
+        """True when another sentence type gave a valid fix for epoch ``tod`` (the same
+        type again with new content is a receiver with a coarse time: a new fix)."""
+        return (
+            tod is not None
+            and self._fix_tod is not None
+            and self._fix_src != source
+            and abs(tod_difference(tod, self._fix_tod)) < 1e-3
+        )
+
+    def _fallback_fix(self, s, source, lat, lon, mode, tod, utc, t) -> list:
+        """An RMC/GLL fix with status A (see the module doc), or nothing."""
+        if lat is None or lon is None or self._epoch_taken(tod, source):
+            if lat is not None and lon is not None:
+                self.fix_same_epoch += 1
+            return []
+        if (
+            self._gga_late
+            and self._last_gga_t is not None
+            and 0.0 <= t - self._last_gga_t <= self.cfg.gll_fallback_after
+        ):
+            return []  # this receiver's GGA for the epoch is still to come
+        self._fix_tod, self._fix_src = tod, source
+        hdop = None
+        if self._gsa_hdop is not None and 0.0 <= t - self._gsa_hdop[1] <= self.cfg.source_timeout:
+            hdop = self._gsa_hdop[0]
+        quality = MODE_QUALITY.get(mode, 1)
+        return [self._fix(s.talker, source, lat, lon, None, quality, None, hdop, tod, utc, t)]
 
     def _gll(self, s: Sentence, t: float) -> list:
         lat = latlon(s.get("lat"), s.get("lat_dir"), True)
@@ -384,19 +441,16 @@ class GnssMapper:
         status = (s.get("status") or "").upper()
         mode = (s.get("faa_mode") or "").upper()
         self.history.check("GLL", tod, s.text)
-        if self._last_gga_t is not None and 0.0 <= t - self._last_gga_t <= (
-            self.cfg.gll_fallback_after
-        ):
-            return []  # GGA is present: it is the fix source
-        if status != "A" or mode == "N":
-            quality = 0
-        else:
-            quality = MODE_QUALITY.get(mode, 1)
-        hdop = None
-        if self._gsa_hdop is not None and 0.0 <= t - self._gsa_hdop[1] <= self.cfg.source_timeout:
-            hdop = self._gsa_hdop[0]
         utc = self.clock.resolve(tod)
-        return [self._fix(s.talker, "GLL", lat, lon, None, quality, None, hdop, tod, utc, t)]
+        if status != "A" or mode == "N":
+            if self._any_gga_t is not None and 0.0 <= t - self._any_gga_t <= (
+                self.cfg.gll_fallback_after
+            ):
+                return []  # GGA is present: it says whether there is a fix
+            if self._epoch_taken(tod, "GLL"):
+                return []
+            return [self._fix(s.talker, "GLL", lat, lon, None, 0, None, None, tod, utc, t)]
+        return self._fallback_fix(s, "GLL", lat, lon, mode, tod, utc, t)
 
     def _fix(self, talker, source, lat, lon, alt, quality, nsat, hdop, tod, utc, t) -> GnssFix:
         status = QUALITY_STATUS.get(quality, STATUS_NO_FIX) if quality is not None else -1
@@ -481,14 +535,20 @@ class GnssMapper:
         self.history.check("RMC", tod, s.text)
         if status != "A" or mode == "N":
             raise NoData(f"RMC status {status or 'empty'}")
+        lat = latlon(s.get("lat"), s.get("lat_dir"), True)
+        lon = latlon(s.get("lon"), s.get("lon_dir"), False)
         out: list = []
         v = self._velocity("RMC", sog, cog, KNOT)
-        if (date is None or tod is None) and v is None:
-            raise NoData("RMC without time or velocity")
+        if (date is None or tod is None) and v is None and lat is None:
+            raise NoData("RMC without time, position or velocity")
+        utc = None
         if date is not None and tod is not None:
             utc = self.clock.set_date(date, tod)
             if self.time_pref.use("RMC", t):
                 out.append(GnssTime(utc, "RMC"))
+        elif tod is not None:
+            utc = self.clock.resolve(tod)
+        out += self._fallback_fix(s, "RMC", lat, lon, mode, tod, utc, t)
         if v is not None and self.velocity_pref.use("RMC", t):
             out.append(v)
         return out

@@ -134,9 +134,14 @@ def test_gll_only_without_gga():
     (fix,) = fixes(feed(core, [gll], t=0.0))
     assert fix.source == "GLL" and fix.status == gnss.STATUS_SBAS_FIX
     assert fix.covariance_type == gnss.COV_UNKNOWN  # no HDOP seen
-    feed(core, [gga("120000.20")], t=0.2)
-    assert fixes(feed(core, [gll.replace("120000.00", "120000.40")], t=0.4)) == []
-    # GGA gone for longer than gll_fallback_after: GLL is the fix source again, with GSA HDOP
+    (fix,) = fixes(feed(core, [gga("120000.20")], t=0.2))
+    assert fix.source == "GGA"
+    # one fix per epoch: a GLL of the GGA's epoch gives none, one of a new epoch does
+    assert fixes(feed(core, [gll.replace("120000.00", "120000.20")], t=0.3)) == []
+    assert core.mapper.fix_same_epoch == 1
+    (fix,) = fixes(feed(core, [gll.replace("120000.00", "120000.40")], t=0.4))
+    assert fix.source == "GLL"
+    # later, with GSA HDOP
     outs = feed(
         core,
         [
@@ -160,7 +165,8 @@ def test_velocity_enu_from_rmc_and_vtg():
     assert v.variance == pytest.approx(CFG.velocity_sigma**2)
     core = make(replace(CFG, time_source="ZDA"))
     rmc = "GPRMC,120000.00,A,3651.38706,N,05322.14000,E,2.000,270.0,150618,5.3,E,A"
-    (v,) = feed(core, [rmc])
+    fix, v = feed(core, [rmc])  # no GGA: RMC (status A) gives the epoch's fix too
+    assert fix.source == "RMC" and fix.quality == 1
     assert v.east == pytest.approx(-2.0 * 1852 / 3600) and v.north == pytest.approx(0.0, abs=1e-12)
     # a stationary receiver leaves the course empty: zero velocity, course unknown
     (v,) = feed(make(replace(CFG, velocity_source="VTG")), ["GPVTG,,T,,M,0.000,N,0.000,K,A"])

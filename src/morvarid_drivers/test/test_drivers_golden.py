@@ -54,10 +54,10 @@ def gnss_core(cfg=None):
 def test_gnss_receiver_capture(seed):
     core = gnss_core()
     frames, outs = run("gnss_receiver.log", core, seed)
-    # 16 epochs + 1 final GGA; lost: e7 bad checksum, e8 too long; e14 resends e13's GGA
+    # 16 epochs + 1 final GGA; e7's GGA corrupted (its RMC gives the fix), e8's GGA is
+    # 88 characters (over NMEA's 82: accepted, counted); e14 resends e13's GGA
     assert rejected(core) == {
         "bad_checksum": 1,  # e7: corrupted GGA
-        "too_long": 1,  # e8: 88-character GGA
         "stale": 1,  # e14: the previous GGA again (time going back 0.2 s)
         "no_checksum": 2,  # e6: VTG without checksum; e13: a '$' byte in UBX binary
         "unsupported": 6,  # 2 TXT + 4 GSV
@@ -67,15 +67,18 @@ def test_gnss_receiver_capture(seed):
     # junk: e2 '$$' (1), e12 UBX (5 + NUL + 32), e13 UBX prefix (3), 256 binary bytes
     assert core.assembler.junk_bytes == 1 + 37 + 3 + 256
     fixes = [o for o in outs if isinstance(o, gnss.GnssFix)]
-    assert len(fixes) == 15
+    assert core.stats.long_sentences == 1
+    assert len(fixes) == 17
+    assert [f.source for f in fixes].count("RMC") == 1  # e7
     assert [f.status for f in fixes[:2]] == [gnss.STATUS_NO_FIX] * 2
     assert all(f.latitude is None and f.longitude is None for f in fixes[:2])
     good = fixes[2:]
     assert all(f.status == gnss.STATUS_FIX and f.service == gnss.TALKER_SERVICE["GN"] for f in good)
     assert all(f.latitude == pytest.approx(36 + 51.38706 / 60, abs=1e-9) for f in good)
-    lons = [f.longitude for f in good]
+    # (e8's 88-character GGA carries the start longitude, zero-padded)
+    lons = [f.longitude for f in good[:6] + good[7:]]
     assert lons == sorted(lons) and lons[-1] > lons[0]  # sailing East
-    assert all(f.altitude == pytest.approx(-45.6) for f in good)
+    assert all(f.altitude == pytest.approx(-45.6) for f in good if f.source == "GGA")
     # GST follows GGA in an epoch: the first fix (after two void GSTs) has the HDOP
     # covariance, every later one the previous epoch's GST (0.2 s earlier)
     assert good[0].covariance_type == gnss.COV_APPROXIMATED
