@@ -163,6 +163,7 @@ TOOLS = {
         "main",
         "soundings, S-44 uncertainty and depth grids of bags",
     ),
+    "ingest": ("morvarid_ingest.ingest", "main", "field NMEA logs or other boats' bags -> a bag"),
     "rc": (
         "morvarid_sim.rc_cli",
         "main",

@@ -23,4 +23,4 @@ gnss:
     velocity_sigma: 0.1
     velocity_source: auto
     time_source: auto
-    max_time_backwards: 3
+    max_time_backwards: 2

@@ -35,8 +35,9 @@ Fix status and covariance (the field's convention, as ROS' nmea_navsat_driver):
 Time: each time-tagged type (GGA, GLL, RMC, ZDA) must advance. A sentence repeating the
 previous one of its type exactly, or stamped earlier than it (time going backwards:
 counted in ``time_backwards``), is rejected as ``stale``; after
-``max_time_backwards`` consecutive backward ones the receiver's new time base is
-accepted (``time_resets``). GGA carries no date: ``UtcClock`` keeps the date from the
+``max_time_backwards`` consecutive backward ones (of any types: a receiver's clock jump
+shows in all of them) the receiver's new time base is accepted for every type
+(``time_resets``). GGA carries no date: ``UtcClock`` keeps the date from the
 last ZDA/RMC and rolls it over when the time of day wraps at midnight.
 """
 
@@ -130,7 +131,9 @@ class GnssConfig(LinkConfig):
     time_source: str = param("auto", "auto (ZDA, else RMC, else GGA), ZDA, RMC or GGA")
     time_ref_source: str = param("gnss", "source string of gnss/time_reference")
     max_time_backwards: int = param(
-        3, "consecutive backward-stamped sentences after which a new time base is accepted"
+        2,
+        "consecutive backward-stamped sentences (of any types) after which a new time base "
+        "is accepted",
     )
 
     def validate(self) -> None:
@@ -259,12 +262,18 @@ class UtcClock:
 
 
 class _TimeHistory:
-    """Per-type check that sentence time advances (see module doc)."""
+    """Check that sentence time advances, per type (see module doc).
+
+    The count of consecutive backward-stamped sentences is shared by all the types: a
+    receiver whose clock jumps back shows it in every time-tagged type at once, and
+    after ``max_backwards`` of them (of any types) its new time base is accepted for
+    all; a single repeated sentence stays stale.
+    """
 
     def __init__(self, max_backwards: int):
         self.max_backwards = max_backwards
         self._last: dict[str, tuple[float, str]] = {}
-        self._behind: dict[str, int] = {}
+        self._behind = 0
         self.backwards = 0
         self.resets = 0
         self.duplicates = 0
@@ -280,17 +289,17 @@ class _TimeHistory:
                 raise Rejected(Reject.STALE, f"{kind} repeats the previous sentence")
             if d < 0.0:
                 self.backwards += 1
-                n = self._behind.get(kind, 0) + 1
-                if n < self.max_backwards:
-                    self._behind[kind] = n
+                self._behind += 1
+                if self._behind < self.max_backwards:
                     raise Rejected(Reject.STALE, f"{kind} time went back {-d:.3f} s")
                 self.resets += 1
-        self._behind[kind] = 0
+                self._last.clear()  # the new time base, for every type
+        self._behind = 0
         self._last[kind] = (tod, text)
 
     def reset(self) -> None:
         self._last.clear()
-        self._behind.clear()
+        self._behind = 0
 
 
 @dataclass

@@ -1,0 +1,1 @@
+"""Field recordings in: raw NMEA 0183 logs and other boats' bags (no rclpy)."""

@@ -1,0 +1,571 @@
+"""``morvarid ingest FILE... --out BAG``: field NMEA logs -> a bag the graph replays.
+
+Per input line: the logger prefix (``logfmt.parse_prefix``), then the sentence
+candidates on it (``morvarid_common.framing.LineAssembler``: glued sentences split,
+TAG blocks kept, junk counted), each checked (checksum, printable ASCII), assigned to
+a device (``devices.DeviceMap``), given its time (``timeline``), and written:
+
+- raw, as std_msgs/String on the topic the replay's re-parser reads for its device
+  (``gnss/nmea``, ``compass/nmea``, ``imu/raw``, ``sonar/nmea`` with a TAG block naming
+  the sounder, as sonar_node records it); AIS, wind, proprietary and unknown sentences
+  on ``field/nmea``;
+- parsed, through the drivers' own pipeline (``morvarid_bringup.replay.Reparser``, the
+  code ``morvarid replay --reparse`` runs): gnss/fix, gnss/vel, gnss/time_reference,
+  compass/heading, imu/data, sonar/<name>/depth, sonar/water_temperature; plus the
+  device map's field rules (proprietary heading/attitude/depth).
+
+The bag is labelled ``morvarid.source: field``; its metadata carry the inputs (name,
+size, sha256), the settings, the datum and the summary (JSON). The input is streamed
+(1 MiB reads; the time line holds at most ``max_pending`` lines), so memory stays flat.
+"""
+
+from __future__ import annotations
+
+import argparse
+import calendar
+import json
+import math
+import re
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from morvarid_common import contract
+from morvarid_common.framing import NMEA_MAX_LENGTH, LineAssembler, split_checksum, tag_block
+
+from . import cdr, logfmt
+from .devices import SONARS, DeviceMap, DeviceMapError
+from .timeline import GnssClock, Timeline
+
+SOURCE = "field"
+RAW_TOPIC = {
+    "gnss": contract.GNSS_NMEA,
+    "compass": contract.COMPASS_NMEA,
+    "imu": contract.IMU_RAW,
+    "sonar": contract.SONAR_NMEA,
+    "ais": contract.FIELD_NMEA,
+    "other": contract.FIELD_NMEA,
+}
+TIMED = {"GGA": 1, "RMC": 1, "GLL": 5, "ZDA": 1, "GNS": 1, "GST": 1}
+_START = re.compile(rb"[$!\\]")
+_STRING = "std_msgs/msg/String"
+CHUNK = 1 << 20
+
+
+@dataclass
+class DeviceStats:
+    sentences: int = 0
+    types: Counter = field(default_factory=Counter)
+    talkers: Counter = field(default_factory=Counter)
+    rejected: Counter = field(default_factory=Counter)
+    gaps: int = 0
+    max_gap_s: float = 0.0
+    backward_jumps: int = 0
+    max_backward_s: float = 0.0
+    time_resets: int = 0
+    duplicate_epochs: int = 0
+    repeated_sentences: int = 0
+    over_82: int = 0
+    last_t: float | None = None
+    last_text: str = ""
+
+    def as_dict(self) -> dict:
+        return {
+            "sentences": self.sentences,
+            "types": dict(sorted(self.types.items())),
+            "talkers": dict(sorted(self.talkers.items())),
+            "rejected": dict(sorted(self.rejected.items())),
+            "gaps": self.gaps,
+            "max_gap_s": round(self.max_gap_s, 3),
+            "backward_jumps": self.backward_jumps,
+            "max_backward_s": round(self.max_backward_s, 3),
+            "time_resets": self.time_resets,
+            "duplicate_epochs": self.duplicate_epochs,
+            "repeated_sentences": self.repeated_sentences,
+            "over_82_chars": self.over_82,
+        }
+
+
+@dataclass
+class Settings:
+    device_map: str | None = None
+    datum: str = "auto"
+    gap: float = 2.0
+    resync: float = 10.0
+    date: str | None = None
+    accept_missing_checksum: bool = False
+    max_pending: int = 20000
+    parse: bool = True
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+class _Line:
+    __slots__ = ("device", "text", "raw_topic", "rules", "fields")
+
+    def __init__(self, device, text, raw_topic, rules=(), fields=None):
+        self.device = device
+        self.text = text
+        self.raw_topic = raw_topic
+        self.rules = rules
+        self.fields = fields
+
+
+class Ingest:
+    """One ingest run: ``add_file(path)`` for each input, then ``close()``."""
+
+    def __init__(self, out, settings: Settings | None = None, progress=None):
+        from morvarid_bringup import bag as bagmod
+
+        self.settings = s = settings or Settings()
+        self.devmap = DeviceMap.load(s.device_map)
+        self.bagmod = bagmod
+        self.writer = bagmod.BagWriter(out, custom_data={bagmod.SOURCE_KEY: SOURCE})
+        self.devices: dict[str, DeviceStats] = {}
+        self.glob: Counter = Counter()
+        self.inputs: list[dict] = []
+        self.quirks: Counter = Counter()
+        self.fixes = 0
+        self.datum = None if s.datum == "auto" else tuple(float(v) for v in s.datum.split(","))
+        self.progress = progress
+        self.reparser = None
+        if s.parse:
+            from morvarid_bringup.replay import Reparser
+
+            self.reparser = Reparser()
+        self.clock = GnssClock(self._date_midnight(s.date))
+        self.timeline = Timeline(self._emit, s.gap, s.resync, s.max_pending)
+        self._field_out: list = []
+        self._tod_prefix_midnight: float | None = None
+
+    @staticmethod
+    def _date_midnight(date: str | None) -> float | None:
+        if not date:
+            return None
+        y, m, d = (int(v) for v in date.split("-"))
+        return float(calendar.timegm((y, m, d, 0, 0, 0)))
+
+    # -- devices and topics ---------------------------------------------------------
+    def _dev(self, name: str) -> DeviceStats:
+        st = self.devices.get(name)
+        if st is None:
+            st = self.devices[name] = DeviceStats()
+        return st
+
+    def _topic(self, name: str, msgtype: str) -> None:
+        if not self.writer.has_topic(name):
+            qos = self.bagmod.default_qos(name)
+            self.writer.add_topic(name, msgtype, [qos])
+
+    # -- input ----------------------------------------------------------------------
+    def add_file(self, path) -> None:
+        path = Path(path)
+        size = path.stat().st_size
+        info = {"name": path.name, "bytes": size, "sha256": logfmt.sha256_file(path)}
+        stream, gz = logfmt.open_log(path)
+        info["gzip"] = gz
+        if gz:
+            self.quirks["gzip"] += 1
+        if self.clock.last is None and self.clock.midnight is None:
+            self.clock.midnight = self._prescan_date(path)
+        splitter = logfmt.LineSplitter()
+        self.assembler = LineAssembler(4096)
+        lines_before = self.glob["lines"]
+        done = 0
+        with stream:
+            raw = stream.raw if hasattr(stream, "raw") else None
+            while True:
+                data = stream.read(CHUNK)
+                if not data:
+                    break
+                for line in splitter.feed(data):
+                    self._line(line)
+                done += len(data)
+                if self.progress is not None:
+                    pos = raw.tell() if raw is not None and gz else done
+                    self.progress(path.name, min(pos, size), size)
+            for line in splitter.finish():
+                self._line(line)
+        info["lines"] = self.glob["lines"] - lines_before
+        info["line_endings"] = splitter.endings()
+        if sum(1 for v in splitter.endings().values() if v) > 1:
+            self.quirks["mixed_line_endings"] += 1
+        if splitter.cut_lines:
+            self.quirks["cut_overlong_lines"] += splitter.cut_lines
+        self.glob["junk_bytes"] += self.assembler.junk_bytes
+        if self.assembler.junk_bytes:
+            self.quirks["junk_bytes"] += self.assembler.junk_bytes
+        self.inputs.append(info)
+
+    def _prescan_date(self, path) -> float | None:
+        """Midnight (POSIX s) of the first RMC/ZDA date in the first 4 MiB, if any, so
+        that GGA times before it have a date too."""
+        stream, _ = logfmt.open_log(path)
+        with stream:
+            head = stream.read(4 << 20)
+        for m in re.finditer(rb"[$!]..(RMC|ZDA),([^*\r\n]*)\*", head):
+            f = m.group(2).decode("latin-1").split(",")
+            try:
+                if m.group(1) == b"RMC" and len(f) > 8 and len(f[8]) == 6:
+                    d, mo, y = int(f[8][:2]), int(f[8][2:4]), int(f[8][4:6])
+                    y += 1900 if y >= 80 else 2000
+                elif m.group(1) == b"ZDA" and len(f) > 3 and f[3]:
+                    d, mo, y = int(f[1]), int(f[2]), int(f[3])
+                else:
+                    continue
+                return float(calendar.timegm((y, mo, d, 0, 0, 0)))
+            except ValueError:
+                continue
+        return None
+
+    def _line(self, line: bytes) -> None:
+        g = self.glob
+        g["lines"] += 1
+        m = _START.search(line)
+        if m is None:
+            g["lines_without_sentence"] += 1
+            self.assembler.junk_bytes += len(line)
+            return
+        k = m.start()
+        own_prefix = None
+        if k:
+            p = logfmt.parse_prefix(line[:k])
+            if p is None:
+                self.assembler.junk_bytes += k
+                g["unreadable_prefix"] += 1
+            else:
+                own_prefix = self._prefix_time(p)
+                g[f"prefix_{p[0]}"] += 1
+        frames = self.assembler.feed(line[k:] + b"\n")
+        if len(frames) > 1:
+            g["glued_lines"] += 1
+            self.quirks["glued_sentences"] += len(frames) - 1
+        for frame in frames:
+            self._frame(frame, own_prefix)
+
+    def _prefix_time(self, p) -> float | None:
+        kind, v = p
+        if kind == "abs":
+            return v
+        # a time of day: on the running date (GNSS or --date), rolling over midnight
+        if self._tod_prefix_midnight is None:
+            mid = self.clock.midnight
+            if mid is None and self.clock.last is not None:
+                mid = self.clock.last - self.clock.last % 86400.0
+            if mid is None:
+                self.quirks["no_date"] += 1
+                mid = 0.0
+            self._tod_prefix_midnight = mid
+            self._tod_last = v
+        from morvarid_drivers.gnss import tod_difference
+
+        d = tod_difference(v, self._tod_last)
+        if d > 0 and v < self._tod_last:
+            self._tod_prefix_midnight += 86400.0
+        if d > 0:
+            self._tod_last = v
+        return self._tod_prefix_midnight + v
+
+    def _frame(self, frame, own_prefix) -> None:
+        text = frame.text
+        start = text[0]
+        cs = split_checksum(text)
+        payload = cs.payload
+        comma = payload.find(",")
+        address = (payload if comma < 0 else payload[:comma]).upper()
+        if not (address.isascii() and address.isalnum() and 2 <= len(address) <= 12):
+            self._reject("unknown", "garbage", text)
+            return
+        dev = self.devmap.device(address, start)
+        if cs.status != "ok":
+            if cs.status == "missing" and self.settings.accept_missing_checksum:
+                pass
+            else:
+                reason = {"bad": "bad_checksum", "missing": "no_checksum"}.get(
+                    cs.status, "truncated"
+                )
+                self._reject(dev, reason, text)
+                return
+        if not (payload.isascii() and payload.isprintable()):
+            self._reject(dev, "garbage", text)
+            return
+        if dev == "ignore":
+            self._dev("ignore").sentences += 1
+            return
+        own = own_prefix
+        dup_key = None
+        formatter = address[2:] if len(address) == 5 and start == "$" else address
+        if own is None and frame.tag:
+            t_tag, ok = logfmt.tag_time(frame.tag)
+            self.glob["tag_blocks"] += 1
+            if not ok:
+                self.quirks["bad_tag_checksum"] += 1
+            own = t_tag
+        fields = None
+        if formatter in TIMED and dev == "gnss":
+            fields = payload.split(",")[1:]
+            gnss_t = self._gnss_time(formatter, fields)
+            if gnss_t is not None:
+                dup_key = address
+                if own is None:
+                    own = gnss_t
+        st = self._dev(dev)
+        if len(text) > NMEA_MAX_LENGTH:
+            st.over_82 += 1
+            self.quirks["over_82_chars"] += 1
+        if text == st.last_text:
+            st.repeated_sentences += 1
+            self.quirks["repeated_sentences"] += 1
+        st.last_text = text
+        st.sentences += 1
+        st.types[formatter] += 1
+        if len(address) == 5 and address[0] != "P":
+            st.talkers[address[:2]] += 1
+        if dev in SONARS:
+            text = tag_block(dev.split("_", 1)[1]) + text
+            raw_topic = contract.SONAR_NMEA
+        else:
+            raw_topic = RAW_TOPIC[dev]
+        rules = self.devmap.field_rules(address)
+        if rules and fields is None:
+            fields = payload.split(",")[1:]
+        item = _Line(dev, text, raw_topic, rules, fields)
+        quirk = self.timeline.add(item, own, dup_key)
+        if quirk:
+            self._quirk(st, quirk)
+
+    def _quirk(self, st: DeviceStats, quirk: str) -> None:
+        tl = self.timeline
+        if quirk == "gap":
+            st.gaps += 1
+            st.max_gap_s = max(st.max_gap_s, tl.gaps[-1])
+            self.quirks["gaps"] += 1
+        elif quirk == "backward":
+            st.backward_jumps += 1
+            st.max_backward_s = max(st.max_backward_s, tl.backward[-1])
+            self.quirks["time_backwards"] += 1
+        elif quirk == "reset":
+            st.time_resets += 1
+            self.quirks["time_resets"] += 1
+        elif quirk == "duplicate":
+            st.duplicate_epochs += 1
+            self.quirks["duplicate_epochs"] += 1
+
+    def _gnss_time(self, formatter: str, f: list[str]) -> float | None:
+        try:
+            tod_s = f[TIMED[formatter] - 1] if formatter != "GLL" else f[4]
+            if len(tod_s) < 6:
+                return None
+            tod = int(tod_s[:2]) * 3600 + int(tod_s[2:4]) * 60 + float(tod_s[4:])
+            if not 0 <= tod < 86401:
+                return None
+            if formatter == "RMC" and len(f) > 8 and len(f[8]) == 6 and f[1] == "A":
+                d, mo, y = int(f[8][:2]), int(f[8][2:4]), int(f[8][4:6])
+                y += 1900 if y >= 80 else 2000
+                return self.clock.with_date(float(calendar.timegm((y, mo, d, 0, 0, 0))), tod)
+            if formatter == "ZDA" and len(f) > 3 and f[3]:
+                mid = calendar.timegm((int(f[3]), int(f[2]), int(f[1]), 0, 0, 0))
+                return self.clock.with_date(float(mid), tod)
+            t = self.clock.time_of_day(tod)
+            if t is None:
+                self.quirks["no_date"] += 1
+                self.clock.midnight = 0.0
+                t = self.clock.time_of_day(tod)
+            return t
+        except (ValueError, IndexError, OverflowError):
+            return None
+
+    def _reject(self, dev: str, reason: str, text: str) -> None:
+        self._dev(dev).rejected[reason] += 1
+        self.quirks[reason] += 1
+
+    # -- output ---------------------------------------------------------------------
+    def _emit(self, t: float, item: _Line) -> None:
+        ns = int(round(t * 1e9))
+        self._topic(item.raw_topic, _STRING)
+        self.writer.write(item.raw_topic, ns, cdr.string_cdr(item.text))
+        st = self.devices[item.device]
+        if st.last_t is not None and t - st.last_t > self.settings.gap:
+            pass  # gaps are counted on the GNSS/prefix time line (Timeline)
+        st.last_t = t
+        if self.reparser is None:
+            return
+        dev = "sonar" if item.device in SONARS else item.device
+        if dev in ("gnss", "compass", "imu", "sonar"):
+            for topic, msg in self.reparser.feed(dev, item.text, t):
+                self._write_msg(topic, msg, ns)
+        for rule in item.rules:
+            if rule.applies(item.fields):
+                for topic, msg in self._field_messages(rule, item.fields, t):
+                    self._write_msg(topic, msg, ns)
+
+    def _write_msg(self, topic: str, msg, ns: int) -> None:
+        msgtype = cdr._msgtype_of(msg)
+        self._topic(topic, msgtype)
+        self.writer.write(topic, ns, cdr.ros_to_cdr(msg, msgtype))
+        if topic == contract.GNSS_FIX and msg.status.status >= 0:
+            self.fixes += 1
+            if self.datum is None and math.isfinite(msg.latitude):
+                self.datum = (msg.latitude, msg.longitude)
+
+    def _field_messages(self, rule, fields, t) -> list:
+        from . import fieldmap
+
+        return fieldmap.messages(rule, fields, t, self.reparser)
+
+    def summary(self) -> dict:
+        rep = {}
+        if self.reparser is not None:
+            for key, core in self.reparser.cores.items():
+                rej = {r.value: n for r, n in core.stats.rejected.items() if n}
+                if core.stats.good_total or rej:
+                    rep[key] = {"good": core.stats.good_total, "rejected": rej}
+        tl = self.timeline
+        return {
+            "inputs": self.inputs,
+            "devices": {k: v.as_dict() for k, v in sorted(self.devices.items())},
+            "lines": self.glob["lines"],
+            "junk_bytes": self.glob["junk_bytes"],
+            "glued_lines": self.glob["glued_lines"],
+            "tag_blocks": self.glob["tag_blocks"],
+            "prefixes": {k[7:]: v for k, v in self.glob.items() if k.startswith("prefix_")},
+            "unreadable_prefixes": self.glob["unreadable_prefix"],
+            "gaps": len(tl.gaps),
+            "backward_jumps": len(tl.backward),
+            "time_resets": tl.resets,
+            "duplicate_epochs": tl.duplicate_epochs,
+            "quirks": dict(sorted(self.quirks.items())),
+            "fixes": self.fixes,
+            "drivers": rep,
+            "datum": list(self.datum) if self.datum else None,
+        }
+
+    def close(self) -> dict:
+        self.timeline.finish()
+        if not self.timeline.first_epoch or self.timeline.first_epoch == self.timeline.start:
+            if not any(k.startswith("prefix_") for k in self.glob) and self.clock.last is None:
+                self.quirks["no_time"] += 1
+        summ = self.summary()
+        w = self.writer
+        w.set_custom_data("morvarid.ingest.inputs", json.dumps(self.inputs))
+        w.set_custom_data("morvarid.ingest.settings", json.dumps(self.settings.as_dict()))
+        w.set_custom_data("morvarid.ingest.summary", json.dumps(summ))
+        if self.datum is not None:
+            w.set_custom_data("morvarid.datum", f"{self.datum[0]:.9f},{self.datum[1]:.9f}")
+        w.close()
+        return summ
+
+
+def format_summary(s: dict) -> str:
+    out = [f"{s['lines']} lines from {len(s['inputs'])} file(s); {s['fixes']} GNSS fixes"]
+    for name, d in s["devices"].items():
+        rej = ", ".join(f"{k} {v}" for k, v in d["rejected"].items()) or "none"
+        out.append(
+            f"  {name:13s} {d['sentences']:7d} sentences  rejected: {rej}; gaps {d['gaps']}"
+            f" (max {d['max_gap_s']} s), backward jumps {d['backward_jumps']}"
+            f" (max {d['max_backward_s']} s), duplicate epochs {d['duplicate_epochs']},"
+            f" repeated {d['repeated_sentences']}, over 82 chars {d['over_82_chars']}"
+        )
+        out.append("                types: " + " ".join(f"{k}:{v}" for k, v in d["types"].items()))
+    q = ", ".join(f"{k} ({v})" for k, v in s["quirks"].items()) or "none"
+    out.append(f"quirks: {q}")
+    for key, d in s["drivers"].items():
+        rej = ", ".join(f"{k} {v}" for k, v in d["rejected"].items()) or "none"
+        out.append(f"  driver {key}: {d['good']} good, rejected: {rej}")
+    return "\n".join(out)
+
+
+class Progress:
+    """A progress bar on stderr (only when it is a terminal, or forced)."""
+
+    def __init__(self, stream=None, force: bool = False):
+        self.stream = stream or sys.stderr
+        self.on = force or self.stream.isatty()
+        self._last = 0.0
+
+    def __call__(self, name, done, total):
+        if not self.on:
+            return
+        now = time.monotonic()
+        if now - self._last < 0.2 and done < total:
+            return
+        self._last = now
+        frac = done / total if total else 1.0
+        bar = "#" * int(30 * frac)
+        self.stream.write(f"\r{name[:30]:30s} [{bar:30s}] {100 * frac:5.1f} %")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="morvarid ingest",
+        description="Field NMEA 0183 logs (plain or gzip) -> a rosbag2 MCAP bag for replay, "
+        "report and bathy; ROS 2 bags of other boats -> the contract's topics.",
+    )
+    ap.add_argument("files", nargs="+", metavar="FILE", help="NMEA logs (or one ROS 2 bag)")
+    ap.add_argument("--out", required=True, metavar="BAG", help="bag directory to write")
+    ap.add_argument("--device-map", metavar="FILE", help="YAML device map (see README)")
+    ap.add_argument("--datum", default="auto", help="auto (the first fix) or LAT,LON")
+    ap.add_argument("--gap", type=float, default=2.0, help="s between epochs counted a gap")
+    ap.add_argument("--resync", type=float, default=10.0,
+                    help="s of an earlier time base after which it is a new one")  # fmt: skip
+    ap.add_argument("--date", help="YYYY-MM-DD for logs whose times carry no date")
+    ap.add_argument("--accept-missing-checksum", action="store_true",
+                    help="keep sentences without *hh (else rejected: no_checksum)")  # fmt: skip
+    ap.add_argument("--remap", action="append", default=[], metavar="FROM:=TO",
+                    help="a bag input: its topic FROM is written as the contract's TO")  # fmt: skip
+    ap.add_argument("--json", action="store_true", help="print the summary as JSON")
+    ap.add_argument("--progress", action="store_true", help="progress bar even when piped")
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    from morvarid_bringup import bag as bagmod
+
+    if args.datum != "auto":
+        try:
+            lat, lon = (float(v) for v in args.datum.split(","))
+        except ValueError:
+            print("error: --datum is auto or LAT,LON", file=sys.stderr)
+            return 2
+    for f in args.files:
+        if not Path(f).exists():
+            print(f"error: {f}: no such file", file=sys.stderr)
+            return 2
+    from . import foreign
+
+    if any(foreign.is_bag(f) for f in args.files):
+        if len(args.files) != 1:
+            print("error: give one ROS 2 bag at a time", file=sys.stderr)
+            return 2
+        try:
+            summ = foreign.convert(args.files[0], args.out, args.remap, args.datum)
+        except (foreign.ForeignBagError, bagmod.BagError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
+        print(json.dumps(summ, indent=2) if args.json else foreign.format_summary(summ))
+        return 0
+    settings = Settings(
+        device_map=args.device_map,
+        datum=args.datum,
+        gap=args.gap,
+        resync=args.resync,
+        date=args.date,
+        accept_missing_checksum=args.accept_missing_checksum,
+    )
+    try:
+        ing = Ingest(args.out, settings, Progress(force=args.progress))
+    except (DeviceMapError, bagmod.BagError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    for f in args.files:
+        ing.add_file(f)
+    summ = ing.close()
+    print(json.dumps(summ, indent=2) if args.json else format_summary(summ))
+    return 0

@@ -1,0 +1,152 @@
+"""How field logs are written: files, line ends, logger prefixes, TAG blocks.
+
+``open_log(path)`` opens a plain or gzip file (by its magic bytes, not its name);
+``LineSplitter`` cuts a byte stream into physical lines at CR, LF or CRLF (counting
+each kind, so mixed ends are named) with a bounded line length; ``parse_prefix`` reads
+a logger's time prefix (the text before the first ``$``, ``!`` or ``\\``):
+
+- epoch seconds ``1609459200.125`` (13 digits: milliseconds);
+- ISO-8601 ``2020-12-31T23:59:59.5Z``, ``2020-12-31 23:59:59`` (offset ``+hh:mm`` kept);
+- clock time ``23:59:59.500`` (time of day only: the date comes from the GNSS);
+
+each optionally in brackets and followed by a space, ``;`` or ``,``. ``tag_time``
+reads the ``c:`` field (UNIX time, seconds, or milliseconds when > 1e11) of an NMEA
+4.10 TAG block after checking its checksum.
+"""
+
+from __future__ import annotations
+
+import calendar
+import gzip
+import hashlib
+import re
+from pathlib import Path
+
+from morvarid_common.framing import nmea_checksum
+
+GZIP_MAGIC = b"\x1f\x8b"
+MAX_LINE = 65536  # bytes: a longer physical line is cut (counted), memory stays bounded
+
+_ISO = re.compile(
+    rb"^\s*\[?(\d{4})-(\d{2})-(\d{2})[T ](\d{2}):(\d{2}):(\d{2}(?:\.\d*)?)"
+    rb"\s*(Z|[+-]\d{2}:?\d{2})?\]?\s*[;,]?\s*$"
+)
+_CLOCK = re.compile(rb"^\s*\[?(\d{1,2}):(\d{2}):(\d{2}(?:\.\d*)?)\]?\s*[;,]?\s*$")
+_EPOCH = re.compile(rb"^\s*\[?(\d{9,13}(?:\.\d*)?)\]?\s*[;,]?\s*$")
+
+
+def open_log(path):
+    """(binary stream, is_gzip) of a log file; gzip is recognised by its magic bytes."""
+    f = open(path, "rb")  # noqa: SIM115 - the caller closes it
+    magic = f.read(2)
+    f.seek(0)
+    if magic == GZIP_MAGIC:
+        return gzip.GzipFile(fileobj=f, mode="rb"), True
+    return f, False
+
+
+def sha256_file(path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+class LineSplitter:
+    """Byte chunks -> physical lines (terminators removed, empty lines dropped)."""
+
+    _SPLIT = re.compile(rb"[\r\n]+")
+
+    def __init__(self):
+        self._tail = b""
+        self.crlf = self.lf = self.cr = 0
+        self.cut_lines = 0
+        self._prev_cr = False
+
+    def feed(self, data: bytes) -> list[bytes]:
+        n_crlf = data.count(b"\r\n") + (1 if self._prev_cr and data[:1] == b"\n" else 0)
+        self.crlf += n_crlf
+        self.cr += data.count(b"\r") - n_crlf + (1 if self._prev_cr and data[:1] == b"\n" else 0)
+        self.lf += data.count(b"\n") - n_crlf
+        self.cr -= 1 if data.endswith(b"\r") else 0  # decided with the next chunk
+        self._prev_cr = data.endswith(b"\r")
+        buf = self._tail + data if self._tail else data
+        parts = self._SPLIT.split(buf)
+        self._tail = parts.pop()
+        if len(self._tail) > MAX_LINE:
+            self.cut_lines += 1
+            parts.append(self._tail[:MAX_LINE])
+            self._tail = b""
+        return [p for p in parts if p]
+
+    def finish(self) -> list[bytes]:
+        if self._prev_cr:
+            self.cr += 1
+            self._prev_cr = False
+        tail, self._tail = self._tail, b""
+        return [tail] if tail else []
+
+    def endings(self) -> dict:
+        return {"crlf": self.crlf, "lf": self.lf, "cr": self.cr}
+
+
+def _iso_seconds(m) -> float:
+    y, mo, d, hh, mm = (int(m.group(i)) for i in range(1, 6))
+    sec = float(m.group(6))
+    t = calendar.timegm((y, mo, d, hh, mm, 0)) + sec
+    tz = m.group(7)
+    if tz and tz not in (b"Z",):
+        sign = 1 if tz[:1] == b"+" else -1
+        digits = tz[1:].replace(b":", b"")
+        t -= sign * (int(digits[:2]) * 3600 + int(digits[2:4]) * 60)
+    return t
+
+
+def parse_prefix(prefix: bytes):
+    """("abs", POSIX s) | ("tod", s of day) | None for a logger's line prefix."""
+    if len(prefix) > 64:
+        return None
+    m = _ISO.match(prefix)
+    if m:
+        try:
+            return "abs", _iso_seconds(m)
+        except (ValueError, OverflowError):
+            return None
+    m = _EPOCH.match(prefix)
+    if m:
+        v = float(m.group(1))
+        if len(m.group(1).split(b".")[0]) == 13:
+            v /= 1000.0
+        return "abs", v
+    m = _CLOCK.match(prefix)
+    if m:
+        h, mi, s = int(m.group(1)), int(m.group(2)), float(m.group(3))
+        if h < 24 and mi < 60 and s < 61:
+            return "tod", h * 3600 + mi * 60 + s
+    return None
+
+
+def tag_time(tag: str):
+    """(POSIX seconds or None, checksum_ok) of an NMEA 4.10 TAG block's content."""
+    body, star, cs = tag.partition("*")
+    ok = True
+    if star:
+        try:
+            ok = int(cs[:2], 16) == nmea_checksum(body)
+        except ValueError:
+            ok = False
+    if not ok:
+        return None, False
+    for part in body.split(","):
+        if part.startswith("c:"):
+            try:
+                v = float(part[2:])
+            except ValueError:
+                return None, True
+            return (v / 1000.0 if v > 1e11 else v), True
+    return None, True
+
+
+def display_name(path) -> str:
+    return Path(path).name

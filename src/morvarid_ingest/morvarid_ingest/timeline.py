@@ -1,0 +1,183 @@
+"""The bag's time line for a field log: one time per sentence, never going back.
+
+Each line gets its *own* time when it carries one: the logger's prefix (or a TAG
+block's ``c:``) first, else, for a GNSS sentence with a time (GGA, RMC, GLL, ZDA, GNS,
+GST), the GNSS time: date and time for RMC/ZDA, a time of day placed on the running
+date for the others (``tod_difference``: within 12 h of the last one, so midnight rolls
+over). A new own time later than the current epoch opens a new epoch; the lines since
+the previous epoch (those without a time, and those of the same epoch) are spread
+evenly over it, in their order (at most ``gap`` s apart; over a gap 1 ms apart).
+
+The rules, as reported in the summary:
+
+- *gap*: consecutive epochs more than ``gap`` s (default 2 s) apart.
+- *backward jump*: an own time earlier than the current epoch. The line keeps its place
+  in the input order and is stamped in the current epoch (the bag's time never goes
+  back; the drivers then see the repeated sentences' old times and reject them as
+  stale, as live). If the earlier time base goes on for ``resync`` s (default 10 s) of
+  its own time, it is taken as a new time base (*time reset*): the offset that keeps the
+  time line continuous is added from then on.
+- *duplicate epoch*: a second time-carrying sentence of the same talker and type with
+  the same time (two multiplexer inputs, a repeated block); kept raw, counted.
+
+Memory is bounded: at most ``max_pending`` lines wait for the next epoch (then they are
+placed 1 ms apart and the wait starts again).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from morvarid_drivers.gnss import DAY, tod_difference
+
+EPS = 1e-6
+
+
+class Timeline:
+    """``add(item, own, dup_key)`` -> items placed so far via ``emit(t, item)``."""
+
+    def __init__(
+        self,
+        emit: Callable,
+        gap: float = 2.0,
+        resync: float = 10.0,
+        max_pending: int = 20000,
+        start: float = 1.0,
+    ):
+        self.emit = emit
+        self.gap = float(gap)
+        self.resync = float(resync)
+        self.max_pending = int(max_pending)
+        self.start = float(start)  # where a log without any time starts
+        self.epoch: float | None = None
+        self.offset = 0.0
+        self.pending: list = []
+        self.before_first: list = []
+        self.last_t: float | None = None
+        self.gaps: list[float] = []
+        self.backward: list[float] = []
+        self.resets = 0
+        self._behind_since: float | None = None  # own time where the backward run began
+        self._epoch_keys: set = set()
+        self.duplicate_epochs = 0
+        self.first_epoch: float | None = None
+
+    # -- placing ------------------------------------------------------------------
+    def _place(self, t: float, item) -> None:
+        if self.last_t is not None and t <= self.last_t:
+            t = self.last_t + EPS
+        self.last_t = t
+        self.emit(t, item)
+
+    def _flush(self, until: float | None) -> None:
+        """Place the pending lines of the current epoch, up to ``until``."""
+        items, self.pending = self.pending, []
+        if not items:
+            return
+        e = self.epoch
+        span = None if until is None else until - e
+        step = span / len(items) if span is not None and 0 < span <= self.gap else 1e-3
+        for k, item in enumerate(items):
+            self._place(e + k * step, item)
+        if until is None:
+            self.epoch = self.last_t
+
+    def add(self, item, own: float | None, dup_key=None) -> str | None:
+        """Queue one line; returns the quirk it showed ("backward", "gap", "duplicate")."""
+        quirk = None
+        if own is not None:
+            own = own + self.offset
+        if self.epoch is None:
+            if own is None:
+                self.before_first.append(item)
+                if len(self.before_first) >= self.max_pending:
+                    self._start_at(self.start)
+                return None
+            self._start_at(own)
+            self._epoch_keys = {dup_key} if dup_key else set()
+            self.pending.append(item)
+            return None
+        if own is None:
+            self.pending.append(item)
+        elif own > self.epoch + 1e-3:
+            if self._behind_since is not None:
+                self._behind_since = None
+            if own - self.epoch > self.gap:
+                self.gaps.append(own - self.epoch)
+                quirk = "gap"
+            self._flush(own)
+            self.epoch = own
+            self._epoch_keys = {dup_key} if dup_key else set()
+            self.pending.append(item)
+        elif own >= self.epoch - 1e-3:
+            if dup_key is not None:
+                if dup_key in self._epoch_keys:
+                    self.duplicate_epochs += 1
+                    quirk = "duplicate"
+                self._epoch_keys.add(dup_key)
+            self.pending.append(item)
+        else:
+            quirk = self._backward(own)
+            self.pending.append(item)
+        if len(self.pending) >= self.max_pending:
+            self._flush(None)
+        return quirk
+
+    def _backward(self, own: float) -> str:
+        if self._behind_since is None:
+            self._behind_since = own
+            self.backward.append(self.epoch - own)
+            return "backward"
+        if own - self._behind_since >= self.resync:
+            # the earlier time base goes on: a new time base continuing from here
+            self.resets += 1
+            self.offset += self.epoch - own + 1e-3
+            self._behind_since = None
+            return "reset"
+        return "backward_run"
+
+    def _start_at(self, t: float) -> None:
+        early = self.before_first
+        self.before_first = []
+        n = len(early)
+        for k, item in enumerate(early):
+            self._place(t - (n - k) * 1e-3, item)
+        self.epoch = t
+        self.first_epoch = t
+
+    def finish(self) -> None:
+        if self.epoch is None:
+            self._start_at(self.start)
+        self._flush(None)
+
+
+class GnssClock:
+    """GNSS times -> POSIX seconds: dates from RMC/ZDA, times of day on the running date.
+
+    ``date_seconds`` is POSIX seconds at midnight of the running date; a time of day is
+    placed within 12 h of the last one (``tod_difference``), so it rolls over midnight
+    forward (and a late one backward) without a date.
+    """
+
+    def __init__(self, midnight: float | None = None):
+        self.last: float | None = None  # POSIX s of the last GNSS time
+        self.midnight = midnight  # a date known before any time (pre-scan or --date)
+        self.dates = 0
+
+    def with_date(self, midnight: float, tod: float) -> float:
+        t = midnight + tod
+        self.last = t
+        self.dates += 1
+        return t
+
+    def time_of_day(self, tod: float) -> float | None:
+        if self.last is None:
+            if self.midnight is None:
+                return None
+            self.last = self.midnight + tod
+            return self.last
+        prev_tod = self.last % DAY
+        t = self.last + tod_difference(tod, prev_tod)
+        if t > self.last:
+            self.last = t
+        return t
