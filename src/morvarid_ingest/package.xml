@@ -12,10 +12,12 @@
   <exec_depend>morvarid_bringup</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>morvarid_bathy</test_depend>
+  <test_depend>python3-pynmea2</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

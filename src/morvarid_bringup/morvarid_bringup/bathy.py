@@ -51,8 +51,10 @@ def _stamp(header, log_ns: int) -> float:
     return t if t > 0 else log_ns * 1e-9
 
 
-def load_survey(path, vcfg: vessel.VesselConfig) -> pipeline.SurveyData:
-    """The chain's input from one bag (raises BagError when it has nothing to use)."""
+def load_survey(path, vcfg: vessel.VesselConfig, datum=None) -> pipeline.SurveyData:
+    """The chain's input from one bag (raises BagError when it has nothing to use). A bag
+    without odometry/filtered (a field recording) is placed by its gnss/fix in ``datum``
+    (``tracklines.fix_pose_rows``)."""
     with bagmod.BagReader(path) as reader:
         topics = {
             "odom": reader.find(C.ODOMETRY),
@@ -74,10 +76,17 @@ def load_survey(path, vcfg: vessel.VesselConfig) -> pipeline.SurveyData:
                 f"{', '.join(have)}); record them (the recorder's `topics` parameter) to "
                 "process soundings"
             )
-        if topics["odom"] is None:
-            raise bagmod.BagError(f"{reader.path}: no odometry/filtered to place soundings")
-        wanted = {v: k for k, v in topics.items() if v} | {v: k for k, v in sonar.items() if v}
         rows: dict[str, list] = {k: [] for k in list(topics) + list(sonar)}
+        if topics["odom"] is None:
+            from . import tracklines
+
+            rows["odom"] = tracklines.fix_pose_rows(reader, datum or default_datum())
+            if not rows["odom"]:
+                raise bagmod.BagError(f"{reader.path}: no odometry/filtered nor gnss/fix fixes "
+                                      "to place soundings")  # fmt: skip
+            notes.append("no odometry/filtered: soundings placed by gnss/fix (antenna position, "
+                         "course over ground as heading)")  # fmt: skip
+        wanted = {v: k for k, v in topics.items() if v} | {v: k for k, v in sonar.items() if v}
         for topic, log_ns, raw in reader.messages(wanted):
             key = wanted[topic]
             m = reader.decode(topic, raw)
@@ -243,7 +252,13 @@ def run(args) -> int:
         print("error: --resolution must be > 0", file=sys.stderr)
         return 2
     try:
-        datum = tuple(float(v) for v in args.datum.split(",")) if args.datum else default_datum()
+        from .tracklines import datum_of_bags  # a field bag's own datum
+
+        datum = (
+            tuple(float(v) for v in args.datum.split(","))
+            if args.datum
+            else datum_of_bags(args.bags) or default_datum()
+        )
         if len(datum) == 2:
             datum = (*datum, 0.0)
         geo = Geodesy(*datum)
@@ -254,7 +269,7 @@ def run(args) -> int:
     simulated = vcfg.simulated
     for b in args.bags:
         try:
-            data = load_survey(b, vcfg)
+            data = load_survey(b, vcfg, datum)
             parts.append(pipeline.process(data, vcfg, geo, qc.QcConfig()))
             sources.append(data.source)
             simulated = simulated or data.simulated

@@ -199,8 +199,12 @@ def float64_array(items, decode) -> np.ndarray:
     return a[np.argsort(a[:, 0], kind="stable")]
 
 
-def load_run(path) -> RunData:
-    """Read the report's topics from the bag at ``path``."""
+def load_run(path, min_line_length: float = 50.0, max_turn_deg: float = 10.0) -> RunData:
+    """Read the report's topics from the bag at ``path``; a bag with no plan and no
+    odometry (a field recording) gets its lines from the GNSS track
+    (``tracklines``, ``min_line_length`` m, ``max_turn_deg``)."""
+    from . import tracklines
+
     with bagmod.BagReader(path) as reader:
         topics = {k: reader.find(rel) for k, rel in REL_TOPICS.items()}
         wanted = {v: k for k, v in topics.items() if v is not None}
@@ -227,6 +231,7 @@ def load_run(path) -> RunData:
             msg = decoder("wrench")(raw)
             wrench.append((_stamp(msg.header, log_ns), msg.wrench.force.x, msg.wrench.torque.z))
         custom = dict(reader.custom_data)
+        fallback = None if raw_by_kind["odom"] else tracklines.fix_track(reader)
         simulated = reader.simulated
         start = reader.start_ns * 1e-9
         name = reader.path.name
@@ -245,6 +250,13 @@ def load_run(path) -> RunData:
     else:
         lines = stats.lines_from_path(path_points)
     est = _odom_rows(odom["odom"])
+    if est is None and fallback is not None:  # no EKF in the bag: the GNSS antenna's track
+        t, x, y, course, speed, _ = fallback
+        est = Track(t, x, y, course, speed, np.zeros_like(t), np.zeros_like(t))
+        custom["morvarid.report.track"] = "gnss/fix (no odometry/filtered in the bag)"
+    if not lines and plan is None and est is not None:
+        lines = tracklines.find_lines(est.t, est.x, est.y, min_line_length, max_turn_deg)
+        custom["morvarid.report.lines"] = "the track (best-fit straight runs)"
     truth = _odom_rows(odom["truth"])
     series = {k: (a[:, 0], a[:, 1]) for k, a in scalars.items() if len(a)}
     if wrench:
@@ -445,7 +457,7 @@ def header(rep: RunReport) -> str:
     return (
         f"Morvarid survey report: {run.name} [{tag}]\n"
         f"bag {run.bag}; {len(run.lines)} survey lines from "
-        f"{contract.MISSION_PLAN if run.plan is not None else contract.MISSION_PATH}; turns excluded, "
+        f"{contract.MISSION_PLAN if run.plan is not None else run.custom_data.get('morvarid.report.lines', contract.MISSION_PATH)}; turns excluded, "
         f"lead-in {rep.lead_in:g} m, lead-out {rep.lead_out:g} m, corridor "
         f"+-{rep.corridor:g} m"
     )
@@ -456,7 +468,8 @@ def format_report(rep: RunReport) -> str:
     rows = [(str(ln.index + 1), ln.direction, ln.estimate) for ln in rep.lines]
     rows.append(("all", "", rep.overall))
     lines += _stats_rows(
-        "Signed cross-track error from the boat's estimate (odometry/filtered), m, "
+        "Signed cross-track error from the boat's "
+        f"{rep.run.custom_data.get('morvarid.report.track', 'estimate (odometry/filtered)')}, m, "
         f"{FRAME_TEXT[rep.frame]}:",
         rows,
     )
@@ -644,6 +657,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--lead-out", type=float, default=0.0, help="m left out at each line end")
     ap.add_argument("--corridor", type=float, default=None, help="m either side of a line")
     ap.add_argument("--heading-tol", type=float, default=45.0, help="deg course tolerance")
+    ap.add_argument("--min-line-length", type=float, default=50.0,
+                    help="no plan in the bag: m a straight run of the track needs to be a line")  # fmt: skip
+    ap.add_argument("--max-turn", type=float, default=10.0,
+                    help="no plan in the bag: deg the course may turn within a line")  # fmt: skip
     ap.add_argument(
         "--settle",
         type=float,
@@ -677,9 +694,10 @@ def main(argv=None) -> int:
     )
     comparison = None
     try:
-        reports = [analyse(load_run(args.bag), **kw)]
+        seg = dict(min_line_length=args.min_line_length, max_turn_deg=args.max_turn)
+        reports = [analyse(load_run(args.bag, **seg), **kw)]
         if args.against:
-            reports.append(analyse(load_run(args.against), **kw))
+            reports.append(analyse(load_run(args.against, **seg), **kw))
             comparison = compare_estimates(
                 reports[0].run,
                 reports[1].run,

@@ -1,0 +1,173 @@
+"""Survey lines found in a recorded track (a bag without a mission plan).
+
+``find_lines(t, x, y)``: the track (ENU m) is walked by distance; the local course is
+the direction over the next ``window`` m; a run goes on while the local course stays
+within ``max_turn_deg`` of the run's first course, and a run whose ends are at least
+``min_length`` m apart is a line. Each line is the total-least-squares (principal axis)
+fit of the run's points, oriented along the direction of travel, with its ends the
+projections of the run's first and last points: the report then gives the paper's
+statistics (``stats.line_stats``) of the offsets from this best-fit line.
+
+``fix_track(reader)``: a bag without ``odometry/filtered`` (an ingested field log, a
+bag of another boat) -> (t, x, y, course, speed) from gnss/fix (STATUS_FIX or better)
+in the bag's datum (``morvarid.datum``, else its first fix), course and speed from
+successive positions. The offsets are then of the GNSS antenna's track, not of an EKF
+estimate; the report says so.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+DATUM_KEY = "morvarid.datum"
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def find_lines(t, x, y, min_length: float = 50.0, max_turn_deg: float = 10.0, window=5.0):
+    """Straight runs of a track as ``stats.SurveyLine`` (see module doc)."""
+    from .stats import SurveyLine
+
+    xy = np.column_stack([np.asarray(x, float), np.asarray(y, float)])
+    if len(xy) < 3:
+        return []
+    step = np.hypot(*np.diff(xy, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(step)])
+    j = np.searchsorted(s, s + window)  # first point at least `window` m ahead
+    ok = j < len(xy)
+    course = np.full(len(xy), np.nan)
+    jj = j[ok]
+    course[ok] = np.arctan2(xy[jj, 1] - xy[ok, 1], xy[jj, 0] - xy[ok, 0])
+    tol = math.radians(max_turn_deg)
+    lines = []
+    i = 0
+    n = len(xy)
+    while i < n:
+        if np.isnan(course[i]):
+            i += 1
+            continue
+        k = i
+        while k + 1 < n and not np.isnan(course[k + 1]):
+            if abs(_wrap(course[k + 1] - course[i])) > tol:
+                break
+            k += 1
+        end = min(j[k], n - 1)
+        if math.hypot(*(xy[end] - xy[i])) >= min_length:
+            lines.append(_fit(len(lines), xy[i : end + 1], SurveyLine))
+        i = k + 1
+    return lines
+
+
+def _fit(index, pts, cls):
+    c = pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(pts - c, full_matrices=False)
+    d = vt[0]
+    if np.dot(pts[-1] - pts[0], d) < 0:
+        d = -d
+    a = c + d * np.dot(pts[0] - c, d)
+    b = c + d * np.dot(pts[-1] - c, d)
+    return cls(index, (float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+
+
+def bag_datum(custom: dict):
+    v = custom.get(DATUM_KEY)
+    if not v:
+        return None
+    lat, lon = (float(p) for p in str(v).split(",")[:2])
+    return lat, lon, 0.0
+
+
+def fix_track(reader):
+    """(t, x, y, course, speed, datum) from a bag's gnss/fix, or None without fixes."""
+    from morvarid_common import contract
+    from morvarid_common.geodesy import geodetic_to_enu
+
+    topic = reader.find(contract.GNSS_FIX)
+    if topic is None:
+        return None
+    rows = []
+    for _, log_ns, raw in reader.messages([topic]):
+        m = reader.decode(topic, raw)
+        if m.status.status < 0 or not (math.isfinite(m.latitude) and math.isfinite(m.longitude)):
+            continue
+        st = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+        rows.append((st if st > 0 else log_ns * 1e-9, m.latitude, m.longitude))
+    if len(rows) < 2:
+        return None
+    a = np.asarray(rows, float)
+    a = a[np.argsort(a[:, 0], kind="stable")]
+    datum = bag_datum(reader.custom_data) or (a[0, 1], a[0, 2], 0.0)
+    e, n, _ = geodetic_to_enu(a[:, 1], a[:, 2], np.zeros(len(a)), datum)
+    e, n = np.asarray(e, float), np.asarray(n, float)
+    de, dn, dt = np.gradient(e), np.gradient(n), np.gradient(a[:, 0])
+    dt = np.where(dt > 0, dt, np.nan)
+    course = np.arctan2(dn, de)
+    speed = np.nan_to_num(np.hypot(de, dn) / dt)
+    return a[:, 0], e, n, course, speed, datum
+
+
+def datum_of_bags(paths):
+    """The ``morvarid.datum`` of the first bag that has one (field bags), else None."""
+    from . import bag as bagmod
+
+    for p in paths:
+        try:
+            d = bag_datum(bagmod.read_metadata(bagmod.bag_dir(p)).get("custom_data") or {})
+        except (bagmod.BagError, ValueError):
+            continue
+        if d is not None:
+            return d
+    return None
+
+
+def fix_pose_rows(reader, datum) -> list:
+    """Pose rows in the layout ``bathy.load_survey`` builds from odometry (t, x, y,
+    quaternion, var_x, var_y, cov_xy, var_yaw, speed) from gnss/fix: the fix's own
+    horizontal variances (NavSatFix ENU covariance; 1 m^2 when unknown), the course over
+    ground as heading with a (10 deg)^2 variance."""
+    from morvarid_common import contract
+    from morvarid_common.angles import quaternion_from_yaw
+    from morvarid_common.geodesy import geodetic_to_enu
+
+    topic = reader.find(contract.GNSS_FIX)
+    if topic is None:
+        return []
+    rows = []
+    for _, log_ns, raw in reader.messages([topic]):
+        m = reader.decode(topic, raw)
+        if m.status.status < 0 or not (math.isfinite(m.latitude) and math.isfinite(m.longitude)):
+            continue
+        st = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+        c = m.position_covariance
+        known = m.position_covariance_type > 0
+        rows.append((st if st > 0 else log_ns * 1e-9, m.latitude, m.longitude,
+                     c[0] if known else 1.0, c[4] if known else 1.0))  # fmt: skip
+    if len(rows) < 2:
+        return []
+    a = np.asarray(rows, float)
+    a = a[np.argsort(a[:, 0], kind="stable")]
+    e, n, _ = geodetic_to_enu(a[:, 1], a[:, 2], np.zeros(len(a)), datum)
+    e, n = np.asarray(e, float), np.asarray(n, float)
+    dt = np.gradient(a[:, 0])
+    de, dn = np.gradient(e), np.gradient(n)
+    course = np.arctan2(dn, de)
+    speed = np.nan_to_num(np.hypot(de, dn) / np.where(dt > 0, dt, np.nan))
+    var_yaw = math.radians(10.0) ** 2
+    return [
+        (
+            a[i, 0],
+            e[i],
+            n[i],
+            *quaternion_from_yaw(float(course[i])),
+            a[i, 3],
+            a[i, 4],
+            0.0,
+            var_yaw,
+            float(speed[i]),
+        )  # fmt: skip
+        for i in range(len(a))
+    ]
