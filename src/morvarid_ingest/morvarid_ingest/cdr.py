@@ -45,29 +45,49 @@ def string_from_cdr(raw: bytes) -> str:
     return raw[8 : 8 + n - 1].decode("utf-8", errors="replace")
 
 
+_PLANS: dict = {}  # ROS message class -> (msgtype, [(field, kind, dtype)])
+
+
+def _plan(cls):
+    plan = _PLANS.get(cls)
+    if plan is None:
+        mod = cls.__module__.split(".")  # sensor_msgs.msg._nav_sat_fix
+        fields = []
+        for name, typ in cls.get_fields_and_field_types().items():
+            seq = "[" in typ or "sequence" in typ
+            base = typ.split("<")[-1].split("[")[0].rstrip(">")
+            if "/" in typ and not seq:
+                fields.append((name, "msg", None))
+            elif seq and base in _PRIMITIVE_ARRAYS:
+                fields.append((name, "array", _PRIMITIVE_ARRAYS[base]))
+            elif seq:
+                fields.append((name, "list", None))
+            else:
+                fields.append((name, "value", None))
+        plan = _PLANS[cls] = (f"{mod[0]}/msg/{cls.__name__}", fields)
+    return plan
+
+
 def _msgtype_of(msg) -> str:
-    mod = type(msg).__module__.split(".")  # sensor_msgs.msg._nav_sat_fix
-    return f"{mod[0]}/msg/{type(msg).__name__}"
+    return _plan(type(msg))[0]
 
 
 def to_typestore(msg, store):
     """A ROS Python message -> the typestore's dataclass instance of the same type."""
-    cls = store.types[_msgtype_of(msg)]
+    msgtype, fields = _plan(type(msg))
     values = {}
-    for name, typ in msg.get_fields_and_field_types().items():
+    for name, kind, dtype in fields:
         v = getattr(msg, name)
-        if "/" in typ and "sequence" not in typ and "[" not in typ:
+        if kind == "value":
+            values[name] = v
+        elif kind == "msg":
             values[name] = to_typestore(v, store)
-            continue
-        base = typ.split("<")[-1].split("[")[0].rstrip(">")
-        if ("[" in typ or "sequence" in typ) and base in _PRIMITIVE_ARRAYS:
-            values[name] = np.asarray(v, dtype=_PRIMITIVE_ARRAYS[base])
-        elif "[" in typ or "sequence" in typ:
+        elif kind == "array":
+            values[name] = np.asarray(v, dtype=dtype)
+        else:
             values[name] = [to_typestore(x, store) if hasattr(x, "get_fields_and_field_types")
                             else x for x in v]  # fmt: skip
-        else:
-            values[name] = v
-    return cls(**values)
+    return store.types[msgtype](**values)
 
 
 def ros_to_cdr(msg, msgtype: str) -> bytes:

@@ -33,7 +33,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from morvarid_common import contract
-from morvarid_common.framing import NMEA_MAX_LENGTH, LineAssembler, split_checksum, tag_block
+from morvarid_common.framing import (
+    NMEA_MAX_LENGTH,
+    Frame,
+    LineAssembler,
+    split_checksum,
+    tag_block,
+)
 
 from . import cdr, logfmt
 from .devices import SONARS, DeviceMap, DeviceMapError
@@ -239,7 +245,16 @@ class Ingest:
             else:
                 own_prefix = self._prefix_time(p)
                 g[f"prefix_{p[0]}"] += 1
-        frames = self.assembler.feed(line[k:] + b"\n")
+        rest = line[k:]
+        if rest.count(b"$") + rest.count(b"!") == 1 and b"\\" not in rest and b"\x00" not in rest:
+            # one sentence on the line (the common case): no need for the assembler
+            text = rest.decode("latin-1")
+            if len(text) > 1:
+                self._frame(Frame(text, None if len(text) <= 4096 else "too_long"), own_prefix)
+            else:
+                self.assembler.junk_bytes += 1
+            return
+        frames = self.assembler.feed(rest + b"\n")
         if len(frames) > 1:
             g["glued_lines"] += 1
             self.quirks["glued_sentences"] += len(frames) - 1
@@ -271,6 +286,9 @@ class Ingest:
 
     def _frame(self, frame, own_prefix) -> None:
         text = frame.text
+        if frame.reject is not None:  # over the assembler's 4096 characters
+            self._reject("unknown", "too_long", text)
+            return
         start = text[0]
         cs = split_checksum(text)
         payload = cs.payload

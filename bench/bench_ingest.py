@@ -1,0 +1,139 @@
+"""Bench: ``morvarid ingest`` speed (lines/s, one core) and memory on a long log.
+
+Generates a SIMULATED NMEA log once (``--mb`` MB: a 5 Hz GNSS with GGA/RMC/GSA/GSV, a
+10 Hz HDT compass, a DPT sounder, some garbage; made-up values), then measures on it:
+
+- baseline: plain line splitting of the whole file (``bytes.splitlines`` per 1 MiB
+  read), lines/s;
+- ingest without the parsed topics (``Settings(parse=False)``: framing, checks, device,
+  time line, raw topics to MCAP) over the whole file, with the peak RSS printed at every
+  tenth of the file (memory flat: the peaks stay level);
+- full ingest (raw + the drivers' parsed topics) over the first ``--parse-mb`` MB.
+
+Prints lines/s of each, the ratios to the baseline, and the target (50,000 lines/s on
+one core). The log and the bags are deleted afterwards.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+TARGET = 50_000
+
+
+def generate(path: Path, mb: float) -> int:
+    from morvarid_common.framing import with_checksum
+
+    limit = int(mb * 1e6)
+    n = 0
+    size = 0
+    i = 0
+    with open(path, "wb") as f:
+        while size < limit:
+            block = []
+            for _ in range(2000):
+                tod = 43200.0 + i * 0.2
+                hh, mm, ss = int(tod // 3600) % 24, int(tod % 3600 // 60), tod % 60
+                ts = f"{hh:02d}{mm:02d}{ss:05.2f}"
+                lat = f"3651.{(i * 7) % 100000:05d}"
+                block += [
+                    with_checksum(f"GPGGA,{ts},{lat},N,05322.14000,E,1,10,0.9,-27.4,M,-18.2,M,,"),
+                    with_checksum(f"GPRMC,{ts},A,{lat},N,05322.14000,E,2.0,90.0,150618,,,A"),
+                    with_checksum("GPGSA,A,3,02,05,12,15,18,24,25,29,,,,,1.5,0.9,1.3"),
+                    with_checksum(
+                        "GPGSV,3,1,12,01,40,083,46,02,17,308,41,12,07,344,39,14,22,228,45"
+                    ),
+                    with_checksum(f"HEHDT,{i % 360}.{i % 10},T"),
+                    with_checksum(f"HEHDT,{i % 360}.{(i + 5) % 10},T"),
+                    with_checksum(f"SDDPT,{i % 30}.{i % 10},0.5"),
+                ]
+                if i % 97 == 0:
+                    block.append("\x00\xff#garbage$GPGGA,12")
+                i += 1
+            data = ("\r\n".join(block) + "\r\n").encode("latin-1")
+            f.write(data)
+            size += len(data)
+            n += len(block)
+    return n
+
+
+def baseline(path: Path) -> tuple[int, float]:
+    t = time.perf_counter()
+    n = 0
+    tail = b""
+    with open(path, "rb") as f:
+        while True:
+            data = f.read(1 << 20)
+            if not data:
+                break
+            parts = (tail + data).split(b"\n")
+            tail = parts.pop()
+            n += len(parts)
+    return n + (1 if tail else 0), time.perf_counter() - t
+
+
+def peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def run_ingest(path: Path, out: Path, parse: bool, rss: list | None) -> tuple[int, float]:
+    from morvarid_ingest import ingest
+
+    def progress(_name, done, total):
+        if rss is not None and len(rss) < 10 and done >= total * (len(rss) + 1) / 10:
+            rss.append(peak_rss_mb())
+
+    ing = ingest.Ingest(out, ingest.Settings(parse=parse), progress=progress)
+    t = time.perf_counter()
+    ing.add_file(path)
+    summ = ing.close()
+    return summ["lines"], time.perf_counter() - t
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--mb", type=float, default=500.0, help="size of the generated log")
+    ap.add_argument("--parse-mb", type=float, default=10.0, help="MB ingested with parsing")
+    args = ap.parse_args(argv)
+    tmp = Path(tempfile.mkdtemp(prefix="bench-ingest-"))
+    try:
+        log = tmp / "sim.log"
+        t = time.perf_counter()
+        n = generate(log, args.mb)
+        print(f"SIMULATED log: {log.stat().st_size / 1e6:.0f} MB, {n} lines "
+              f"(generated in {time.perf_counter() - t:.0f} s)")  # fmt: skip
+        nb, tb = baseline(log)
+        base = nb / tb
+        print(f"baseline (plain line splitting): {nb} lines in {tb:.2f} s = {base:,.0f} lines/s")
+        rss: list = []
+        r0 = peak_rss_mb()
+        nr, tr = run_ingest(log, tmp / "raw", False, rss)
+        raw = nr / tr
+        print(f"ingest, raw topics only: {nr} lines in {tr:.1f} s = {raw:,.0f} lines/s "
+              f"(ratio to baseline {raw / base:.4f}; target {TARGET:,}: {raw / TARGET:.2f}x)")  # fmt: skip
+        print("peak RSS (MB) before and at each tenth of the log: "
+              + " ".join(f"{v:.0f}" for v in [r0, *rss]))  # fmt: skip
+        head = tmp / "head.log"
+        with open(log, "rb") as src, open(head, "wb") as dst:
+            dst.write(src.read(int(args.parse_mb * 1e6)))
+            dst.write(src.readline())
+        shutil.rmtree(tmp / "raw")
+        npar, tp = run_ingest(head, tmp / "parsed", True, None)
+        full = npar / tp
+        print(f"ingest with parsed topics (first {args.parse_mb:g} MB): {npar} lines in {tp:.1f} s"
+              f" = {full:,.0f} lines/s (ratio to baseline {full / base:.4f}; target "
+              f"{TARGET:,}: {full / TARGET:.2f}x)")  # fmt: skip
+        print(f"peak RSS at the end: {peak_rss_mb():.0f} MB")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
