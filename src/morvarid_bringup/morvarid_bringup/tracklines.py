@@ -81,10 +81,10 @@ def bag_datum(custom: dict):
     return lat, lon, 0.0
 
 
-def fix_track(reader):
-    """(t, x, y, course, speed, datum) from a bag's gnss/fix, or None without fixes."""
+def _fixes(reader):
+    """(t, lat, lon, var_e, var_n) rows of a bag's gnss/fix with STATUS_FIX or better, in
+    time order (variances 1 m^2 when the fix has none), or None with fewer than two."""
     from morvarid_common import contract
-    from morvarid_common.geodesy import geodetic_to_enu
 
     topic = reader.find(contract.GNSS_FIX)
     if topic is None:
@@ -95,18 +95,33 @@ def fix_track(reader):
         if m.status.status < 0 or not (math.isfinite(m.latitude) and math.isfinite(m.longitude)):
             continue
         st = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-        rows.append((st if st > 0 else log_ns * 1e-9, m.latitude, m.longitude))
+        c = m.position_covariance
+        known = m.position_covariance_type > 0
+        rows.append((st if st > 0 else log_ns * 1e-9, m.latitude, m.longitude,
+                     c[0] if known else 1.0, c[4] if known else 1.0))  # fmt: skip
     if len(rows) < 2:
         return None
     a = np.asarray(rows, float)
-    a = a[np.argsort(a[:, 0], kind="stable")]
-    datum = bag_datum(reader.custom_data) or (a[0, 1], a[0, 2], 0.0)
+    return a[np.argsort(a[:, 0], kind="stable")]
+
+
+def _enu_course_speed(a, datum):
+    from morvarid_common.geodesy import geodetic_to_enu
+
     e, n, _ = geodetic_to_enu(a[:, 1], a[:, 2], np.zeros(len(a)), datum)
     e, n = np.asarray(e, float), np.asarray(n, float)
     de, dn, dt = np.gradient(e), np.gradient(n), np.gradient(a[:, 0])
-    dt = np.where(dt > 0, dt, np.nan)
-    course = np.arctan2(dn, de)
-    speed = np.nan_to_num(np.hypot(de, dn) / dt)
+    speed = np.nan_to_num(np.hypot(de, dn) / np.where(dt > 0, dt, np.nan))
+    return e, n, np.arctan2(dn, de), speed
+
+
+def fix_track(reader):
+    """(t, x, y, course, speed, datum) from a bag's gnss/fix, or None without fixes."""
+    a = _fixes(reader)
+    if a is None:
+        return None
+    datum = bag_datum(reader.custom_data) or (a[0, 1], a[0, 2], 0.0)
+    e, n, course, speed = _enu_course_speed(a, datum)
     return a[:, 0], e, n, course, speed, datum
 
 
@@ -129,33 +144,12 @@ def fix_pose_rows(reader, datum) -> list:
     quaternion, var_x, var_y, cov_xy, var_yaw, speed) from gnss/fix: the fix's own
     horizontal variances (NavSatFix ENU covariance; 1 m^2 when unknown), the course over
     ground as heading with a (10 deg)^2 variance."""
-    from morvarid_common import contract
     from morvarid_common.angles import quaternion_from_yaw
-    from morvarid_common.geodesy import geodetic_to_enu
 
-    topic = reader.find(contract.GNSS_FIX)
-    if topic is None:
+    a = _fixes(reader)
+    if a is None:
         return []
-    rows = []
-    for _, log_ns, raw in reader.messages([topic]):
-        m = reader.decode(topic, raw)
-        if m.status.status < 0 or not (math.isfinite(m.latitude) and math.isfinite(m.longitude)):
-            continue
-        st = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-        c = m.position_covariance
-        known = m.position_covariance_type > 0
-        rows.append((st if st > 0 else log_ns * 1e-9, m.latitude, m.longitude,
-                     c[0] if known else 1.0, c[4] if known else 1.0))  # fmt: skip
-    if len(rows) < 2:
-        return []
-    a = np.asarray(rows, float)
-    a = a[np.argsort(a[:, 0], kind="stable")]
-    e, n, _ = geodetic_to_enu(a[:, 1], a[:, 2], np.zeros(len(a)), datum)
-    e, n = np.asarray(e, float), np.asarray(n, float)
-    dt = np.gradient(a[:, 0])
-    de, dn = np.gradient(e), np.gradient(n)
-    course = np.arctan2(dn, de)
-    speed = np.nan_to_num(np.hypot(de, dn) / np.where(dt > 0, dt, np.nan))
+    e, n, course, speed = _enu_course_speed(a, datum)
     var_yaw = math.radians(10.0) ** 2
     return [
         (
