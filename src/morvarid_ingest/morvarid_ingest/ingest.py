@@ -232,8 +232,11 @@ class Ingest:
         g["lines"] += 1
         m = _START.search(line)
         if m is None:
-            g["lines_without_sentence"] += 1
-            self.assembler.junk_bytes += len(line)
+            if line[:1] == b"#":
+                self.quirks["comment_lines"] += 1
+            else:
+                g["lines_without_sentence"] += 1
+                self.assembler.junk_bytes += len(line)
             return
         k = m.start()
         own_prefix = None
@@ -406,8 +409,6 @@ class Ingest:
         self._topic(item.raw_topic, _STRING)
         self.writer.write(item.raw_topic, ns, cdr.string_cdr(item.text))
         st = self.devices[item.device]
-        if st.last_t is not None and t - st.last_t > self.settings.gap:
-            pass  # gaps are counted on the GNSS/prefix time line (Timeline)
         st.last_t = t
         if self.reparser is None:
             return
@@ -442,6 +443,10 @@ class Ingest:
                 if core.stats.good_total or rej:
                     rep[key] = {"good": core.stats.good_total, "rejected": rej}
         tl = self.timeline
+        quirks = Counter(self.quirks)
+        for d in self.devices.values():
+            quirks["multiplexed_talkers"] += len(d.talkers) > 1
+            quirks["numeric_talkers"] += any(t.isdigit() for t in d.talkers)
         return {
             "inputs": self.inputs,
             "devices": {k: v.as_dict() for k, v in sorted(self.devices.items())},
@@ -455,7 +460,7 @@ class Ingest:
             "backward_jumps": len(tl.backward),
             "time_resets": tl.resets,
             "duplicate_epochs": tl.duplicate_epochs,
-            "quirks": dict(sorted(self.quirks.items())),
+            "quirks": {k: v for k, v in sorted(quirks.items()) if v},
             "fixes": self.fixes,
             "drivers": rep,
             "datum": list(self.datum) if self.datum else None,

@@ -36,7 +36,7 @@ def test_humminbird_powerboat_log(tmp_path):
     assert s["devices"]["gnss"]["backward_jumps"] == 1  # 194124 -> 194111 (the file's note)
     assert s["devices"]["gnss"]["max_backward_s"] == pytest.approx(13.0)
     assert s["quirks"]["time_backwards"] == 1
-    assert s["quirks"]["junk_bytes"] > 0  # the '#' header lines
+    assert s["quirks"]["comment_lines"] == 11  # the '#' header lines
     assert s["devices"]["sonar_center"]["types"] == {"DPT": 33, "MTW": 16}
     assert s["fixes"] == 32
     with bagmod.BagReader(out) as r:
@@ -78,6 +78,7 @@ def test_signalk_gateway_log_without_time(tmp_path):
     assert d["sonar_center"]["types"] == {"DBS": 2, "DBT": 2}
     assert d["other"]["types"] == {"MWV": 19}
     assert s["quirks"]["no_time"] == 1 and s["quirks"]["repeated_sentences"] > 0
+    assert s["quirks"]["numeric_talkers"] == 3 and s["quirks"]["multiplexed_talkers"] == 3
     assert s["drivers"]["compass"]["good"] == 47
     with bagmod.BagReader(out) as r:
         assert r.counts[r.find(contract.COMPASS_HEADING)] > 0
