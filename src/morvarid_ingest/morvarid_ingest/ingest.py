@@ -182,7 +182,7 @@ class Ingest:
         lines_before = self.glob["lines"]
         done = 0
         with stream:
-            raw = stream.raw if hasattr(stream, "raw") else None
+            raw = getattr(stream, "fileobj", None)  # gzip: progress on the compressed bytes
             while True:
                 data = stream.read(CHUNK)
                 if not data:
@@ -318,7 +318,10 @@ class Ingest:
             return
         own = own_prefix
         dup_key = None
-        formatter = address[2:] if len(address) == 5 and start == "$" else address
+        proprietary = address[0] == "P" and not address[1].isdigit()
+        formatter = (
+            address[2:] if len(address) == 5 and start == "$" and not proprietary else address
+        )
         if own is None and frame.tag:
             t_tag, ok = logfmt.tag_time(frame.tag)
             self.glob["tag_blocks"] += 1
@@ -343,7 +346,7 @@ class Ingest:
         st.last_text = text
         st.sentences += 1
         st.types[formatter] += 1
-        if len(address) == 5 and address[0] != "P":
+        if len(address) == 5 and not proprietary and start == "$":
             st.talkers[address[:2]] += 1
         if dev in SONARS:
             text = tag_block(dev.split("_", 1)[1]) + text
@@ -447,6 +450,9 @@ class Ingest:
         for d in self.devices.values():
             quirks["multiplexed_talkers"] += len(d.talkers) > 1
             quirks["numeric_talkers"] += any(t.isdigit() for t in d.talkers)
+        for dev, name in (("ais", "ais_kept_raw"), ("other", "unknown_or_proprietary_kept_raw")):
+            if dev in self.devices:
+                quirks[name] += self.devices[dev].sentences
         return {
             "inputs": self.inputs,
             "devices": {k: v.as_dict() for k, v in sorted(self.devices.items())},
