@@ -100,12 +100,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mb", type=float, default=500.0, help="size of the generated log")
     ap.add_argument("--parse-mb", type=float, default=10.0, help="MB ingested with parsing")
+    ap.add_argument("--log", type=Path, help="an already generated log to use (not deleted)")
     args = ap.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="bench-ingest-"))
     try:
-        log = tmp / "sim.log"
+        log = args.log or tmp / "sim.log"
         t = time.perf_counter()
-        n = generate(log, args.mb)
+        n = generate(log, args.mb) if args.log is None else sum(1 for _ in open(log, "rb"))
         print(f"SIMULATED log: {log.stat().st_size / 1e6:.0f} MB, {n} lines "
               f"(generated in {time.perf_counter() - t:.0f} s)")  # fmt: skip
         nb, tb = baseline(log)

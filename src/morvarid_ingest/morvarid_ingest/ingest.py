@@ -58,6 +58,7 @@ TIMED = {"GGA": 1, "RMC": 1, "GLL": 5, "ZDA": 1, "GNS": 1, "GST": 1}
 _START = re.compile(rb"[$!\\]")
 _STRING = "std_msgs/msg/String"
 CHUNK = 1 << 20
+CHUNK_INTERVAL = 1e9  # s of log time: never (see Ingest)
 
 
 @dataclass
@@ -129,7 +130,12 @@ class Ingest:
         self.settings = s = settings or Settings()
         self.devmap = DeviceMap.load(s.device_map)
         self.bagmod = bagmod
-        self.writer = bagmod.BagWriter(out, custom_data={bagmod.SOURCE_KEY: SOURCE})
+        # chunks closed by size (1 MiB), not by the recorder's 1 s of log time: an MCAP
+        # keeps an index entry per chunk in memory until its summary, so a day of log
+        # in 1 s chunks would grow the memory (86,400 entries)
+        self.writer = bagmod.BagWriter(
+            out, custom_data={bagmod.SOURCE_KEY: SOURCE}, chunk_interval=CHUNK_INTERVAL
+        )
         self.devices: dict[str, DeviceStats] = {}
         self.glob: Counter = Counter()
         self.inputs: list[dict] = []
