@@ -9,7 +9,7 @@
 
   <exec_depend>morvarid_common</exec_depend>
   <exec_depend>morvarid_drivers</exec_depend>
-  <exec_depend>morvarid_bringup</exec_depend>
+  <exec_depend>morvarid_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
@@ -17,6 +17,8 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>morvarid_bathy</test_depend>
+  <test_depend>morvarid_report</test_depend>
+  <test_depend>morvarid_bringup</test_depend>
   <test_depend>python3-pynmea2</test_depend>
 
   <export>

@@ -91,7 +91,7 @@ def to_typestore(msg, store):
 
 
 def ros_to_cdr(msg, msgtype: str) -> bytes:
-    from morvarid_bringup import bag as bagmod
+    from morvarid_bag import bag as bagmod
 
     store = bagmod.typestore()
     return bytes(store.serialize_cdr(to_typestore(msg, store), msgtype))

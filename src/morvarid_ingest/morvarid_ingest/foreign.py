@@ -77,7 +77,7 @@ def plan(connections, remap: dict, first_strings: dict) -> tuple[dict, list]:
 def convert(path, out, remaps=(), datum: str = "auto") -> dict:
     from rosbags.highlevel import AnyReader
 
-    from morvarid_bringup import bag as bagmod
+    from morvarid_bag import bag as bagmod
 
     from . import cdr
 

@@ -9,7 +9,7 @@ a device (``devices.DeviceMap``), given its time (``timeline``), and written:
   (``gnss/nmea``, ``compass/nmea``, ``imu/raw``, ``sonar/nmea`` with a TAG block naming
   the sounder, as sonar_node records it); AIS, wind, proprietary and unknown sentences
   on ``field/nmea``;
-- parsed, through the drivers' own pipeline (``morvarid_bringup.replay.Reparser``, the
+- parsed, through the drivers' own pipeline (``morvarid_bag.replay.Reparser``, the
   code ``morvarid replay --reparse`` runs): gnss/fix, gnss/vel, gnss/time_reference,
   compass/heading, imu/data, sonar/<name>/depth, sonar/water_temperature; plus the
   device map's field rules (proprietary heading/attitude/depth).
@@ -125,7 +125,7 @@ class Ingest:
     """One ingest run: ``add_file(path)`` for each input, then ``close()``."""
 
     def __init__(self, out, settings: Settings | None = None, progress=None):
-        from morvarid_bringup import bag as bagmod
+        from morvarid_bag import bag as bagmod
 
         self.settings = s = settings or Settings()
         self.devmap = DeviceMap.load(s.device_map)
@@ -145,7 +145,7 @@ class Ingest:
         self.progress = progress
         self.reparser = None
         if s.parse:
-            from morvarid_bringup.replay import Reparser
+            from morvarid_bag.replay import Reparser
 
             self.reparser = Reparser()
         self.clock = GnssClock(self._date_midnight(s.date))
@@ -561,7 +561,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    from morvarid_bringup import bag as bagmod
+    from morvarid_bag import bag as bagmod
 
     if args.datum != "auto":
         try:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from morvarid_bringup import bathy, report, tracklines
+from morvarid_report import bathy, report, tracklines
 from morvarid_ingest import ingest
 
 HUMMINBIRD = Path(__file__).parent / "data" / "field" / "gpsd" / "humminbird-M37.log"

@@ -12,11 +12,11 @@ import json
 from pathlib import Path
 
 import pytest
-from morvarid_bringup.replay import RAW_TOPICS, Reparser
+from morvarid_bag.replay import RAW_TOPICS, Reparser
 from morvarid_common import contract
 from morvarid_common.framing import with_checksum
 
-from morvarid_bringup import bag as bagmod
+from morvarid_bag import bag as bagmod
 from morvarid_ingest import cdr, ingest
 
 FIELD = Path(__file__).parent / "data" / "field"

@@ -8,8 +8,8 @@ from morvarid_common import contract
 from morvarid_common.framing import with_checksum
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from morvarid_bringup import bag as bagmod
-from morvarid_bringup import report
+from morvarid_bag import bag as bagmod
+from morvarid_report import report
 from morvarid_ingest import cdr, foreign
 
 

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from morvarid_common import contract
 from morvarid_common.framing import with_checksum
 
-from morvarid_bringup import bag as bagmod
+from morvarid_bag import bag as bagmod
 from morvarid_ingest import cdr, ingest
 
 RAW = (contract.GNSS_NMEA, contract.COMPASS_NMEA, contract.IMU_RAW, contract.SONAR_NMEA,
