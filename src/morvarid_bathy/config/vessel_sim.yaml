@@ -22,18 +22,18 @@ transducers:
     lever_arm: [0.0, 0.6, -0.3]
     draft: 0.3               # m below the waterline
     published_offset: 0.3    # sonar_node offsets[port]: already added to the range
-    latency: 0.0             # s; the simulated sounder has none (a later step adds one)
+    latency: 0.05            # s; the simulator's sonar_latency
     set_sound_speed: 1500.0  # m/s
     beam_width_deg: 8.0
     sigma_a: 0.03            # m, the simulator's sonar_noise
-    sigma_b: 0.001
+    sigma_b: 0.001           # the simulator's sonar_noise_b
     min_range: 0.3
     max_range: 100.0
   center:
     lever_arm: [0.0, 0.0, -0.3]
     draft: 0.3
     published_offset: 0.3
-    latency: 0.0
+    latency: 0.05
     set_sound_speed: 1500.0
     beam_width_deg: 8.0
     sigma_a: 0.03
@@ -44,7 +44,7 @@ transducers:
     lever_arm: [0.0, -0.6, -0.3]
     draft: 0.3
     published_offset: 0.3
-    latency: 0.0
+    latency: 0.05
     set_sound_speed: 1500.0
     beam_width_deg: 8.0
     sigma_a: 0.03
@@ -72,12 +72,16 @@ water_level:
   source: constant
   constant: 0.0
   gauge_file: ""
-  sigma: 0.02
+  sigma: 0.0                 # the simulated water level is exact
 
+# a-priori budget (1 sigma) MATCHED TO THE SIMULATOR: it injects no draft, squat or heave
+# error (a real boat's file carries its measured values, e.g. draft 0.02, squat 0.01,
+# heave 0.02, water level 0.02 m), so those parts are 0 here and the reported TVU can be
+# checked for calibration against the simulated seabed
 budget:
-  draft: 0.02
-  squat: 0.01
-  heave: 0.02
+  draft: 0.0
+  squat: 0.0
+  heave: 0.0
   latency: 0.005
   lever_arm: 0.01
   horizontal_position: 1.0

@@ -23,15 +23,17 @@ single-beam soundings of this boat:
    distance ``|z - mu| / sqrt(v' + var)`` if that is below ``gate`` (Calder and Mayer's
    4 sigma), else it starts a new hypothesis.
 4. Disambiguation: the hypothesis with the most soundings (CUBE's "number of samples"
-   rule); the node reports its mean, its 95 % uncertainty (1.96 sqrt(posterior
-   variance)), the number of hypotheses and the chosen one's share of the node's
-   soundings (its strength).
+   rule); the node reports its mean, its 95 % uncertainty, the number of hypotheses and
+   the chosen one's share of the node's soundings (its strength). The uncertainty is
+   1.96 sqrt(max(posterior variance, the hypothesis's sample variance)): the Kalman
+   posterior falls as 1/n and holds neither the soundings' common errors nor the depth
+   change across the capture disc (single-beam soundings lie on one side of most
+   nodes), which the sample spread does; 1.96 times the posterior alone held 53 % of
+   the node errors on a simulated survey, the sample variance 94.5 % (README).
 
 Not implemented: CUBE's intervention monitor (the Bayes-factor run-length test that
 spawns a hypothesis on a slow change; the gate spawns them on jumps) and the other
-disambiguation rules (prior, likelihood, predicted surface). The posterior variance
-falls as 1/n like any mean's and so does not hold the soundings' common (systematic)
-errors: the weighted-mean grid's "greater of" uncertainty is the product's default.
+disambiguation rules (prior, likelihood, predicted surface).
 """
 
 from __future__ import annotations
@@ -70,7 +72,8 @@ class _Node:
 
     def __init__(self):
         self.queue: list[tuple[float, float]] = []  # (depth, variance) sorted by depth
-        self.hyp: list[list[float]] = []  # [mean, variance, count]
+        # [mean, variance, count, mean of the offered variances, Welford M2, plain mean]
+        self.hyp: list[list[float]] = []
 
     def offer(self, z: float, v: float, qlen: int, gate: float) -> None:
         bisect.insort(self.queue, (z, v))
@@ -90,12 +93,24 @@ class _Node:
             if d < best_d:
                 best, best_d = h, d
         if best is None or best_d > gate:
-            self.hyp.append([z, v, 1.0])
+            self.hyp.append([z, v, 1.0, v, 0.0, z])
             return
         k = best[1] / (best[1] + v)
         best[0] += k * (z - best[0])
         best[1] *= 1.0 - k
         best[2] += 1.0
+        best[3] += (v - best[3]) / best[2]
+        d = z - best[5]
+        best[5] += d / best[2]
+        best[4] += d * (z - best[5])
+
+
+def _node_variance(h) -> float:
+    """The hypothesis's sample variance (its offered variance with one sounding), never
+    below the Kalman posterior: see the module docstring, step 4."""
+    n = h[2]
+    sample = h[4] / (n - 1) if n > 1 else h[3]
+    return max(h[1], sample)
 
 
 def cube_grid(x, y, z, tvu95, thu95, spec: GridSpec, cfg: CubeConfig | None = None):
@@ -151,7 +166,7 @@ def cube_grid(x, y, z, tvu95, thu95, spec: GridSpec, cfg: CubeConfig | None = No
         total = sum(h[2] for h in node.hyp)
         best = max(node.hyp, key=lambda h: (h[2], -h[1]))
         depth[key] = best[0]
-        unc[key] = s44.K_VERTICAL_95 * math.sqrt(best[1])
+        unc[key] = s44.K_VERTICAL_95 * math.sqrt(_node_variance(best))
         count[key] = int(total)
         nhyp[key] = len(node.hyp)
         strength[key] = best[2] / total

@@ -40,7 +40,9 @@ def test_a_150_ms_latency_is_recovered_within_20_ms_from_reciprocal_lines():
     data, _ = survey.make(v)
     s = pipeline.process(data, v, georef.Geodesy(36.856451, 53.369))
     cal = calibrate.latency_from_reciprocal_lines(s)
-    assert cal["latency_correction_s"] == pytest.approx(0.15, abs=0.02)
+    # the correction to add to the vessel file's latency (the simulator's 50 ms)
+    file_latency = v.transducer("center").latency
+    assert cal["latency_correction_s"] + file_latency == pytest.approx(0.15, abs=0.02)
     assert 0 < cal["sigma_s"] < 0.02  # optimistic: it takes the nodes as independent
     with pytest.raises(ValueError):
         one_way = synthetic.SyntheticSurvey(seabed=along_slope, lines=1).make(v)[0]

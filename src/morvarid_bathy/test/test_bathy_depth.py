@@ -16,7 +16,11 @@ DATUM = (36.856451, 53.369, 0.0)
 
 @pytest.fixture(scope="module")
 def sim_vessel():
-    return vessel.load(vessel.default_path())
+    # the file's sounder latency (the simulator's 50 ms) off: these tests give ping times
+    v = vessel.load(vessel.default_path())
+    return dataclasses.replace(
+        v, transducers=tuple(dataclasses.replace(t, latency=0.0) for t in v.transducers)
+    )
 
 
 @pytest.fixture(scope="module")

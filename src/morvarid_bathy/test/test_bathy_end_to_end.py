@@ -61,8 +61,10 @@ def test_uncorrected_the_injected_errors_show(case):
     assert np.mean(e["port"]["dz"]) - np.mean(e["center"]["dz"]) == pytest.approx(
         -DRAFT_BIAS, abs=0.005
     )
-    # 150 ms late stamps at 1.1 m/s: soundings placed 0.165 m ahead along the track
-    assert np.mean(e["center"]["along"]) == pytest.approx(1.1 * LATENCY, abs=0.03)
+    # 150 ms late stamps, the file says 50 ms: at 1.1 m/s the soundings lie 0.11 m ahead
+    late = LATENCY - v.transducer("center").latency
+    assert late == pytest.approx(0.1)
+    assert np.mean(e["center"]["along"]) == pytest.approx(1.1 * late, abs=0.03)
 
 
 def test_corrected_soundings_are_unbiased_and_within_special_order(case, tmp_path):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from morvarid_bathy import georef, pipeline, qc, synthetic, vessel
@@ -9,7 +11,11 @@ from morvarid_bathy import georef, pipeline, qc, synthetic, vessel
 
 @pytest.fixture(scope="module")
 def sim_vessel():
-    return vessel.load(vessel.default_path())
+    # the file's sounder latency (the simulator's 50 ms) off: these tests give ping times
+    v = vessel.load(vessel.default_path())
+    return dataclasses.replace(
+        v, transducers=tuple(dataclasses.replace(t, latency=0.0) for t in v.transducers)
+    )
 
 
 @pytest.fixture(scope="module")

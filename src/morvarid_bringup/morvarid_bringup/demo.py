@@ -9,6 +9,8 @@ recorded and reported.
 2. ``morvarid report`` on the run's bag: the per-line table (the paper's Table 3
    statistics) printed, ``report.json`` and the plots (Fig. 5, 6, 7 style) written into
    the run directory.
+3. ``morvarid bathy`` on the same bag: soundings, depth grids (GeoTIFF, BAG), the depth
+   and coverage maps (PNG) into ``run_dir/bathy`` and a short S-44 summary printed.
 
 Everything it makes is simulated and labelled so (bag metadata, report header, plots).
 """
@@ -93,13 +95,18 @@ def main(argv: list[str] | None = None) -> int:
     rcode = report.main(rep)
     with open(run_dir / "report.json", "w") as out, contextlib.redirect_stdout(out):
         report.main([str(bag), "--json"])
+    print("\nmorvarid demo: the survey product (morvarid bathy):\n", flush=True)
+    from . import bathy
+
+    if bathy.main([str(bag), "--out", str(run_dir / "bathy")]) != 0:
+        print("morvarid demo: morvarid bathy made no depth map (see above)", file=sys.stderr)
     if not completed:
         print(
             "morvarid demo: the mission did NOT complete (see the launcher output above)",
             file=sys.stderr,
         )
         return code or 1
-    print(f"\nmorvarid demo: mission complete; plots and report.json in {run_dir}")
+    print(f"\nmorvarid demo: mission complete; plots, report.json and bathy/ in {run_dir}")
     return rcode
 
 

@@ -119,6 +119,10 @@ def test_drivers_follow_the_simulated_hull(tmp_path):
                 f"run_dir:={run_dir}",
                 "-p",
                 f'device_dropouts:="[[compass, {DROPOUT[0]}, {DROPOUT[1]}]]"',
+                # the sounders' gross errors off: this test checks the drivers' depths
+                # against the seabed (morvarid_bathy's tests check the chain's flags)
+                *("-p", "sonar_spike_rate:=0.0", "-p", "sonar_double_echo_rate:=0.0"),
+                *("-p", "sonar_dropout_rate:=0.0"),
             ],
         )
 

@@ -37,6 +37,7 @@ class ShelfParams:
     n_relief: int = 5
     min_depth: float = 0.3
     seed: int = 1
+    bumps: tuple = ()  # ((east, north, height, sigma), ...): height + shoaler, m
 
     def validate(self) -> None:
         if not self.min_depth > 0:
@@ -47,6 +48,9 @@ class ShelfParams:
             raise ValueError("need 0 < relief_wavelength_min <= relief_wavelength_max")
         if self.n_relief < 0:
             raise ValueError("n_relief must be >= 0")
+        for b in self.bumps:
+            if len(b) != 4 or not b[3] > 0:
+                raise ValueError(f"bump needs (east, north, height, sigma > 0), got {b}")
         for name in ("depth0", "slope_north", "slope_east"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite")
@@ -82,12 +86,16 @@ class ShelfSeabed:
             d = p.depth0 + p.slope_north * n + p.slope_east * e
             for a, ke, kn, ph in self._terms:
                 d += a * math.sin(ke * e + kn * n + ph)
+            for be, bn, bh, bs in p.bumps:
+                d -= bh * math.exp(-((e - be) ** 2 + (n - bn) ** 2) / (2 * bs * bs))
             return d if d > p.min_depth else p.min_depth
         e = np.asarray(east, dtype=float)
         n = np.asarray(north, dtype=float)
         d = p.depth0 + p.slope_north * n + p.slope_east * e
         for a, ke, kn, ph in self._terms:
             d = d + a * np.sin(ke * e + kn * n + ph)
+        for be, bn, bh, bs in p.bumps:
+            d = d - bh * np.exp(-((e - be) ** 2 + (n - bn) ** 2) / (2 * bs * bs))
         return np.maximum(d, p.min_depth)
 
 

@@ -49,6 +49,7 @@ sim_hull:
     seabed_slope_north: 0.02  # default shelf: depth gain per m North
     seabed_relief: 0.6  # default shelf: relief amplitude, m
     seabed_seed: 1  # default shelf: relief seed
+    seabed_bumps: "[[60.0, 12.0, 0.8, 6.0], [110.0, 38.0, -0.6, 10.0]]"  # default shelf: features of known size, YAML [[east, north, height, sigma], ...] Gaussian bumps (height m, + shoaler; sigma m); "" = none
     battery_capacity_wh: 8000.0  # pack energy, Wh
     battery_initial_soc: 1.0  # initial state of charge, 0..1
     battery_hotel_power: 60.0  # electronics load, W
@@ -81,7 +82,14 @@ sim_hull:
     sonar_center_xy: [0.0, 0.0]  # center sounder [x, y] in body, m
     sonar_stbd_xy: [0.0, -0.6]  # starboard sounder [x, y] in body, m
     sonar_transducer_depth: 0.3  # transducer depth below the surface, m
-    sonar_noise: 0.03  # sounding noise, m
+    sonar_noise: 0.03  # sounding noise a, m (sigma sqrt(a^2 + (b d)^2))
+    # the SIMULATED sounder error model (morvarid_model.sounder): plausible defaults
+    sonar_noise_b: 0.001  # sounding noise b, per m of depth
+    sonar_latency: 0.05  # sounder latency: the ping is this much older, s
+    sonar_beam_width_deg: 8.0  # beam width, deg: the shallowest return in the cone (0 = on the axis)
+    sonar_spike_rate: 0.003  # share of pings with a 0.5-3 m spike
+    sonar_double_echo_rate: 0.002  # share of pings giving the second echo
+    sonar_dropout_rate: 0.005  # share of pings with no bottom
     sonar_max_range: 100.0  # sounder range scale; deeper gives no depth, m
     gnss_outages: ""  # GNSS outage windows, YAML '[[t1, t2], ...]' sim s
     gnss_outage_mode: "silent"  # 'silent' (no GNSS sentences) or 'nofix'

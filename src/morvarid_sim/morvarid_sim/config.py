@@ -69,6 +69,19 @@ def parse_dropouts(text: str) -> list[tuple[str, float, float]]:
     return out
 
 
+def parse_bumps(text: str) -> tuple[tuple[float, float, float, float], ...]:
+    """``"[[east, north, height, sigma], ...]"`` -> the seabed's Gaussian bumps."""
+    out = []
+    for item in _parse_yaml_list(text, "seabed_bumps"):
+        if not (isinstance(item, list | tuple) and len(item) == 4):
+            raise ValueError(f"seabed_bumps: each is [east, north, height, sigma], got {item!r}")
+        e, n, h, sg = (float(v) for v in item)
+        if not (all(math.isfinite(v) for v in (e, n, h)) and sg > 0):
+            raise ValueError(f"seabed_bumps: need finite values and sigma > 0, got {item!r}")
+        out.append((e, n, h, sg))
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class SimConfig:
     # integration and time
@@ -132,6 +145,11 @@ class SimConfig:
     seabed_slope_north: float = param(0.02, "default shelf: depth gain per m North")
     seabed_relief: float = param(0.6, "default shelf: relief amplitude, m")
     seabed_seed: int = param(1, "default shelf: relief seed")
+    seabed_bumps: str = param(
+        "[[60.0, 12.0, 0.8, 6.0], [110.0, 38.0, -0.6, 10.0]]",
+        "default shelf: features of known size, YAML '[[east, north, height, sigma], ...]' "
+        "Gaussian bumps (height m, + shoaler; sigma m); '' = none",
+    )
     # battery
     battery_capacity_wh: float = param(8000.0, "pack energy, Wh")
     battery_initial_soc: float = param(1.0, "initial state of charge, 0..1")
@@ -168,7 +186,16 @@ class SimConfig:
     sonar_center_xy: list[float] = param([0.0, 0.0], "center sounder [x, y] in body, m")
     sonar_stbd_xy: list[float] = param([0.0, -0.6], "starboard sounder [x, y] in body, m")
     sonar_transducer_depth: float = param(0.3, "transducer depth below the surface, m")
-    sonar_noise: float = param(0.03, "sounding noise, m")
+    sonar_noise: float = param(0.03, "sounding noise a, m (sigma sqrt(a^2 + (b d)^2))")
+    # the SIMULATED sounder error model (morvarid_model.sounder): plausible defaults
+    sonar_noise_b: float = param(0.001, "sounding noise b, per m of depth")
+    sonar_latency: float = param(0.05, "sounder latency: the ping is this much older, s")
+    sonar_beam_width_deg: float = param(
+        8.0, "beam width, deg: the shallowest return in the cone (0 = on the axis)"
+    )
+    sonar_spike_rate: float = param(0.003, "share of pings with a 0.5-3 m spike")
+    sonar_double_echo_rate: float = param(0.002, "share of pings giving the second echo")
+    sonar_dropout_rate: float = param(0.005, "share of pings with no bottom")
     sonar_max_range: float = param(100.0, "sounder range scale; deeper gives no depth, m")
     # faults
     gnss_outages: str = param("", "GNSS outage windows, YAML '[[t1, t2], ...]' sim s")
@@ -228,6 +255,8 @@ class SimConfig:
             "imu_accel_noise",
             "imu_mag_noise",
             "sonar_noise",
+            "sonar_noise_b",
+            "sonar_latency",
             "cmd_timeout",
         ):
             if not getattr(self, name) >= 0:
@@ -258,6 +287,17 @@ class SimConfig:
             raise ValueError("lockstep_timeout must be > 0")
         parse_windows(self.gnss_outages)
         parse_dropouts(self.device_dropouts)
+        self.sounder_errors().validate()
+        parse_bumps(self.seabed_bumps)
+
+    def sounder_errors(self):
+        from morvarid_model.sounder import SounderErrors
+
+        return SounderErrors(
+            sigma_a=self.sonar_noise, sigma_b=self.sonar_noise_b, latency=self.sonar_latency,
+            beam_width_deg=self.sonar_beam_width_deg, spike_rate=self.sonar_spike_rate,
+            double_echo_rate=self.sonar_double_echo_rate, dropout_rate=self.sonar_dropout_rate,
+        )  # fmt: skip
 
     def every(self, rate: float) -> int:
         """Steps between outputs at ``rate`` Hz (rounded to whole steps, at least 1)."""

@@ -33,8 +33,10 @@ from morvarid_model.params import HULLS
 from morvarid_model.seabed import ShelfParams, make_seabed
 from morvarid_model.thrusters import ThrusterParams
 
+from morvarid_model import sounder
+
 from . import sentences as nm
-from .config import DEVICES, SONARS, SimConfig, parse_dropouts, parse_windows
+from .config import DEVICES, SONARS, SimConfig, parse_bumps, parse_dropouts, parse_windows
 from .sensors import GnssError, imu_truth, sonar_position
 
 
@@ -50,6 +52,8 @@ class DeviceCounters:
 class EngineCounters:
     devices: dict = field(default_factory=lambda: {d: DeviceCounters() for d in DEVICES})
     outage_epochs: int = 0
+    # what the simulated sounders did per ping (ok, dropout, spike, double_echo)
+    sonar_events: dict = field(default_factory=dict)
 
 
 def build_models(cfg: SimConfig):
@@ -96,6 +100,7 @@ def build_models(cfg: SimConfig):
             slope_north=cfg.seabed_slope_north,
             relief_amplitude=cfg.seabed_relief,
             seed=cfg.seabed_seed,
+            bumps=parse_bumps(cfg.seabed_bumps),
         ),
     )
     return sim, battery, seabed
@@ -141,6 +146,10 @@ class SimEngine:
             "sonar_port": tuple(cfg.sonar_port_xy),
             "sonar_center": tuple(cfg.sonar_center_xy),
             "sonar_stbd": tuple(cfg.sonar_stbd_xy),
+        }
+        self._sounder = cfg.sounder_errors()
+        self._gross_rng = {
+            d: np.random.default_rng([cfg.noise_seed, 100 + i]) for i, d in enumerate(DEVICES)
         }
         self._update_presence(self.sim.t)
 
@@ -296,7 +305,18 @@ class SimEngine:
     def _sonar(self, name: str, t: float) -> list[str]:
         c = self.cfg
         w = self._noise[name].standard_normal()
-        below = self.depth_at(name) - c.sonar_transducer_depth + c.sonar_noise * w
+        # the ping left ``latency`` s ago: the pose then, back along the track
+        x, y, psi, u, v, r = self.sim.state
+        lag = self._sounder.latency
+        cs, sn = math.cos(psi), math.sin(psi)
+        x, y, psi = x - (u * cs - v * sn) * lag, y - (u * sn + v * cs) * lag, psi - r * lag
+        e, n = sonar_position(x, y, psi, self._offsets[name])
+        below, what, _, _ = sounder.ping(
+            self.seabed.depth, e, n, c.sonar_transducer_depth, self._sounder, w,
+            self._gross_rng[name],
+        )  # fmt: skip
+        ev = self.counters.sonar_events.setdefault(name, {})
+        ev[what] = ev.get(what, 0) + 1
         off = c.sonar_transducer_depth
         if 0.0 < below <= c.sonar_max_range:
             lines = [nm.dbt(below), nm.dpt(below, off, c.sonar_max_range)]

@@ -209,6 +209,12 @@ def test_compass_imu_and_sonar_truth():
         imu_accel_noise=0.0,
         imu_mag_noise=0.0,
         sonar_noise=0.0,
+        sonar_noise_b=0.0,
+        sonar_latency=0.0,
+        sonar_beam_width_deg=0.0,
+        sonar_spike_rate=0.0,
+        sonar_double_echo_rate=0.0,
+        sonar_dropout_rate=0.0,
         magnetic_variation_deg=5.0,
         yaw0=math.radians(90.0),  # heading North: port sounder is West of the centre one
         u0=1.0,
