@@ -16,6 +16,7 @@ a subset of YAML) mapping, optionally under a top-level ``mission:`` key::
       turn_style: auto             # auto | arc | bulb
       lead_in: 10.0                # m of straight before each line
       lead_out: 5.0                # m of straight after each line
+      cross_lines: 0               # tie lines across the main lines, run after them
 
 ``load_mission`` parses and type-checks it (``MissionError`` with the reason when it is
 malformed); the geometric checks (degenerate, self-intersecting or non-convex
@@ -85,6 +86,7 @@ class Mission:
     turn_style: str = "auto"
     lead_in: float = 10.0
     lead_out: float = 5.0
+    cross_lines: int = 0
     name: str = "mission"
     extra: dict = field(default_factory=dict, compare=False)
 
@@ -117,6 +119,8 @@ class Mission:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise MissionError(f"{name} must be >= 0 m, got {v}")
+        if not (isinstance(self.cross_lines, int) and 0 <= self.cross_lines <= 50):
+            raise MissionError(f"cross_lines must be an integer 0..50, got {self.cross_lines!r}")
         if self.turn_style not in TURN_STYLES:
             raise MissionError(f"turn_style must be one of {TURN_STYLES}, got {self.turn_style!r}")
         if self.line_azimuth is not None and not math.isfinite(self.line_azimuth):
@@ -135,7 +139,15 @@ _KEYS = {
     "turn_style",
     "lead_in",
     "lead_out",
+    "cross_lines",
 }
+
+
+def _count(d: dict, key: str) -> int:
+    v = d.get(key, 0)
+    if isinstance(v, bool) or not isinstance(v, int | float) or v != int(v):
+        raise MissionError(f"{key} must be a whole number, got {v!r}")
+    return int(v)
 
 
 def _number(d: dict, key: str, default: Any = None) -> float:
@@ -192,6 +204,7 @@ def mission_from_dict(d: Any) -> Mission:
         turn_style=turn_style,
         lead_in=_number(d, "lead_in", 10.0),
         lead_out=_number(d, "lead_out", 5.0),
+        cross_lines=_count(d, "cross_lines"),
         name=name,
         extra={k: v for k, v in d.items() if k not in _KEYS},
     )
@@ -232,6 +245,7 @@ def mission_to_dict(m: Mission) -> dict:
             "turn_style": m.turn_style,
             "lead_in": m.lead_in,
             "lead_out": m.lead_out,
+            "cross_lines": m.cross_lines,
         }
     }
 

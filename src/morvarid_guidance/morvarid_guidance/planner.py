@@ -24,6 +24,10 @@ Geometry (map frame ENU, metres):
   line, all of radius R and tangent to each other; with R = s/2 it reduces to the
   paper's semicircle. Lead-outs/lead-ins are lengthened where the ends of consecutive
   lines are not level (skewed areas), so every turn starts and ends square to the lines.
+- Cross lines (``mission.cross_lines`` = k > 0): after the main lines, k tie lines along
+  n at along-offsets evenly spread over the area (1/(k+1) ... k/(k+1) of its length),
+  each the area's chord there, reached by a straight (a ``turn`` segment) from the last
+  lead-out, joined to each other by the same turns; ``SurveyLine.cross`` marks them.
 - Start: of the four ways to run the lines (from either side, first line either way),
   the planner picks the one whose first path point is nearest the boat (the paper's boat
   "first finds the nearest path point and goes to it"); with no boat position, the first
@@ -77,6 +81,7 @@ class SurveyLine:
     end: np.ndarray
     heading: float  # rad ENU
     direction: str
+    cross: bool = False  # a tie line across the main lines
 
     @property
     def length(self) -> float:
@@ -89,6 +94,7 @@ class SurveyLine:
             "end": [float(self.end[0]), float(self.end[1])],
             "heading": float(self.heading),
             "direction": self.direction,
+            "cross": self.cross,
         }
 
 
@@ -178,6 +184,7 @@ class Plan:
                     end=np.asarray(ln["end"], float),
                     heading=float(ln["heading"]),
                     direction=str(ln.get("direction", compass_direction(float(ln["heading"])))),
+                    cross=bool(ln.get("cross", False)),
                 )
                 for ln in d["lines"]
             ]
@@ -424,6 +431,8 @@ def plan_survey(
                 )
             )
 
+    if mission.cross_lines:
+        _cross_lines(pieces, lines, c, d, n, mission, radius, tol, limits)
     total = 1 + sum(len(p) - 1 for _, _, p in pieces)
     if total > limits.max_points:
         raise MissionError(
@@ -450,6 +459,51 @@ def plan_survey(
         turn_radius=radius,
         extra={"start": start_choice(points[0], c, lines[0], boat, best_dist)},
     )
+
+
+def _cross_lines(pieces, lines, c, d, n, mission, radius, tol, limits) -> None:
+    """Append the tie lines across the main lines (in place; see the module doc)."""
+    ps = mission.point_spacing
+    aa = c @ d
+    k = mission.cross_lines
+    offs = [float(aa.min() + (i + 1) / (k + 1) * (aa.max() - aa.min())) for i in range(k)]
+    here = pieces[-1][2][-1]
+    if abs(offs[-1] - here @ d) < abs(offs[0] - here @ d):  # nearest the exit first
+        offs = offs[::-1]
+    chords = [(o, *ch) for o in offs if (ch := _chord(c, n, d, o, tol)) is not None]
+    chords = [ch for ch in chords if ch[2] - ch[1] >= limits.min_edge]
+    if not chords:
+        raise MissionError("cross_lines: the area has no chord across the lines")
+    _, lo, hi = chords[0]
+    g = 1.0 if abs(lo - here @ n) <= abs(hi - here @ n) else -1.0  # start at the near end
+    turned = None  # where the last turn ended
+    for j, (o, lo, hi) in enumerate(chords):
+        gj = g if j % 2 == 0 else -g
+        a_start, a_end = (lo, hi) if gj > 0 else (hi, lo)
+        start, end = o * d + a_start * n, o * d + a_end * n
+        entry = start - gj * mission.lead_in * n
+        if turned is not None and gj * (a_start - turned @ n) >= 0:
+            entry = o * d + (turned @ n) * n  # lead in from the turn's end
+        exit_pt = end + gj * mission.lead_out * n
+        heading = math.atan2(gj * n[1], gj * n[0])
+        idx = len(lines)
+        # the way onto it (kind turn: the guidance follows it as it follows the turns)
+        pieces.append(("turn", None, _straight(pieces[-1][2][-1], entry, ps)))
+        lines.append(SurveyLine(idx, start, end, heading, compass_direction(heading), True))
+        if np.hypot(*(start - entry)) > 1e-9:
+            pieces.append(("lead_in", idx, _straight(entry, start, ps)))
+        pieces.append(("line", idx, _straight(start, end, ps)))
+        if mission.lead_out > 0:
+            pieces.append(("lead_out", idx, _straight(end, exit_pt, ps)))
+        if j + 1 < len(chords):
+            dc = chords[j + 1][0] - o  # along d, to the next cross line
+            left = np.array([-math.sin(heading), math.cos(heading)])
+            side = 1.0 if (left @ d) * dc > 0 else -1.0
+            r = max(radius, 0.5 * abs(dc))
+            pieces.append(("turn", None, turn_points(exit_pt, heading, side, abs(dc), r, ps)))
+            turned = pieces[-1][2][-1]
+    # a way on of zero length (the turn ends on the next entry) is dropped
+    pieces[:] = [p for p in pieces if not (len(p[2]) == 2 and np.allclose(p[2][0], p[2][1]))]
 
 
 def start_choice(first, area, line: SurveyLine, boat, dist: float) -> dict:
