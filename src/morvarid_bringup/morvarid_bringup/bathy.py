@@ -26,6 +26,7 @@ from morvarid_bathy import (
     calibrate,
     coverage,
     cube,
+    lines,
     pipeline,
     plots,
     products,
@@ -219,8 +220,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("bags", nargs="+", metavar="BAG", help="bag directories (or their .mcap)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--resolution", type=float, default=2.0,
-                   help="grid node size, m (default 2: single-beam lines 25 m apart)")  # fmt: skip
+    p.add_argument("--resolution", type=float, default=None,
+                   help="grid node size, m (default: from the line spacing and the ping "
+                   "density, morvarid_bathy.lines)")  # fmt: skip
     p.add_argument("--config", default="", help="vessel file (default: the simulated boat's)")
     p.add_argument("--datum", default="", help="LAT,LON[,H] of the map frame (default: ekf.yaml)")
     p.add_argument("--method", choices=("mean", "cube", "both"), default="both",
@@ -239,7 +241,7 @@ def run(args) -> int:
     except (vessel.VesselConfigError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if not args.resolution > 0:
+    if args.resolution is not None and not args.resolution > 0:
         print("error: --resolution must be > 0", file=sys.stderr)
         return 2
     try:
@@ -270,9 +272,21 @@ def run(args) -> int:
     files = {"soundings": str(products.write_soundings_csv(s, out / "soundings.csv", simulated))}
     clean = s.clean & np.isfinite(s.columns["easting"])
     grid = cube_grid = cube_extra = None
+    res_info = {"resolution_m": args.resolution, "rule": "given (--resolution)"}
+    cross = None
     if clean.any():
         c = s.columns
         ex, no, z = c["easting"][clean], c["northing"][clean], c["depth"][clean]
+        trk = (c["ping_time"][clean], ex, no, c["yaw_deg"][clean])
+        if args.resolution is None:
+            beam = np.array([t.beam_width_deg for t in vcfg.transducers])
+            below = c["below_transducer"][clean]
+            fp = float(
+                np.median(2 * below * np.tan(np.radians(beam[c["sounder_index"][clean]]) / 2))
+            )
+            res_info = lines.default_resolution(*trk, c["sounder_index"][clean], fp)
+        args.resolution = res_info["resolution_m"]
+        cross = lines.crossings(*trk, z, c["tvu95"][clean])
         spec = gridmod.GridSpec.covering(ex, no, args.resolution)
         if args.method in ("mean", "both"):
             grid = gridmod.weighted_grid(ex, no, z, c["tvu95"][clean], spec)
@@ -381,6 +395,9 @@ def run(args) -> int:
             plots.coverage_map(main, tx, ty, out / "coverage.png", label, cov["share"])
         )
     report = products.summary(s, grid, meta, cube_grid, cov)
+    report["resolution"] = res_info
+    if cross is not None:
+        report["cross_lines"] = cross
     try:
         ys = [t.lever_arm[1] for t in vcfg.transducers]
         report["calibration"] = {
@@ -464,6 +481,16 @@ def _print_summary(r: dict, out: Path) -> None:
         print(f"grid ({g['method']}): {g['size'][0]} x {g['size'][1]} at {g['resolution_m']} m, "
               f"{g['nodes_with_data']} nodes with data, "
               f"{100 * (g['share_nodes_with_5_or_more'] or 0):.1f} % with >= 5 soundings")  # fmt: skip
+    res = r.get("resolution")
+    if res:
+        print(f"resolution {res['resolution_m']:g} m ({res['rule']})")
+    x = r.get("cross_lines")
+    if x and x.get("soundings"):
+        print(f"cross lines: {x['cross_lines']} against {x['main_lines']} main lines, "
+              f"{x['soundings']} soundings at {len(x['crossings'])} crossings: main - cross "
+              f"{100 * x['mean_m']:+.1f} cm, SD {100 * x['sd_m']:.1f} cm, "
+              f"{100 * x['share_within_sqrt2_tvu_1a']:.1f} % within sqrt(2) TVU (Order 1a), "
+              f"{100 * x['share_within_own_tvu']:.1f} % within their own combined TVU")  # fmt: skip
     cal = (r.get("calibration") or {}).get("draft")
     if cal:
         print("draft corrections from the three beams: " + ", ".join(

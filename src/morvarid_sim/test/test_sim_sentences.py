@@ -354,3 +354,34 @@ def test_compass_bias_shifts_hdt_and_hdg_only():
     assert out[-12.5][2] == pytest.approx(out[0.0][2], abs=1e-6) == pytest.approx(60.0, abs=1e-3)
     with pytest.raises(ValueError):
         SimConfig(compass_bias_deg=float("nan")).validate()
+
+
+def test_sounder_latency_bumps_and_gross_errors():
+    """The sounder reports the depth where it was ``sonar_latency`` ago; the seabed's
+    bumps are there; the default error model makes spikes, double echoes, dropouts."""
+    cfg = SimConfig(
+        sonar_noise=0.0, sonar_noise_b=0.0, sonar_beam_width_deg=0.0, sonar_latency=0.5,
+        sonar_spike_rate=0.0, sonar_double_echo_rate=0.0, sonar_dropout_rate=0.0,
+        u0=1.0, seabed_relief=0.0, seabed_slope_north=0.0,
+        seabed_bumps="[[0.0, 0.0, 1.0, 3.0]]",
+    )  # fmt: skip
+    eng = SimEngine(cfg)
+    eng.seabed.params = replace(eng.seabed.params, slope_east=0.5)
+    assert eng.seabed.depth(0.0, 0.0) == pytest.approx(cfg.seabed_depth0 - 1.0)
+    for _ in range(100):
+        out = dict(eng.step(60.0, 60.0))
+    x, y, psi, u, v, _ = eng.sim.state
+    back = x - 0.5 * (u * math.cos(psi) - v * math.sin(psi))
+    dbt = pynmea2.parse(out["sonar_center"].decode().split("\r\n")[0])
+    want = eng.seabed.depth(back, y - 0.5 * (u * math.sin(psi) + v * math.cos(psi))) - 0.3
+    assert float(dbt.depth_meters) == pytest.approx(want, abs=0.006)
+    assert abs(eng.depth_at("sonar_center") - 0.3 - want) > 0.1  # the latency shows
+    eng = SimEngine(SimConfig(u0=1.0))
+    for _ in range(120_00):
+        eng.step(60.0, 60.0)
+    ev = {}
+    for name in ("sonar_port", "sonar_center", "sonar_stbd"):
+        for k, n in eng.counters.sonar_events[name].items():
+            ev[k] = ev.get(k, 0) + n
+    assert sum(ev.values()) == 3 * 600 and ev["ok"] > 0.97 * 1800  # 1 % gross errors
+    assert {"spike", "double_echo", "dropout"} <= set(ev), ev
