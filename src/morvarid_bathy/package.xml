@@ -11,6 +11,10 @@
        not named here: docker/Dockerfile pip-installs it (see
        morvarid_bringup/test/data/rosdep_keys.yaml, no_rosdep_key) -->
   <exec_depend>morvarid_common</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-pymap3d</exec_depend>

@@ -21,6 +21,8 @@ setup(
     "quality flags, depth grids and their files (pure numpy core).",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": ["bathy_node = morvarid_bathy.bathy_node:main"],
+        # the node class, for morvarid_container (morvarid_common.container)
+        "morvarid_components": ["bathy_node = morvarid_bathy.bathy_node:BathyNode"],
     },
 )

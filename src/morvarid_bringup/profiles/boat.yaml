@@ -1,5 +1,5 @@
 name: boat
-description: on the boat - the four drivers and the motor board on the real serial ports, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
+description: on the boat - the four drivers and the motor board on the real serial ports, EKF, planner, guidance, mixer, mode arbiter, shore link, bathy (live soundings, shallow-water alarm), recorder
 use_sim_time: false
 # Which nodes are critical to control (docs/interfaces.md, "Critical and non-critical
 # nodes"): gnss, compass, imu, ekf, planner, guidance, mixer and mode_arbiter keep
@@ -55,6 +55,14 @@ nodes:
     executable: shore_link_node
     parameters: [morvarid_control/config/shore_link.yaml]
     on_exit: restart          # not critical to control; the office reconnects
+    max_restarts: 5
+    restart_delay: 1.0
+  bathy:
+    package: morvarid_bathy
+    executable: bathy_node
+    # the survey chain live: soundings, a coarse depth grid, the shallow-water alarm
+    # (the mode arbiter's failsafe); not critical to control
+    on_exit: restart
     max_restarts: 5
     restart_delay: 1.0
   recorder:

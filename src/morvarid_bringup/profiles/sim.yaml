@@ -1,5 +1,5 @@
 name: sim
-description: simulated survey - simulated hull, the four real drivers and the motor board on its ptys, EKF, planner, guidance, mixer, mode arbiter, shore link, recorder
+description: simulated survey - simulated hull, the four real drivers and the motor board on its ptys, EKF, planner, guidance, mixer, mode arbiter, shore link, bathy (live soundings, shallow-water alarm), recorder
 use_sim_time: true
 # Critical to control as on the boat (boat.yaml, docs/interfaces.md): every node but
 # the recorder fails the run when it dies. The recorder's on_exit: restart works with
@@ -74,6 +74,14 @@ nodes:
     # a free port and a secret of this run's own, both in $(run_dir)/shore.json, so that
     # simulated runs side by side never collide and `morvarid shore RUN_DIR` connects
     set: {port: 0, generate_secret: true, info_file: $(run_dir)/shore.json}
+  bathy:
+    package: morvarid_bathy
+    executable: bathy_node
+    # the survey chain live: soundings, a coarse depth grid, the shallow-water alarm
+    # (the mode arbiter's failsafe); not critical to control
+    on_exit: restart
+    max_restarts: 5
+    restart_delay: 1.0
   recorder:
     package: morvarid_bringup
     executable: recorder_node

@@ -97,6 +97,9 @@ SIM_BOARD_THRUST = "sim/board/thrust"
 SIM_BOARD_STATE = "sim/board/state"
 CLOCK_TOPIC = "clock"
 DIAGNOSTICS = "diagnostics"
+BATHY_SOUNDINGS = "bathy/soundings"
+BATHY_GRID = "bathy/grid"
+BATHY_SHALLOW_WATER = "bathy/shallow_water"
 
 
 @dataclass(frozen=True)
@@ -181,6 +184,12 @@ TOPICS: tuple[Topic, ...] = (
     Topic(CLOCK_TOPIC, "rosgraph_msgs/msg/Clock", CLOCK, "sim hull or player",
           recorded=False, note="with use_sim_time"),
     Topic(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", RELIABLE, "every node"),
+    Topic(BATHY_SOUNDINGS, "sensor_msgs/msg/PointCloud2", RELIABLE, "bathy node", depth=50,
+          note="frame map; x, y, z = -depth, tvu95, thu95, flag (0 clean), sounder"),
+    Topic(BATHY_GRID, "nav_msgs/msg/OccupancyGrid", LATCHED, "bathy node",
+          note="mean depth per cell scaled 0..100 over depth_min..depth_max; -1 no data"),
+    Topic(BATHY_SHALLOW_WATER, "std_msgs/msg/Bool", LATCHED, "bathy node",
+          note="true: under-keel clearance below min_ukc (the arbiter's failsafe)"),
 )  # fmt: skip
 
 BY_NAME: dict[str, Topic] = {t.name: t for t in TOPICS}

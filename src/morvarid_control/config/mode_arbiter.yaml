@@ -31,6 +31,7 @@ mode_arbiter:
     battery_critical_fraction: 0.05
     battery_critical_action: stop
     battery_time: 5.0
+    shallow_water_action: stop  # bathy/shallow_water (bathy_node's min_ukc): stop | hold
     hold:
       radius: 3.0
       max_speed: 1.0

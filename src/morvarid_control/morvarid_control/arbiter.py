@@ -40,6 +40,11 @@ defaults after ArduPilot Rover: FS_TIMEOUT 1.5 s, FS_EKF 1 s):
   ``return`` by default; latched; acts on every mode but manual, rc, gui and an office
   stop) and battery critical (acts on every mode but manual and rc).
 
+- shallow water: ``bathy/shallow_water`` true (bathy_node: under-keel clearance below
+  its ``min_ukc``) -> ``shallow_water_action`` (default ``stop``; ``hold`` keeps
+  station). Latched like the battery's: the office clears it (``clear_failsafe``,
+  ``start``) only once the alarm has gone; acts on every mode but manual and rc.
+
 Several active failsafes combine to the most severe action: stop > return > hold.
 """
 
@@ -108,6 +113,9 @@ class ArbiterConfig:
     battery_critical_fraction: float = param(0.05, "critical state of charge 0..1; 0 = off")
     battery_critical_action: str = param("stop", "critical battery: stop|hold|continue")
     battery_time: float = param(5.0, "s below a battery threshold before its failsafe (sag)")
+    shallow_water_action: str = param(
+        "stop", "shallow-water alarm (bathy/shallow_water): stop|hold|continue"
+    )
 
     def validate(self) -> None:
         if self.hull not in HULLS:
@@ -142,6 +150,7 @@ class ArbiterConfig:
             "ekf_action",
             "gnss_action",
             "battery_critical_action",
+            "shallow_water_action",
         ):
             if getattr(self, name) not in ACTIONS:
                 raise ValueError(f"{name} must be one of {ACTIONS}, got {getattr(self, name)!r}")
@@ -271,6 +280,7 @@ class Arbiter:
         self._low_since: float | None = None
         self._crit_since: float | None = None
         self._target: tuple[float, float] | None = None
+        self._shallow = False
 
     # ------------------------------------------------------------------ inputs
     def command(self, source: str, t: float, tau_u: float, tau_r: float) -> bool:
@@ -327,6 +337,15 @@ class Arbiter:
         self._battery = (float(t), float(voltage), float(fraction))
         return True
 
+    def shallow_water(self, t: float, active: bool) -> None:
+        """The bathy node's shallow-water alarm (latched failsafe while the action acts)."""
+        self._shallow = bool(active)
+        if self._shallow and "shallow_water" not in self.latched:
+            self._count_trigger("shallow_water")
+            if self.cfg.shallow_water_action != "continue":
+                reason = "under-keel clearance below the bathy node's min_ukc"
+                self.latched["shallow_water"] = (self.cfg.shallow_water_action, reason)
+
     # ------------------------------------------------------------------ requests
     def request(self, t: float, req) -> Response:
         """An office request (a dict: {"request": ..., "mode": ...}); answered with a reason."""
@@ -358,6 +377,8 @@ class Arbiter:
     def _clear_latches(self) -> None:
         for name in list(self.latched):
             if name.startswith("battery") and self._battery_condition(name.split("_")[1]):
+                continue
+            if name == "shallow_water" and self._shallow:
                 continue
             del self.latched[name]
 

@@ -6,9 +6,10 @@ documented there and in the package README).
 Subscribes: ``cmd/manual``, ``cmd/rc``, ``cmd/gui`` (geometry_msgs/WrenchStamped),
 ``guidance/cmd_wrench`` (the auto source), ``cmd/<source>/thrust``
 (geometry_msgs/Vector3Stamped, x = T_port, y = T_stbd, N) for every source,
-``odometry/filtered``, ``gnss/fix``, ``battery`` and ``control/request``
-(std_msgs/String JSON ``{"id": .., "request": start|pause|resume|abort|set_mode|
-link_lost|clear_failsafe|status, "mode": ..}``).
+``odometry/filtered``, ``gnss/fix``, ``battery``, ``bathy/shallow_water`` (std_msgs/Bool,
+the shallow-water failsafe) and ``control/request`` (std_msgs/String JSON ``{"id": ..,
+"request": start|pause|resume|abort|set_mode|link_lost|clear_failsafe|status,
+"mode": ..}``).
 
 Publishes: ``control/cmd_wrench`` (WrenchStamped, the mixer's input; see below),
 ``control_mode`` (std_msgs/String, transient local: manual|rc|gui|auto|hold|return|
@@ -54,7 +55,7 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 from sensor_msgs.msg import BatteryState, NavSatFix, NavSatStatus
-from std_msgs.msg import String
+from std_msgs.msg import Bool, String
 
 from .arbiter import SOURCES, Arbiter, ArbiterConfig
 from .point_control import PointControlConfig
@@ -110,6 +111,10 @@ class ModeArbiterNode(Node):
             BatteryState, contract.BATTERY, self._on_battery, qos_profile_sensor_data
         )
         self.create_subscription(String, contract.CONTROL_REQUEST, self._on_request, 20)
+        self.create_subscription(
+            Bool, contract.BATHY_SHALLOW_WATER,
+            lambda m: self.arbiter.shallow_water(self._now(), m.data), LATCHED,
+        )  # fmt: skip
         self.timer = self.create_timer(1.0 / self.cfg.rate, self._on_timer)
         self.diag = DiagnosticsTimer(self, self._diagnostics)
         self._publish_mode(self.arbiter.mode)

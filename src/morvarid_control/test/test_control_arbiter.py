@@ -303,3 +303,32 @@ def test_config_validation():
         Arbiter(replace(BASE, rc_timeout=0.0))
     with pytest.raises(ValueError, match="hull"):
         Arbiter(replace(BASE, hull="titanic"))
+
+
+@pytest.mark.parametrize("action", ["stop", "hold"])
+def test_shallow_water_alarm_stops_or_holds_and_is_latched_until_it_clears(action):
+    a = Arbiter(replace(BASE, shallow_water_action=action))
+    assert run(a, 0.0, 1.0, sources=("auto",))[-1][1].mode == "auto"
+    a.shallow_water(1.0, True)
+    out = run(a, 1.05, 2.0, sources=("auto",))[-1][1]
+    assert out.mode == action and "shallow_water" in out.failsafes
+    assert "shallow_water" in out.reason
+    # manual still takes over (a person at the boat)
+    assert run(a, 2.05, 2.5, sources=("auto", "manual"))[-1][1].mode == "manual"
+    # the office cannot clear it while the alarm stands
+    assert not a.request(2.5, {"request": "clear_failsafe"}).ok
+    a.shallow_water(3.0, False)  # deep again: still latched until the office clears it
+    assert run(a, 3.05, 5.0, sources=("auto",))[-1][1].mode == action
+    assert a.request(5.0, {"request": "clear_failsafe"}).ok
+    assert run(a, 5.05, 6.0, sources=("auto",))[-1][1].mode == "auto"
+    assert a.counters.failsafe_triggers["shallow_water"] == 1
+
+
+def test_shallow_water_continue_only_counts():
+    a = Arbiter(replace(BASE, shallow_water_action="continue"))
+    run(a, 0.0, 1.0, sources=("auto",))
+    a.shallow_water(1.0, True)
+    assert run(a, 1.05, 2.0, sources=("auto",))[-1][1].mode == "auto"
+    assert a.counters.failsafe_triggers["shallow_water"] == 1
+    with pytest.raises(ValueError):
+        Arbiter(replace(BASE, shallow_water_action="panic"))
