@@ -11,6 +11,8 @@ Bool).
 
 from __future__ import annotations
 
+import array
+
 import numpy as np
 from morvarid_common import contract, qos
 from morvarid_common.config import declare_config
@@ -53,6 +55,7 @@ class BathyNode(Node):
         self.pub_alarm = pub(Bool, contract.BATHY_SHALLOW_WATER, qos.LATCHED)
         self.pub_alarm.publish(Bool(data=False))
         self._alarm = False
+        self._grid_count = 0
         self.create_subscription(Odometry, contract.ODOMETRY, self._on_odom, qos.reliable(50))
         for n in self.names:
             self.create_subscription(Range, contract.sonar_depth(n),
@@ -102,8 +105,9 @@ class BathyNode(Node):
             )
 
     def _publish_grid(self) -> None:
-        if self.live.origin is None:
-            return
+        if self.live.origin is None or self._grid_count == self.live.counters.clean:
+            return  # nothing new since the last grid
+        self._grid_count = self.live.counters.clean
         g = OccupancyGrid()
         g.header.frame_id = contract.MAP_FRAME
         fill_stamp(g.header.stamp, self.get_clock().now().nanoseconds * 1e-9)
@@ -111,7 +115,7 @@ class BathyNode(Node):
         g.info.width = g.info.height = int(self.cfg.grid_cells)
         g.info.origin.position.x, g.info.origin.position.y = self.live.origin
         g.info.origin.orientation.w = 1.0
-        g.data = self.live.grid_values().ravel().tolist()
+        g.data = array.array("b", self.live.grid_values().tobytes())
         self.pub_grid.publish(g)
 
 

@@ -1,0 +1,92 @@
+"""The survey product of a SIMULATED run against the simulator's truth (issue 14).
+
+``python bench/bathy_truth.py RUN_DIR`` reads ``RUN_DIR/bathy`` (``morvarid bathy``'s
+soundings.csv, grid_cube.tif) and the run's bag (``sim/ground_truth``) and prints: the
+share of the clean soundings' errors inside their own TVU (depth minus the seabed
+under the true transducer position at the ping time) and THU (placed minus true
+transducer position), the bias, the CUBE nodes inside their uncertainty. The seabed
+and the sounder geometry are the simulator's defaults (morvarid_sim.config.SimConfig):
+run it on runs made with them.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def main(argv=None) -> int:
+    argv = argv if argv is not None else sys.argv[1:]
+    import rasterio
+    from morvarid_bringup import bag as bagmod
+    from morvarid_common import contract as C
+    from morvarid_sim.config import SimConfig
+    from morvarid_sim.engine import build_models
+
+    run = Path(argv[0])
+    cfg = SimConfig()
+    seabed = build_models(cfg)[2]
+    rows = list(csv.DictReader(line for line in open(run / "bathy" / "soundings.csv")
+                               if not line.startswith("#")))  # fmt: skip
+    col = {k: np.array([r[k] for r in rows]) for k in ("sounder", "reason")}
+    num = {k: np.array([float(r[k] or "nan") for r in rows])
+           for k in ("ping_time", "east_map", "north_map", "depth", "tvu95", "thu95", "flags")}  # fmt: skip
+    gt = []
+    with bagmod.BagReader(run / "bag") as reader:
+        topic = reader.find(C.SIM_GROUND_TRUTH)
+        for _, _, raw in reader.messages([topic]):
+            m = reader.decode(topic, raw)
+            q = m.pose.pose.orientation
+            yaw = np.arctan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
+            gt.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+                       m.pose.pose.position.x, m.pose.pose.position.y, yaw))  # fmt: skip
+    g = np.array(gt)
+    t = num["ping_time"]
+    x, y = np.interp(t, g[:, 0], g[:, 1]), np.interp(t, g[:, 0], g[:, 2])
+    yaw = np.interp(t, g[:, 0], np.unwrap(g[:, 3]))
+    mounts = {"port": cfg.sonar_port_xy, "center": cfg.sonar_center_xy, "stbd": cfg.sonar_stbd_xy}
+    lx = np.array([mounts[s][0] for s in col["sounder"]])
+    ly = np.array([mounts[s][1] for s in col["sounder"]])
+    tx = x + np.cos(yaw) * lx - np.sin(yaw) * ly
+    ty = y + np.sin(yaw) * lx + np.cos(yaw) * ly
+    ok = (num["flags"] == 0) & (t > g[0, 0]) & (t < g[-1, 0])
+    dz = num["depth"] - seabed.depth(tx, ty)
+    dh = np.hypot(num["east_map"] - tx, num["north_map"] - ty)
+    print(f"{ok.sum()} clean soundings of {len(t)} (SIMULATED run {run})")
+    print(f"vertical: bias {100 * dz[ok].mean():+.2f} cm, SD {100 * dz[ok].std():.2f} cm, "
+          f"{100 * np.mean(np.abs(dz[ok]) <= num['tvu95'][ok]):.1f} % inside their TVU "
+          f"(mean {100 * num['tvu95'][ok].mean():.1f} cm)")  # fmt: skip
+    print(f"horizontal: RMS {np.sqrt(np.mean(dh[ok] ** 2)):.2f} m, "
+          f"{100 * np.mean(dh[ok] <= num['thu95'][ok]):.1f} % inside their THU "
+          f"(mean {num['thu95'][ok].mean():.2f} m)")  # fmt: skip
+    cube = run / "bathy" / "grid_cube.tif"
+    if cube.exists():
+        from morvarid_bathy.georef import Geodesy
+        from morvarid_bringup.bathy import default_datum
+
+        geo = Geodesy(*default_datum())
+        with rasterio.open(cube) as ds:
+            depth, unc = ds.read(1), ds.read(2)
+            nod = ds.nodata
+            rr, cc = np.nonzero(depth != nod)
+            ex, ny = rasterio.transform.xy(ds.transform, rr, cc)
+        # UTM node centres -> map ENU
+        from pyproj import Transformer
+
+        tr = Transformer.from_crs(geo.crs, "EPSG:4326", always_xy=True)
+        lon, lat = tr.transform(np.asarray(ex), np.asarray(ny))
+        import pymap3d
+
+        e, n, _ = pymap3d.geodetic2enu(lat, lon, 0.0, geo.lat0, geo.lon0, geo.h0)
+        err = depth[rr, cc] - seabed.depth(e, n)
+        inside = np.mean(np.abs(err) <= unc[rr, cc])
+        print(f"CUBE grid: {len(err)} nodes, error SD {100 * err.std():.1f} cm, "
+              f"{100 * inside:.1f} % inside their 95 % uncertainty")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
