@@ -21,10 +21,11 @@ import numpy as np
 def main(argv=None) -> int:
     argv = argv if argv is not None else sys.argv[1:]
     import rasterio
-    from morvarid_bringup import bag as bagmod
     from morvarid_common import contract as C
-    from morvarid_sim.config import SimConfig
     from morvarid_sim.engine import build_models
+
+    from morvarid_bringup import bag as bagmod
+    from morvarid_sim.config import SimConfig
 
     run = Path(argv[0])
     cfg = SimConfig()

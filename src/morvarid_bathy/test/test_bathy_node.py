@@ -67,7 +67,7 @@ class Feed:
         w.wrench.force.x = 40.0
         self.pub_auto.publish(w)
         if self.k % 4 == 0:
-            for s, p in self.pub_sonar.items():
+            for p in self.pub_sonar.values():
                 r = Range()
                 fill_stamp(r.header.stamp, self.t - 0.01)
                 r.range = self.depth
