@@ -63,29 +63,43 @@ def main(argv=None) -> int:
     print(f"horizontal: RMS {np.sqrt(np.mean(dh[ok] ** 2)):.2f} m, "
           f"{100 * np.mean(dh[ok] <= num['thu95'][ok]):.1f} % inside their THU "
           f"(mean {num['thu95'][ok].mean():.2f} m)")  # fmt: skip
-    cube = run / "bathy" / "grid_cube.tif"
-    if cube.exists():
-        from morvarid_bathy.georef import Geodesy
-        from morvarid_bringup.bathy import default_datum
+    import pymap3d
+    from morvarid_bathy.georef import Geodesy
+    from morvarid_bringup.bathy import default_datum
+    from pyproj import Transformer
 
-        geo = Geodesy(*default_datum())
-        with rasterio.open(cube) as ds:
+    geo = Geodesy(*default_datum())
+    to_ll = Transformer.from_crs(geo.crs, "EPSG:4326", always_xy=True)
+
+    def nodes(path, band_extra=None):
+        with rasterio.open(path) as ds:
             depth, unc = ds.read(1), ds.read(2)
-            nod = ds.nodata
-            rr, cc = np.nonzero(depth != nod)
+            sel = depth != ds.nodata
+            if band_extra is not None:
+                names = list(ds.descriptions)
+                sel &= ds.read(names.index(band_extra) + 1) == 1
+            rr, cc = np.nonzero(sel)
             ex, ny = rasterio.transform.xy(ds.transform, rr, cc)
-        # UTM node centres -> map ENU
-        from pyproj import Transformer
-
-        tr = Transformer.from_crs(geo.crs, "EPSG:4326", always_xy=True)
-        lon, lat = tr.transform(np.asarray(ex), np.asarray(ny))
-        import pymap3d
-
+        lon, lat = to_ll.transform(np.asarray(ex), np.asarray(ny))
         e, n, _ = pymap3d.geodetic2enu(lat, lon, 0.0, geo.lat0, geo.lon0, geo.h0)
-        err = depth[rr, cc] - seabed.depth(e, n)
-        inside = np.mean(np.abs(err) <= unc[rr, cc])
-        print(f"CUBE grid: {len(err)} nodes, error SD {100 * err.std():.1f} cm, "
-              f"{100 * inside:.1f} % inside their 95 % uncertainty")  # fmt: skip
+        return depth[rr, cc] - seabed.depth(e, n), unc[rr, cc], e, n
+
+    for name, label, band in (("grid.tif", "weighted-mean grid", None),
+                              ("grid_cube.tif", "CUBE grid", None),
+                              ("surface.tif", "interpolated nodes", "interpolated")):  # fmt: skip
+        path = run / "bathy" / name
+        if path.exists():
+            err, unc, e, n = nodes(path, band)
+            print(f"{label}: {len(err)} nodes, error RMS {100 * np.sqrt(np.mean(err**2)):.1f} cm, "
+                  f"{100 * np.mean(np.abs(err) <= unc):.1f} % inside their 95 % uncertainty "
+                  f"(median {100 * np.median(unc):.1f} cm)")  # fmt: skip
+            # the seabed's bumps (features of known size) within 2.5 sigma, and elsewhere
+            near = np.zeros(len(err), dtype=bool)
+            for be, bn, _, bs in seabed.params.bumps if hasattr(seabed, "params") else ():
+                near |= np.hypot(e - be, n - bn) < 2.5 * bs
+            if near.any() and (~near).any():
+                print(f"  on the bumps {near.sum()} nodes {100 * np.mean(np.abs(err[near]) <= unc[near]):.1f} %"
+                      f", elsewhere {100 * np.mean(np.abs(err[~near]) <= unc[~near]):.1f} %")  # fmt: skip
     return 0
 
 
