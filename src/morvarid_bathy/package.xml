@@ -11,6 +11,7 @@
        not named here: docker/Dockerfile pip-installs it (see
        morvarid_bringup/test/data/rosdep_keys.yaml, no_rosdep_key) -->
   <exec_depend>morvarid_common</exec_depend>
+  <exec_depend>morvarid_model</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
@@ -26,6 +27,10 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>morvarid_sim</test_depend>
   <test_depend>morvarid_drivers</test_depend>
+  <test_depend>morvarid_control</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
