@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from morvarid_report import bathy, report, tracklines
 from morvarid_ingest import ingest
+from morvarid_report import bathy, report, tracklines
 
 HUMMINBIRD = Path(__file__).parent / "data" / "field" / "gpsd" / "humminbird-M37.log"
 

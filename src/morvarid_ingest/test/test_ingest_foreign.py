@@ -9,8 +9,8 @@ from morvarid_common.framing import with_checksum
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from morvarid_bag import bag as bagmod
-from morvarid_report import report
 from morvarid_ingest import cdr, foreign
+from morvarid_report import report
 
 
 def _write_other_boat(path, storage, with_usable=True):

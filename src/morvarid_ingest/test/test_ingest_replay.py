@@ -7,8 +7,8 @@ heading (it says so in the run's health line) - nothing in the chain fails."""
 from pathlib import Path
 
 from morvarid_bag import bag as bagmod
-from morvarid_report import report
 from morvarid_ingest import ingest
+from morvarid_report import report
 
 HUMMINBIRD = Path(__file__).parent / "data" / "field" / "gpsd" / "humminbird-M37.log"
 
