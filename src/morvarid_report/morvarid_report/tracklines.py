@@ -127,7 +127,7 @@ def fix_track(reader):
 
 def datum_of_bags(paths):
     """The ``morvarid.datum`` of the first bag that has one (field bags), else None."""
-    from . import bag as bagmod
+    from morvarid_bag import bag as bagmod
 
     for p in paths:
         try:
