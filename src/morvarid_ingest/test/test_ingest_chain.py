@@ -46,6 +46,10 @@ def test_bathy_maps_the_field_soundings(field_bag, tmp_path):
     rep = json.loads((out / "report.json").read_text())
     text = json.dumps(rep)
     assert "gnss/fix" in text  # the note: placed by the fixes, no EKF
+    # a real boat's soundings are labelled recorded, even with the default (simulated
+    # boat's) vessel file, which the report names as such
+    assert rep["simulated"] is False
+    assert "SIMULATED" not in (out / "soundings.csv").read_text()
     rows = [r for r in (out / "soundings.csv").read_text().splitlines() if r[:1] != "#"]
     assert len(rows) > 30  # 33 DPT soundings
     header = rows[0].split(",")

@@ -268,7 +268,7 @@ def run(args) -> int:
         print(f"error: --datum: {exc}", file=sys.stderr)
         return 2
     parts, sources, errors = [], [], []
-    simulated = vcfg.simulated
+    simulated = False  # the data's own label (the bags'), not the vessel file's
     for b in args.bags:
         try:
             data = load_survey(b, vcfg, datum)
@@ -282,6 +282,12 @@ def run(args) -> int:
         print("error: no bag gave soundings; nothing written", file=sys.stderr)
         return 1
     s = merge(parts, sources)
+    if vcfg.simulated and not simulated:
+        print(
+            "warning: recorded data processed with the simulated boat's vessel file (lever "
+            "arms, drafts, latency are not this boat's): give --config",
+            file=sys.stderr,
+        )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     files = {"soundings": str(products.write_soundings_csv(s, out / "soundings.csv", simulated))}
@@ -320,7 +326,7 @@ def run(args) -> int:
         "VERTICAL_DATUM": datum_name,
         "DEPTH_SIGN": "positive down (depth below the vertical datum)",
         "HORIZONTAL_CRS": f"{geo.crs_name} (EPSG:{geo.epsg})",
-        "VESSEL": vcfg.name,
+        "VESSEL": vcfg.name + (" (simulated boat's file)" if vcfg.simulated else ""),
         "GRID_METHOD": "uncertainty-weighted mean",
     }
     if cube_grid is not None:
