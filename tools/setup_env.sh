@@ -20,6 +20,20 @@ if [ -z "$python" ]; then
   exit 1
 fi
 
+# Debian's chromium for the console's browser tests (Playwright drives it through
+# executable_path; never `playwright install`): installed once, quietly, where apt-get is
+if [ ! -x /usr/bin/chromium ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+  echo "setup: installing Debian's chromium (the console's browser tests)"
+  alog=$(mktemp)
+  if ! { DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >"$alog" 2>&1 \
+      || { apt-get update -q >>"$alog" 2>&1 \
+           && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >>"$alog" 2>&1; }; }; then
+    tail -20 "$alog" >&2
+    echo "setup: could not install chromium: the console's browser tests will fail" >&2
+  fi
+  rm -f "$alog"
+fi
+
 packages=$(ls -d src/*/ | sed 's:/$::')
 stamp_src=$( { cat requirements.lock; for p in $packages; do cat "$p/setup.py" "$p/setup.cfg" "$p/package.xml"; done; } | sha256sum | cut -d' ' -f1)
 stamp="$venv/.morvarid-stamp"

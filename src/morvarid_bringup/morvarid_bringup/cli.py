@@ -157,6 +157,7 @@ TOOLS = {
     "report": ("morvarid_bringup.report", "main", "per-line cross-track statistics of a bag"),
     "replay": ("morvarid_bringup.replay", "main", "publish a recorded bag again, with clock"),
     "shore": ("morvarid_control.shore_client", "main", "terminal client of the shore link"),
+    "console": ("morvarid_console.cli", "main", "operator console: the shore link as a web page"),
     "demo": ("morvarid_bringup.demo", "main", "the main job: a simulated survey, reported"),
     "bathy": (
         "morvarid_bringup.bathy",

@@ -61,6 +61,7 @@ MISSION_PATH = "mission/path"
 MISSION_PLAN = "mission/plan"
 MISSION_REQUEST = "mission/request"
 MISSION_STATUS = "mission/status"
+MISSION_PREVIEW = "mission/preview"
 GUIDANCE_CMD_WRENCH = "guidance/cmd_wrench"
 GUIDANCE_CROSS_TRACK_ERROR = "guidance/cross_track_error"
 GUIDANCE_DESIRED_HEADING = "guidance/desired_heading"
@@ -151,6 +152,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic(MISSION_PLAN, _STRING, LATCHED, "planner", note="morvarid.plan/1 JSON"),
     Topic(MISSION_REQUEST, _STRING, RELIABLE, "shore link", depth=5),
     Topic(MISSION_STATUS, _STRING, LATCHED, "planner"),
+    Topic(MISSION_PREVIEW, _STRING, RELIABLE, "planner", note="a previewed plan, not run"),
     Topic(GUIDANCE_CMD_WRENCH, _WRENCH, RELIABLE, "guidance",
           note="force.x = tau_u, torque.z = tau_r"),
     Topic(GUIDANCE_CROSS_TRACK_ERROR, _F64, RELIABLE, "guidance"),

@@ -44,6 +44,7 @@ MIN_SECRET_BYTES = 16
 ENV_SECRET = "MORVARID_SHORE_SECRET"
 COMMANDS = (
     "mission",
+    "preview",
     "start",
     "pause",
     "resume",
@@ -370,7 +371,7 @@ def validate_command(cmd: dict, limits: CommandLimits | None = None) -> tuple[st
         raise ProtocolError(
             f"unknown command {name[:40]!r}; known: {', '.join(COMMANDS)}", "unknown"
         )
-    if name == "mission":
+    if name in ("mission", "preview"):  # preview: planned by the boat's planner, not run
         corners = cmd.get("corners")
         if not isinstance(corners, list) or len(corners) != 4:
             raise ProtocolError("'corners' must be a list of four [lat, lon] points", "bad_args")
@@ -499,6 +500,7 @@ def telemetry_message(
     fraction=None,
     east=None,
     north=None,
+    time_left=None,
 ) -> dict:
     """One telemetry message (README "telemetry"); missing or stale values are null."""
 
@@ -536,6 +538,7 @@ def telemetry_message(
         "lines": _int(lines),
         "state": state if isinstance(state, str) else None,
         "fraction": _round(fraction, 4),
+        "time_left": _round(time_left, 1),
     }
 
 

@@ -298,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     commands = []
     for c in args.command:
         name, _, value = c.partition("=")
-        if name not in P.COMMANDS or name in ("mission", "gui_thrust"):
+        if name not in P.COMMANDS or name in ("mission", "preview", "gui_thrust"):
             print(f"morvarid shore: unknown command {name!r}", file=sys.stderr)
             return 2
         commands.append((name, {"mode": value} if name == "set_mode" else {}))

@@ -9,7 +9,8 @@ Subscribes (telemetry): ``gnss/fix``, ``odometry/filtered``,
 ``sonar/{port,center,stbd}/depth``, ``sonar/water_temperature``, ``battery``,
 ``mission/plan``, ``guidance/progress``, ``guidance/cross_track_error``,
 ``control_mode``, ``control/status``; (answers) ``control/response``,
-``mission/status``.
+``mission/status``, ``mission/preview`` (the planner's answer to a ``preview`` command:
+acked with the previewed plan as a ``path`` entry, nothing is run).
 
 Publishes: ``cmd/gui`` (WrenchStamped, gui_thrust as tau_u/tau_r), ``cmd/gui/thrust``
 (Vector3Stamped, gui_thrust as port/stbd), ``control/request`` (start, pause, resume,
@@ -169,6 +170,7 @@ class ShoreLinkNode(Node):
         self._req_n = 0
         self._pending: dict[str, tuple] = {}  # request id -> (client, cmd id, cmd, deadline)
         self._mission = None  # (client, cmd id, deadline)
+        self._previews: dict[str, tuple] = {}  # preview id -> (client, cmd id, deadline)
         self._gui_client = None
 
         self.pub_gui = self.create_publisher(WrenchStamped, contract.CMD["gui"], 10)
@@ -191,6 +193,7 @@ class ShoreLinkNode(Node):
         self.create_subscription(String, contract.CONTROL_STATUS, self._on_status, LATCHED)
         self.create_subscription(String, contract.CONTROL_RESPONSE, self._on_response, 20)
         self.create_subscription(String, contract.MISSION_STATUS, self._on_mission_status, 5)
+        self.create_subscription(String, contract.MISSION_PREVIEW, self._on_preview, 5)
 
         try:
             port = self.server.start(cfg.address, cfg.port)
@@ -329,6 +332,7 @@ class ShoreLinkNode(Node):
         if pr and now - pr["t"] <= self.cfg.stale_after:
             for k in ("line", "lines", "state", "fraction"):
                 kw[k] = pr.get(k)
+            kw["time_left"] = pr.get("time_left_s")
         if self._plan is not None:
             kw["path_id"] = self._plan_id
             kw["target"] = P.line_target(self._plan, kw.get("line"))
@@ -372,6 +376,12 @@ class ShoreLinkNode(Node):
                         f"no answer from the mode arbiter within {self.cfg.request_timeout:g} s",
                     ),
                 )
+        for pid, (client, cid, deadline) in list(self._previews.items()):
+            if now > deadline:
+                del self._previews[pid]
+                self.counters["planner_timeouts"] += 1
+                why = f"no answer from the planner within {self.cfg.mission_timeout:g} s"
+                self.server.send(client, P.ack(cid, "preview", False, why))
         if self._mission is not None and now > self._mission[2]:
             client, cid, _ = self._mission
             self._mission = None
@@ -416,6 +426,13 @@ class ShoreLinkNode(Node):
             self._pending[rid] = (client, cid, name, now + self.cfg.request_timeout)
             self._publish_request({"id": rid, "request": name, **args})
             return
+        if name == "preview":
+            self._req_n += 1
+            pid = f"shore-preview-{self._req_n}"
+            self._previews[pid] = (client, cid, now + self.cfg.mission_timeout)
+            req = {**P.mission_request(args), "preview": pid}
+            self.pub_mission.publish(String(data=json.dumps(req)))
+            return
         if name == "mission":
             if self._mission is not None:
                 self.server.send(
@@ -442,6 +459,22 @@ class ShoreLinkNode(Node):
         reason = str(resp.get("reason", ""))[:300]
         mode = resp.get("mode") if isinstance(resp.get("mode"), str) else None
         self.server.send(client, P.ack(cid, name, ok, reason, mode=mode))
+
+    def _on_preview(self, m: String) -> None:
+        ans = self._json(m.data, "preview")
+        entry = self._previews.pop(ans.get("preview"), None) if isinstance(ans, dict) else None
+        if entry is None:
+            return
+        client, cid, _ = entry
+        extra = {"lines": ans.get("lines") if isinstance(ans.get("lines"), int) else None}
+        if ans.get("accepted") and isinstance(ans.get("plan"), dict):
+            try:
+                extra["path"] = P.path_message(ans["plan"], 0, self.cfg.max_path_points)
+            except (KeyError, TypeError, ValueError) as exc:
+                self.counters["bad_preview"] += 1
+                ans = {"accepted": False, "reason": f"the previewed plan is not usable: {exc!r}"}
+        reason = str(ans.get("reason", ""))[:300]
+        self.server.send(client, P.ack(cid, "preview", bool(ans.get("accepted")), reason, **extra))
 
     def _on_mission_status(self, m: String) -> None:
         st = self._json(m.data, "mission_status")

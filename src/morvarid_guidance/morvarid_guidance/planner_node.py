@@ -19,7 +19,9 @@ position (the ``mission_file`` at start-up, before the EKF has a fix) is checked
 (a bad one is refused then) and waits for the position up to ``boat_wait_s`` s of node
 time; after that it is planned from the longest edge's first corner and re-ordered
 once when the first position comes. With ``geojson_file`` set, each accepted plan is also written as
-GeoJSON there.
+GeoJSON there. A request carrying ``"preview": ID`` is planned (from the boat's position
+as now) but not run: the answer goes to ``mission/preview`` (``{"preview": ID,
+"accepted", "reason", "lines", "plan"}``, the plan JSON or null) and the plan is kept.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from nav_msgs.msg import Path as PathMsg
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from .mission import MissionError, MissionLimits, load_mission, parse_mission
+from .mission import MissionError, MissionLimits, load_mission, mission_from_dict, parse_mission
 from .mission_file import resolve_mission_file
 from .planner import Plan, plan_survey, plan_to_geojson
 
@@ -119,6 +121,7 @@ class PlannerNode(Node):
         self.pub_path = self.create_publisher(PathMsg, contract.MISSION_PATH, LATCHED)
         self.pub_plan = self.create_publisher(String, contract.MISSION_PLAN, LATCHED)
         self.pub_status = self.create_publisher(String, contract.MISSION_STATUS, LATCHED)
+        self.pub_preview = self.create_publisher(String, contract.MISSION_PREVIEW, 10)
         self.create_subscription(String, contract.MISSION_REQUEST, self._on_request, 10)
         if self.cfg.use_boat_position:
             self.create_subscription(Odometry, contract.ODOMETRY, self._on_odom, 10)
@@ -173,11 +176,30 @@ class PlannerNode(Node):
 
     def _on_request(self, msg: String) -> None:
         try:
+            raw = json.loads(msg.data)
+        except ValueError:
+            raw = None
+        if isinstance(raw, dict) and raw.get("preview") is not None:
+            self._preview(raw.pop("preview"), raw)
+            return
+        try:
             mission = parse_mission(msg.data)
         except MissionError as exc:
             self._answer(False, str(exc), 0)
             return
         self._try(mission, source=contract.MISSION_REQUEST)
+
+    def _preview(self, pid, raw: dict) -> None:
+        """Plan ``raw`` as a request would be, publish it on mission/preview, run nothing."""
+        out = {"preview": pid, "accepted": False, "reason": "", "lines": 0, "plan": None}
+        try:
+            plan = plan_survey(mission_from_dict(raw), self.datum, self.limits, self.boat)
+        except MissionError as exc:
+            out["reason"] = str(exc)
+        else:
+            out.update(accepted=True, lines=len(plan.lines), plan=plan.to_dict())
+            out["reason"] = f"{len(plan.lines)} lines, {plan.length:.0f} m (preview, not run)"
+        self.pub_preview.publish(String(data=json.dumps(out)))
 
     # ------------------------------------------------------------------ planning
     def _try(self, mission, source: str, wait: bool = True) -> None:

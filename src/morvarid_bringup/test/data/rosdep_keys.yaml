@@ -86,6 +86,12 @@ rosdep_keys:
     rule: "ubuntu: [python3-matplotlib]"
     noble: {apt: [python3-matplotlib]}
     imports: [matplotlib, mpl_toolkits]
+  python3-aiohttp:
+    file: rosdep/python.yaml
+    rule: "debian: [python3-aiohttp], ubuntu: [python3-aiohttp]"
+    noble: {apt: [python3-aiohttp]}
+    imports: [aiohttp]
+    note: read in ros/rosdistro@000730dc5f916eb05b15d3f183bd1c17bf1b4722 (morvarid_console)
   python3-pytest:
     file: rosdep/python.yaml
     rule: "ubuntu: [python3-pytest]"
@@ -146,6 +152,13 @@ no_rosdep_key:
     looked_for: >-
       no python3-gsw or python3-gsw-pip rule in rosdep/python.yaml; Debian and Ubuntu
       package it as python3-gsw, so a rosdistro pull request could add the key.
+  playwright:
+    pip: [playwright]
+    imports: [playwright]
+    used_by: [morvarid_console]
+    looked_for: >-
+      not looked up in rosdep/python.yaml when it was added (the console's browser tests
+      only; it drives Debian's chromium, never a browser it downloads).
 
 # ROS 2 Jazzy packages released in jazzy/distribution.yaml: rosdep resolves them to
 # ros-jazzy-<name with dashes>. The PyPI wheels this venv uses provide the same ones.

@@ -1,0 +1,1 @@
+"""Morvarid operator console: the office side of the shore link, served as a web page."""

@@ -1,0 +1,280 @@
+"""The console's web server (aiohttp): the page, its files, the tiles and one WebSocket.
+
+Routes: ``/login?token=T`` (token -> session cookie, then ``/``), ``/`` (the page),
+``/static/...`` (its JavaScript, CSS and the vendored Leaflet), ``/tiles/z/x/y``
+(the MBTiles basemap, if given) and ``/ws``. Every route but ``/login`` needs the
+session cookie (403 without); ``/ws`` also needs an exact Origin (auth.py). Over the
+WebSocket the page gets the boat's telemetry, path and events as the boat sent them
+(the same JSON lines, relayed), the link state at 2 Hz and the answers to its commands;
+it sends ``take_control``, ``release_control`` and ``cmd``. Each page has a bounded
+send queue: a slow page loses telemetry, never stalls the others.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from pathlib import Path
+
+from aiohttp import WSMsgType, web
+
+from .auth import COOKIE, Auth, Desk
+
+STATIC = Path(__file__).resolve().parent / "static"
+PAGE_COMMANDS = ("mission", "preview", "start", "pause", "resume", "abort", "set_mode")
+PAGE_MODES = ("hold", "return", "stop", "auto")
+RELAYED = ("telemetry", "path", "event")
+HEADERS = {
+    "Content-Security-Policy": (
+        "default-src 'self'; img-src 'self' data:; style-src 'self' 'unsafe-inline'; "
+        "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'self'"
+    ),
+    "X-Content-Type-Options": "nosniff",
+    "Referrer-Policy": "no-referrer",
+    "Cache-Control": "no-store",
+}
+
+
+class Page:
+    def __init__(self, pid: int, ws: web.WebSocketResponse, depth: int):
+        self.id, self.ws = pid, ws
+        self.queue: asyncio.Queue = asyncio.Queue(maxsize=depth)
+        self.dropped = 0
+
+    def put(self, text: str) -> None:
+        try:
+            self.queue.put_nowait(text)
+        except asyncio.QueueFull:
+            self.dropped += 1
+
+
+class Console:
+    """State shared by the pages: the link, the last path and telemetry, who commands."""
+
+    def __init__(self, auth: Auth, link=None, basemap=None, stale_after=2.0, queue_depth=64):
+        self.auth, self.link, self.basemap = auth, link, basemap
+        self.stale_after = stale_after
+        self.queue_depth = queue_depth
+        self.desk = Desk()
+        self.pages: dict[int, Page] = {}
+        self._next = 1
+        self.last_path: str | None = None
+        self.last_telemetry: str | None = None
+        self.area: list | None = None
+        self.counters = {"relayed": 0, "commands": 0, "refused_http": 0, "ws_refused": 0}
+
+    # ------------------------------------------------------------------ from the boat
+    def on_boat_message(self, msg: dict, line: bytes) -> None:
+        kind = msg.get("type")
+        if kind not in RELAYED:
+            return
+        text = line.decode().strip()
+        if kind == "path":
+            self.last_path = text
+        elif kind == "telemetry":
+            self.last_telemetry = text
+        for page in self.pages.values():
+            page.put(text)
+        self.counters["relayed"] += 1
+
+    def on_link_state(self) -> None:
+        self.broadcast(self.link_message())
+
+    def link_message(self) -> dict:
+        link = self.link
+        age = link.age() if link else None
+        connected = bool(link and link.connected)
+        stale = not connected or age is None or age > self.stale_after
+        return {
+            "type": "link",
+            "connected": connected,
+            "age": None if age is None else round(age, 2),
+            "stale": stale,
+            "stale_after": self.stale_after,
+            "reason": link.reason if link else "no boat",
+            "boat": f"{link.host}:{link.port}" if link else None,
+        }
+
+    def broadcast(self, msg: dict) -> None:
+        text = json.dumps(msg)
+        for page in self.pages.values():
+            page.put(text)
+
+    def control_messages(self) -> None:
+        for page in self.pages.values():
+            page.put(json.dumps(self._control(page.id)))
+
+    def _control(self, pid: int) -> dict:
+        return {"type": "control", "page": pid, "you": self.desk.holder == pid,
+                "holder": self.desk.holder, "pages": len(self.pages)}  # fmt: skip
+
+    async def ticker(self) -> None:
+        while True:
+            await asyncio.sleep(0.5)
+            self.broadcast(self.link_message())
+
+    # ------------------------------------------------------------------ HTTP
+    def _session(self, request: web.Request) -> int | None:
+        return self.auth.session(request.cookies.get(COOKIE))
+
+    def _forbidden(self, why: str) -> web.Response:
+        self.counters["refused_http"] += 1
+        return web.Response(status=403, text=f"403 forbidden: {why}\n", headers=HEADERS)
+
+    async def login(self, request: web.Request) -> web.StreamResponse:
+        sid = self.auth.redeem(request.query.get("token"))
+        if sid is None:
+            return self._forbidden(
+                "this login token is wrong or used up: open the newest link the console printed"
+            )
+        print(f"morvarid console: a browser logged in; next login link: {self.login_url()}",
+              flush=True)  # fmt: skip
+        resp = web.HTTPFound("/", headers=HEADERS)
+        resp.set_cookie(COOKIE, sid, **self.auth.cookie_attributes())
+        return resp
+
+    def login_url(self) -> str:
+        return f"{self.base_url}/login?token={self.auth.token}"
+
+    async def index(self, request: web.Request) -> web.StreamResponse:
+        if self._session(request) is None:
+            return self._forbidden("no session: log in with the link the console printed")
+        return web.FileResponse(STATIC / "index.html", headers=HEADERS)
+
+    async def static(self, request: web.Request) -> web.StreamResponse:
+        if self._session(request) is None:
+            return self._forbidden("no session")
+        path = (STATIC / request.match_info["path"]).resolve()
+        if not path.is_file() or STATIC not in path.parents:
+            raise web.HTTPNotFound()
+        return web.FileResponse(path, headers=HEADERS)
+
+    async def tile(self, request: web.Request) -> web.StreamResponse:
+        if self._session(request) is None:
+            return self._forbidden("no session")
+        if self.basemap is None:
+            raise web.HTTPNotFound()
+        m = request.match_info
+        data = self.basemap.tile(int(m["z"]), int(m["x"]), int(m["y"]))
+        if data is None:
+            raise web.HTTPNotFound()
+        return web.Response(body=data, content_type=self.basemap.content_type)
+
+    # ------------------------------------------------------------------ WebSocket
+    async def websocket(self, request: web.Request) -> web.StreamResponse:
+        if self._session(request) is None:
+            self.counters["ws_refused"] += 1
+            return self._forbidden("no session")
+        if not self.auth.origin_ok(request.headers.get("Origin")):
+            self.counters["ws_refused"] += 1
+            return self._forbidden(f"Origin {request.headers.get('Origin')!r} is not this console")
+        ws = web.WebSocketResponse(heartbeat=20.0, max_msg_size=1 << 16)
+        await ws.prepare(request)
+        page = Page(self._next, ws, self.queue_depth)
+        self._next += 1
+        self.pages[page.id] = page
+        sender = asyncio.create_task(self._send_loop(page))
+        page.put(json.dumps(self._welcome(page.id)))
+        for text in (self.last_path, self.last_telemetry):
+            if text:
+                page.put(text)
+        if self.area:
+            page.put(json.dumps({"type": "area", "corners": self.area}))
+        self.control_messages()
+        try:
+            async for msg in ws:
+                if msg.type != WSMsgType.TEXT:
+                    continue
+                try:
+                    req = json.loads(msg.data)
+                except ValueError:
+                    continue
+                if isinstance(req, dict):
+                    self._from_page(page, req)
+        finally:
+            self.pages.pop(page.id, None)
+            if self.desk.release(page.id):
+                self.broadcast(
+                    {"type": "note", "text": f"page {page.id} closed: nobody holds control"}
+                )
+            self.control_messages()
+            sender.cancel()
+        return ws
+
+    def _welcome(self, pid: int) -> dict:
+        return {
+            "type": "welcome",
+            "page": pid,
+            "basemap": None
+            if self.basemap is None
+            else {
+                "attribution": self.basemap.attribution,
+                "minzoom": self.basemap.minzoom,
+                "maxzoom": self.basemap.maxzoom,
+            },  # fmt: skip
+            "link": self.link_message(),
+        }
+
+    async def _send_loop(self, page: Page) -> None:
+        try:
+            while True:
+                text = await page.queue.get()
+                await page.ws.send_str(text)
+        except (ConnectionError, RuntimeError, asyncio.CancelledError):
+            return
+
+    def _from_page(self, page: Page, req: dict) -> None:
+        kind = req.get("type")
+        if kind == "take_control":
+            lost = self.desk.take(page.id)
+            if lost is not None:
+                self.broadcast(
+                    {"type": "note", "text": f"page {page.id} took control from page {lost}"}
+                )
+            self.control_messages()
+        elif kind == "release_control":
+            self.desk.release(page.id)
+            self.control_messages()
+        elif kind == "cmd":
+            asyncio.create_task(self._command(page, req))
+
+    async def _command(self, page: Page, req: dict) -> None:
+        name, rid = req.get("cmd"), req.get("req")
+        args = req.get("args") if isinstance(req.get("args"), dict) else {}
+        ok, why = self.desk.may_command(page.id)
+        if ok and name not in PAGE_COMMANDS:
+            ok, why = False, f"unknown command {str(name)[:40]!r}"
+        if ok and name == "set_mode" and args.get("mode") not in PAGE_MODES:
+            ok, why = False, f"set_mode needs a mode of {', '.join(PAGE_MODES)}"
+        if not ok:
+            page.put(
+                json.dumps({"type": "reply", "req": rid, "cmd": name, "ok": False, "reason": why})
+            )
+            return
+        self.counters["commands"] += 1
+        args = {k: v for k, v in args.items() if k != "id"}
+        ack = (
+            await self.link.command(name, **args)
+            if self.link
+            else {"ok": False, "reason": "no boat"}
+        )
+        reply = {"type": "reply", "req": rid, "cmd": name, "ok": bool(ack.get("ok")),
+                 "reason": ack.get("reason"), "lines": ack.get("lines"), "mode": ack.get("mode")}  # fmt: skip
+        if name == "preview" and ack.get("path"):
+            reply["path"] = ack["path"]
+        if name == "mission" and ack.get("ok"):
+            self.area = args.get("corners")
+            self.broadcast({"type": "area", "corners": self.area})
+        if page.id in self.pages:  # the page may have closed while the boat answered
+            page.put(json.dumps(reply))
+        note = f"page {page.id}: {name} {'ok' if reply['ok'] else 'REFUSED'}: {reply['reason']}"
+        self.broadcast({"type": "note", "text": note})
+
+    def app(self) -> web.Application:
+        app = web.Application(client_max_size=1 << 16)
+        app.router.add_get("/login", self.login)
+        app.router.add_get("/", self.index)
+        app.router.add_get("/ws", self.websocket)
+        app.router.add_get(r"/tiles/{z:\d+}/{x:\d+}/{y:\d+}", self.tile)
+        app.router.add_get("/static/{path:.+}", self.static)
+        return app
