@@ -133,5 +133,9 @@ def wait_js(page, expr: str, timeout: float = 20.0, poll: float = 0.05):
         if value:
             return value
         if time.monotonic() > end:
-            raise AssertionError(f"the page never showed {expr!r}")
+            shown = page.evaluate(
+                "() => ['answer', 'log', 'link-state', 'alerts-active'].map("
+                "(i) => document.getElementById(i) && document.getElementById(i).innerText)"
+            )
+            raise AssertionError(f"the page never showed {expr!r}; it shows {shown}")
         time.sleep(poll)
