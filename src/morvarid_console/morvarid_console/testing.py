@@ -91,10 +91,12 @@ def browser():
 class FakeBoat:
     """The shore link's server with telemetry published by a thread (no ROS)."""
 
-    def __init__(self, secret: bytes, rate: float = 10.0, **limits):
+    def __init__(self, secret: bytes, rate: float = 10.0, port: int = 0, answer=True, **limits):
         self.server = ShoreServer(ServerLimits(**limits), secret, "test boat")
-        self.port = self.server.start("127.0.0.1", 0)
+        self.port = self.server.start("127.0.0.1", port)
         self.rate = rate
+        self.answer = answer  # ack every command at once ("fake boat: done")
+        self.commands: list[tuple] = []
         self.seq = 0
         self.published: dict[int, float] = {}  # seq -> time.time() of the publish
         self.paused = threading.Event()
@@ -116,6 +118,11 @@ class FakeBoat:
                 )  # fmt: skip
                 self.published[self.seq] = time.time()
                 self.server.broadcast_telemetry(msg)
+            while not self.server.inbound.empty():
+                client, cid, name, args = self.server.inbound.get_nowait()
+                self.commands.append((client, cid, name, args))
+                if self.answer and not name.startswith("_"):
+                    self.server.send(client, P.ack(cid, name, True, "fake boat: done"))
             time.sleep(max(0.0, nxt - time.monotonic()))
 
     def stop(self) -> None:
