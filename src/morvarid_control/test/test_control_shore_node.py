@@ -53,6 +53,7 @@ class Graph:
         self.gui: list[tuple[float, float]] = []
         self.pub_resp = n.create_publisher(String, "control/response", 10)
         self.pub_status = n.create_publisher(String, "mission/status", 10)
+        self.pub_preview = n.create_publisher(String, "mission/preview", 10)
         self.pub_plan = n.create_publisher(String, "mission/plan", LATCHED)
         self.pub_mode = n.create_publisher(String, "control_mode", LATCHED)
         self.pub_fix = n.create_publisher(NavSatFix, "gnss/fix", 10)
@@ -74,6 +75,12 @@ class Graph:
     def _on_mission(self, m):
         req = json.loads(m.data)
         self.missions.append(req)
+        if "preview" in req:  # answer as the planner would: a plan, or a refusal
+            wide = req["line_spacing"] > 100
+            ans = {"preview": req["preview"], "accepted": not wide, "lines": 0 if wide else 1,
+                   "reason": "too wide" if wide else "1 lines", "plan": None if wide else PLAN}  # fmt: skip
+            self.pub_preview.publish(String(data=json.dumps(ans)))
+            return
         self.pub_status.publish(
             String(data=json.dumps({"accepted": True, "reason": "planned", "lines": 3}))
         )
@@ -179,6 +186,37 @@ def test_authenticated_client_commands_are_relayed_and_acked(monkeypatch):
             finally:
                 col.stop()
         assert node.server.stats()["commands"] == 4
+
+
+def test_a_preview_is_answered_with_the_planners_plan_and_runs_nothing(monkeypatch):
+    with NodeTestContext() as ctx:
+        node = _node(ctx, monkeypatch)
+        g = Graph(ctx)
+        ctx.add(node, g.node)
+        with spinning(ctx), ShoreClient("127.0.0.1", node.port) as c:
+            c.authenticate(SECRET.encode())
+            col = MessageCollector(c)
+            try:
+                corners = [
+                    [36.8564, 53.369],
+                    [36.8564, 53.3706],
+                    [36.8569, 53.3706],
+                    [36.8569, 53.369],
+                ]
+                args = {"corners": corners, "point_spacing": 1.0, "speed": 1.1}
+                c.send(c.session.command("preview", line_spacing=25.0, id="p1", **args))
+                ack = col.wait(lambda m: m.get("id") == "p1")
+                assert ack["ok"] and ack["cmd"] == "preview" and ack["lines"] == 1
+                assert ack["path"]["type"] == "path" and len(ack["path"]["lines"]) == 1
+                assert ack["path"]["lines"][0]["start"] == pytest.approx([36.856451, 53.369])
+                c.send(c.session.command("preview", line_spacing=500.0, id="p2", **args))
+                ack = col.wait(lambda m: m.get("id") == "p2")
+                assert not ack["ok"] and ack["reason"] == "too wide" and "path" not in ack
+                assert g.missions[0]["preview"] and g.missions[0]["corners"] == corners
+                # neither the plan nor a mission event came: nothing was run
+                assert not [m for m in col.msgs if m.get("type") in ("path", "event")]
+            finally:
+                col.stop()
 
 
 def test_unauthenticated_client_cannot_command(monkeypatch):

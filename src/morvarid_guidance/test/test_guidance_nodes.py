@@ -139,6 +139,23 @@ def test_planner_node_publishes_plans_and_refuses_bad_missions():
             "reason": "mission/request: mission planned",
             "lines": 3,
         }
+        # previews: planned and answered on mission/preview, never run nor announced
+        previews: list = []
+        helper.create_subscription(String, "mission/preview", previews.append, RELIABLE)
+        ctx.spin_for(0.2)
+        n_plans, n_status = len(plans), len(status)
+        wide = {"frame": "enu", "corners": [[0, 0], [80, 0], [80, 30], [0, 30]], "line_spacing": 10}
+        req.publish(String(data=json.dumps({**wide, "preview": "p1"})))
+        req.publish(String(data=json.dumps({**wide, "line_spacing": 40, "preview": "p2"})))
+        assert ctx.spin_until(lambda: len(previews) >= 2, 5.0)
+        p1, p2 = (json.loads(m.data) for m in previews[:2])
+        assert p1["preview"] == "p1" and p1["accepted"] and p1["lines"] == 4
+        assert p1["plan"]["schema"] == SCHEMA and len(p1["plan"]["lines"]) == 4
+        assert p2["preview"] == "p2" and not p2["accepted"] and p2["plan"] is None
+        assert "wider than the area" in p2["reason"]
+        ctx.spin_for(0.2)
+        assert (len(plans), len(status)) == (n_plans, n_status)  # the running plan is kept
+        assert len(planner.plan.lines) == 3
 
 
 def short_plan() -> str:
