@@ -53,16 +53,14 @@ class ConsoleProcess:
         raise AssertionError(f"no login link from the console:\n{self.output()[-2000:]}")
 
     def next_login(self, after: str, timeout: float = 10.0) -> str:
+        """The newest login link, once ``after`` (the last one) has been used."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            links = LOGIN.findall(self.output()) + re.findall(
-                r"next login link: (\S+)", self.output()
-            )
-            fresh = [u for u in links if u != after and u not in self.output().split(after)[0]]
-            if fresh:
-                return fresh[-1]
+            links = re.findall(r"next login link: (\S+)", self.output())
+            if links and links[-1] != after:
+                return links[-1]
             time.sleep(0.05)
-        raise AssertionError("no next login link")
+        raise AssertionError(f"no login link after {after}:\n{self.output()[-2000:]}")
 
     def stop(self) -> int:
         if self.proc.poll() is None:

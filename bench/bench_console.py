@@ -1,0 +1,122 @@
+"""Telemetry from the shore link's publish to the page's DOM update, with N pages watching.
+
+A ``FakeBoat`` (the shore link's real ``ShoreServer``, telemetry messages built by
+``telemetry_message`` at ``--rate`` Hz from a thread, simulated values, no ROS) stands
+for the boat; ``morvarid console`` runs as a subprocess on loopback; Debian's chromium
+(Playwright, ``executable_path``) opens each page in a browser context of its own (a login each).
+Each page's ``onTelemetry`` records ``[seq, Date.now()]`` after it has updated the DOM
+(``window.morvarid.domUpdates``); the latency of a message is that time minus the
+``time.time()`` just before ``ShoreServer.broadcast_telemetry`` (one machine, one
+clock). The console's CPU is its process's user+system time over the window.
+
+Printed: median and p99 latency, messages seen, console CPU (% of one core), for the
+baseline of one page and for ``--pages`` pages, and the ratio of the two; the issue's
+targets are median <= 100 ms, p99 <= 300 ms and < 10 % of a core at 10 Hz, 20 pages.
+
+    .venv/bin/python bench/bench_console.py [--pages 20] [--seconds 30] [--rate 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import psutil
+from morvarid_console.testing import ConsoleProcess, FakeBoat, browser, wait_js
+
+SECRET = b"bench-console-secret-0123456789"
+
+
+def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, str]:
+    """One browser context (window) per page, each logged in with its own token, as
+    ``pages`` people watching: the pages of one window but the front one are throttled
+    by chromium (they stopped updating in a first try)."""
+    contexts, opened = [], []
+    for _ in range(pages):
+        ctx = b.new_context()
+        page = ctx.new_page()
+        page.goto(url)
+        contexts.append(ctx)
+        opened.append(page)
+        url = con.next_login(url)
+    for p in opened:
+        wait_js(p, "window.morvarid.domUpdates.length > 10", 60)
+    for p in opened:
+        p.evaluate("() => { window.morvarid.domUpdates.length = 0; }")
+    proc = psutil.Process(con.proc.pid)
+    c0, t0 = proc.cpu_times(), time.monotonic()
+    seq0 = boat.seq
+    time.sleep(seconds)
+    c1, t1 = proc.cpu_times(), time.monotonic()
+    seq1 = boat.seq
+    lat = []
+    per_page = []
+    for p in opened:
+        ups = p.evaluate("() => window.morvarid.domUpdates")
+        per_page.append(len(ups))
+        for seq, t_dom in ups:
+            if seq0 < seq <= seq1 and seq in boat.published:
+                lat.append(t_dom - 1000.0 * boat.published[seq])
+    for ctx in contexts:
+        ctx.close()
+    cpu = (c1.user - c0.user + c1.system - c0.system) / (t1 - t0)
+    lat.sort()
+    return {
+        "pages": pages,
+        "sent": seq1 - seq0,
+        "seen": len(lat),
+        "median": statistics.median(lat),
+        "p99": lat[min(len(lat) - 1, int(0.99 * len(lat)))],
+        "cpu": 100.0 * cpu,
+        "per_page": per_page,
+    }, url
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--pages", type=int, default=20)
+    ap.add_argument("--seconds", type=float, default=30.0)
+    ap.add_argument("--rate", type=float, default=10.0)
+    args = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="bench-console-"))
+    secret = tmp / "secret"
+    secret.write_bytes(SECRET)
+    os.chmod(secret, 0o600)
+    boat = FakeBoat(SECRET, rate=args.rate)
+    con = ConsoleProcess(f"127.0.0.1:{boat.port}", "--secret-file", str(secret),
+                         "--listen", "127.0.0.1:0", log=tmp / "console.log")  # fmt: skip
+    try:
+        url = con.wait_login()
+        rows = []
+        with browser() as b:
+            for n in (1, args.pages):
+                row, url = measure(b, boat, con, url, n, args.seconds)
+                rows.append(row)
+    finally:
+        con.stop()
+        boat.stop()
+    print(f"console telemetry latency, shore link publish -> page DOM update, {args.rate:g} Hz, "
+          f"loopback, {args.seconds:g} s each (simulated telemetry):")  # fmt: skip
+    for r in rows:
+        print(
+            f"  {r['pages']:3d} page(s): median {r['median']:6.1f} ms  p99 {r['p99']:6.1f} ms  "
+            f"({r['seen']} updates of {r['sent']} messages x {r['pages']} pages)  "
+            f"console CPU {r['cpu']:4.1f} % of a core"
+        )
+    print("  updates per page:", [r["per_page"] for r in rows])
+    one, many = rows
+    print(
+        f"  ratio {many['pages']} pages / 1 page: median {many['median'] / one['median']:.2f}, "
+        f"p99 {many['p99'] / one['p99']:.2f}, CPU {many['cpu'] / max(one['cpu'], 1e-9):.2f}"
+    )
+    ok = many["median"] <= 100 and many["p99"] <= 300 and many["cpu"] < 10
+    print(f"  targets (median <= 100 ms, p99 <= 300 ms, CPU < 10 %): {'met' if ok else 'NOT met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
