@@ -16,7 +16,6 @@
   <test_depend>rclpy</test_depend>
   <test_depend>std_msgs</test_depend>
   <test_depend>python3-pymap3d</test_depend>
-  <test_depend>python3-psutil</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
