@@ -53,6 +53,10 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
     time.sleep(seconds)
     c1, t1 = proc.cpu_times(), time.monotonic()
     seq1 = boat.seq
+    closed = sum(
+        "connection closed" in p.evaluate("() => document.getElementById('link-state').textContent")
+        for p in opened
+    )
     lat = []
     per_page = []
     for p in opened:
@@ -61,11 +65,13 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
         for seq, t_dom in ups:
             if seq0 < seq <= seq1 and seq in boat.published:
                 lat.append(t_dom - 1000.0 * boat.published[seq])
+    status = opened[0].evaluate("async () => (await fetch('/status')).json()")
     for ctx in contexts:
         ctx.close()
     cpu = (c1.user - c0.user + c1.system - c0.system) / (t1 - t0)
-    lat.sort()
+    lat.sort() if lat else lat.append(float("nan"))
     return {
+        "status": status,
         "pages": pages,
         "sent": seq1 - seq0,
         "seen": len(lat),
@@ -73,6 +79,7 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
         "p99": lat[min(len(lat) - 1, int(0.99 * len(lat)))],
         "cpu": 100.0 * cpu,
         "per_page": per_page,
+        "closed": closed,
     }, url
 
 
@@ -108,6 +115,8 @@ def main() -> int:
             f"console CPU {r['cpu']:4.1f} % of a core"
         )
     print("  updates per page:", [r["per_page"] for r in rows])
+    print("  pages whose WebSocket closed:", [r["closed"] for r in rows])
+    print("  console status:", [r["status"] for r in rows])
     one, many = rows
     print(
         f"  ratio {many['pages']} pages / 1 page: median {many['median'] / one['median']:.2f}, "

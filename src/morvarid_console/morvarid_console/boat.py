@@ -102,7 +102,7 @@ class BoatLink:
         finally:
             writer.close()
 
-    async def command(self, name: str, timeout: float = 20.0, **args) -> dict:
+    async def command(self, name: str, args: dict, timeout: float = 20.0) -> dict:
         """Sign and send one command; the boat's ack (or a refusal saying why)."""
         if not self.connected or self._writer is None or self._session is None:
             return P.ack(None, name, False, f"no link to the boat ({self.reason})")

@@ -2,7 +2,7 @@
 
 Routes: ``/login?token=T`` (token -> session cookie, then ``/``), ``/`` (the page),
 ``/static/...`` (its JavaScript, CSS and the vendored Leaflet), ``/tiles/z/x/y``
-(the MBTiles basemap, if given) and ``/ws``. Every route but ``/login`` needs the
+(the MBTiles basemap, if given), ``/status`` (counters, JSON) and ``/ws``. Every route but ``/login`` needs the
 session cookie (403 without); ``/ws`` also needs an exact Origin (auth.py). Over the
 WebSocket the page gets the boat's telemetry, path and events as the boat sent them
 (the same JSON lines, relayed), the link state at 2 Hz and the answers to its commands;
@@ -18,10 +18,15 @@ from pathlib import Path
 
 from aiohttp import WSMsgType, web
 
+from morvarid_control import protocol as P
+
 from .auth import COOKIE, Auth, Desk
 
 STATIC = Path(__file__).resolve().parent / "static"
-PAGE_COMMANDS = ("mission", "preview", "start", "pause", "resume", "abort", "set_mode")
+# the commands a page may send, each with the arguments it may carry (others are dropped)
+_MISSION_ARGS = ("corners", "line_spacing", "point_spacing", "speed", *P.MISSION_OPTIONAL)
+PAGE_COMMANDS = {"mission": _MISSION_ARGS, "preview": _MISSION_ARGS, "start": (),
+                 "pause": (), "resume": (), "abort": (), "set_mode": ("mode",)}  # fmt: skip
 PAGE_MODES = ("hold", "return", "stop", "auto")
 RELAYED = ("telemetry", "path", "event")
 HEADERS = {
@@ -61,7 +66,8 @@ class Console:
         self.last_path: str | None = None
         self.last_telemetry: str | None = None
         self.area: list | None = None
-        self.counters = {"relayed": 0, "commands": 0, "refused_http": 0, "ws_refused": 0}
+        self.counters = {"relayed": 0, "commands": 0, "refused_http": 0, "ws_refused": 0,
+                         "bad_page_messages": 0, "dropped": 0}  # fmt: skip
 
     # ------------------------------------------------------------------ from the boat
     def on_boat_message(self, msg: dict, line: bytes) -> None:
@@ -187,10 +193,12 @@ class Console:
                     continue
                 try:
                     req = json.loads(msg.data)
-                except ValueError:
-                    continue
+                except (ValueError, RecursionError):
+                    req = None
                 if isinstance(req, dict):
                     self._from_page(page, req)
+                else:
+                    self.counters["bad_page_messages"] += 1
         finally:
             self.pages.pop(page.id, None)
             if self.desk.release(page.id):
@@ -237,12 +245,14 @@ class Console:
             self.control_messages()
         elif kind == "cmd":
             asyncio.create_task(self._command(page, req))
+        else:
+            self.counters["bad_page_messages"] += 1
 
     async def _command(self, page: Page, req: dict) -> None:
         name, rid = req.get("cmd"), req.get("req")
         args = req.get("args") if isinstance(req.get("args"), dict) else {}
         ok, why = self.desk.may_command(page.id)
-        if ok and name not in PAGE_COMMANDS:
+        if ok and (not isinstance(name, str) or name not in PAGE_COMMANDS):
             ok, why = False, f"unknown command {str(name)[:40]!r}"
         if ok and name == "set_mode" and args.get("mode") not in PAGE_MODES:
             ok, why = False, f"set_mode needs a mode of {', '.join(PAGE_MODES)}"
@@ -270,11 +280,23 @@ class Console:
         note = f"page {page.id}: {name} {'ok' if reply['ok'] else 'REFUSED'}: {reply['reason']}"
         self.broadcast({"type": "note", "text": note})
 
+    async def status(self, request: web.Request) -> web.StreamResponse:
+        """The console's counters, link and pages as JSON (for a look from a script)."""
+        if self._session(request) is None:
+            return self._forbidden("no session")
+        counters = dict(self.counters, dropped=sum(p.dropped for p in self.pages.values()))
+        return web.json_response(
+            {"counters": counters, "link": self.link_message(), "pages": len(self.pages),
+             "holder": self.desk.holder, "connects": self.link.connects if self.link else 0},
+            headers=HEADERS,
+        )  # fmt: skip
+
     def app(self) -> web.Application:
         app = web.Application(client_max_size=1 << 16)
         app.router.add_get("/login", self.login)
         app.router.add_get("/", self.index)
         app.router.add_get("/ws", self.websocket)
+        app.router.add_get("/status", self.status)
         app.router.add_get(r"/tiles/{z:\d+}/{x:\d+}/{y:\d+}", self.tile)
         app.router.add_get("/static/{path:.+}", self.static)
         return app

@@ -84,6 +84,42 @@ def test_no_cookie_wrong_origin_and_a_reused_token_get_403(fake_boat, console, s
     assert con.proc.poll() is None
 
 
+async def _smuggle(base: str, cookie: str):
+    """The page in control sends a start carrying another command's fields, then junk."""
+    headers = {"Cookie": f"morvarid_console={cookie}", "Origin": base}
+    async with aiohttp.ClientSession(cookie_jar=aiohttp.DummyCookieJar()) as s:
+        async with s.ws_connect(base.replace("http", "ws") + "/ws", headers=headers) as ws:
+            await ws.send_json({"type": "take_control"})
+            await ws.send_json({"type": "cmd", "req": 7, "cmd": "start", "args": {
+                "cmd": "gui_thrust", "port": 400.0, "stbd": 400.0, "seq": 0, "name": "x"}})  # fmt: skip
+            await ws.send_str("not json")
+            await ws.send_json({"type": "cmd", "req": 8, "cmd": "gui_thrust", "args": {}})
+            replies = []
+            while len(replies) < 2:
+                m = await ws.receive_json(timeout=15)
+                if m["type"] == "reply":
+                    replies.append(m)
+        async with s.get(base + "/status", headers={"Cookie": headers["Cookie"]}) as r:
+            return replies, await r.json()
+
+
+def test_a_page_in_control_sends_only_the_commands_and_arguments_it_may(
+    fake_boat, console, secret_file
+):
+    boat = fake_boat()
+    con = console(
+        f"127.0.0.1:{boat.port}", "--secret-file", str(secret_file), "--listen", "127.0.0.1:0"
+    )
+    url = con.wait_login()
+    _, cookie, _ = _http(_login(con.base_url, url))
+    replies, status = _http(_smuggle(con.base_url, cookie))
+    by_req = {r["req"]: r for r in replies}
+    assert by_req[7]["ok"] and by_req[7]["reason"] == "fake boat: done"
+    assert not by_req[8]["ok"] and "unknown command 'gui_thrust'" in by_req[8]["reason"]
+    assert [(name, args) for _, _, name, args in boat.commands] == [("start", {})]
+    assert status["counters"]["bad_page_messages"] == 1 and status["counters"]["commands"] == 1
+
+
 def test_a_wrong_secret_makes_the_console_exit_with_a_clear_error(fake_boat, console, tmp_path):
     boat = fake_boat()
     wrong = tmp_path / "wrong.secret"

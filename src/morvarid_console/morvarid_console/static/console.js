@@ -11,7 +11,9 @@
   window.morvarid = state;
 
   // ------------------------------------------------------------------ map
-  const map = L.map("map", { zoomControl: true, attributionControl: true, maxZoom: 22 })
+  // canvas, not one SVG element per sounding: thousands of soundings and a long trail
+  // stay cheap to redraw at 10 Hz
+  const map = L.map("map", { zoomControl: true, attributionControl: true, maxZoom: 22, preferCanvas: true })
     .setView([0, 0], 2);
   state.map = map;
   L.control.scale({ metric: true, imperial: false, maxWidth: 160 }).addTo(map);
@@ -164,9 +166,12 @@
       else boat.setLatLng(p);
       const g = boat.getElement() && boat.getElement().querySelector("#boat-rot");
       if (g && t.heading != null) g.setAttribute("transform", `rotate(${t.heading})`);
-      state.trail.push(p);
-      if (state.trail.length > 3000) state.trail.shift();
-      trailLine.setLatLngs(state.trail);
+      const last = state.trail[state.trail.length - 1];
+      if (!last || map.distance(last, p) > 0.3) {   // a point per 0.3 m moved, 3000 at most
+        state.trail.push(p);
+        if (state.trail.length > 3000) { state.trail.splice(0, 500); trailLine.setLatLngs(state.trail); }
+        else trailLine.addLatLng(p);
+      }
       if (!centred) { map.setView(p, 18); centred = true; }
       addSounding(t);
     }
