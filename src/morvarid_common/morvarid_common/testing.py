@@ -10,6 +10,7 @@ domain_id=...)``).
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 import random
@@ -102,6 +103,25 @@ class NodeTestContext:
                 return True
             self.executor.spin_once(timeout_sec=0.01)
         return bool(predicate())
+
+    @contextlib.contextmanager
+    def spinning(self):
+        """Spin the executor in a thread for the block (while the test talks to sockets)."""
+        import threading
+
+        stop = threading.Event()
+
+        def spin():
+            while not stop.is_set():
+                self.executor.spin_once(timeout_sec=0.01)
+
+        th = threading.Thread(target=spin, daemon=True)
+        th.start()
+        try:
+            yield self
+        finally:
+            stop.set()
+            th.join(5.0)
 
     def __exit__(self, *exc) -> None:
         import rclpy

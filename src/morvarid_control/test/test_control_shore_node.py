@@ -5,9 +5,7 @@ from __future__ import annotations
 import json
 import socket
 import statistics
-import threading
 import time
-from contextlib import contextmanager
 
 import pytest
 import rclpy
@@ -24,22 +22,9 @@ from morvarid_control import protocol as P
 SECRET = "shore-node-test-secret-0123456789"
 
 
-@contextmanager
 def spinning(ctx):
     """Spin the executor in a thread while the test talks to the sockets."""
-    stop = threading.Event()
-
-    def spin():
-        while not stop.is_set():
-            ctx.executor.spin_once(timeout_sec=0.01)
-
-    th = threading.Thread(target=spin, daemon=True)
-    th.start()
-    try:
-        yield
-    finally:
-        stop.set()
-        th.join(5.0)
+    return ctx.spinning()
 
 
 class Graph:
@@ -193,7 +178,7 @@ def test_a_preview_is_answered_with_the_planners_plan_and_runs_nothing(monkeypat
         node = _node(ctx, monkeypatch)
         g = Graph(ctx)
         ctx.add(node, g.node)
-        with spinning(ctx), ShoreClient("127.0.0.1", node.port) as c:
+        with ctx.spinning(), ShoreClient("127.0.0.1", node.port) as c:
             c.authenticate(SECRET.encode())
             col = MessageCollector(c)
             try:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import threading
 
 from morvarid_common.diagnostics import WARN
 from morvarid_common.testing import NodeTestContext
@@ -19,18 +18,6 @@ def _node(ctx, **params):
     return ShoreLinkNode(context=ctx.context, parameter_overrides=overrides)
 
 
-def _spin_in_thread(ctx):
-    stop = threading.Event()
-
-    def spin():
-        while not stop.is_set():
-            ctx.executor.spin_once(timeout_sec=0.01)
-
-    th = threading.Thread(target=spin, daemon=True)
-    th.start()
-    return stop, th
-
-
 def test_a_generated_secret_is_written_with_the_free_port_and_works(tmp_path, monkeypatch):
     monkeypatch.delenv(P.ENV_SECRET, raising=False)
     info_file = tmp_path / "shore.json"
@@ -44,16 +31,11 @@ def test_a_generated_secret_is_written_with_the_free_port_and_works(tmp_path, mo
         assert (info_file.stat().st_mode & 0o077) == 0
         status = node._diagnostics()
         assert "commands disabled" not in status.message, status.message
-        stop, th = _spin_in_thread(ctx)
-        try:
-            with ShoreClient("127.0.0.1", node.port) as c:
-                assert c.hello["commands_enabled"] is True
-                c.authenticate(info["secret"].encode())
-                ack = c.command("ping", timeout=10)
-                assert ack["ok"] and ack["reason"] == "pong"
-        finally:
-            stop.set()
-            th.join(5)
+        with ctx.spinning(), ShoreClient("127.0.0.1", node.port) as c:
+            assert c.hello["commands_enabled"] is True
+            c.authenticate(info["secret"].encode())
+            ack = c.command("ping", timeout=10)
+            assert ack["ok"] and ack["reason"] == "pong"
 
 
 def test_a_configured_secret_wins_and_is_never_copied_into_the_file(tmp_path, monkeypatch):
