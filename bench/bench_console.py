@@ -53,10 +53,7 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
     time.sleep(seconds)
     c1, t1 = proc.cpu_times(), time.monotonic()
     seq1 = boat.seq
-    closed = sum(
-        "connection closed" in p.evaluate("() => document.getElementById('link-state').textContent")
-        for p in opened
-    )
+    closed = sum(p.evaluate("() => window.morvarid.reconnects || 0") for p in opened)
     lat = []
     per_page = []
     for p in opened:
@@ -115,7 +112,7 @@ def main() -> int:
             f"console CPU {r['cpu']:4.1f} % of a core"
         )
     print("  updates per page:", [r["per_page"] for r in rows])
-    print("  pages whose WebSocket closed:", [r["closed"] for r in rows])
+    print("  WebSocket reconnects of the pages:", [r["closed"] for r in rows])
     print("  console status:", [r["status"] for r in rows])
     one, many = rows
     print(

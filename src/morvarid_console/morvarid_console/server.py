@@ -174,7 +174,9 @@ class Console:
         if not self.auth.origin_ok(request.headers.get("Origin")):
             self.counters["ws_refused"] += 1
             return self._forbidden(f"Origin {request.headers.get('Origin')!r} is not this console")
-        ws = web.WebSocketResponse(heartbeat=20.0, max_msg_size=1 << 16)
+        # a ping every 60 s, closed without a pong within 30 s: a starved browser (20
+        # pages on a loaded 2-core machine in the bench) missed aiohttp's 10 s at 20 s
+        ws = web.WebSocketResponse(heartbeat=60.0, max_msg_size=1 << 16)
         await ws.prepare(request)
         page = Page(self._next, ws, self.queue_depth)
         self._next += 1

@@ -359,10 +359,12 @@
           break;
       }
     };
-    ws.onclose = () => {
-      $("link-state").textContent = "console connection closed: reload the page";
+    ws.onclose = () => {   // the console went away or dropped us: try again every 2 s
+      $("link-state").textContent = "console connection closed: reconnecting…";
       $("link-state").className = "bad";
       for (const b of document.querySelectorAll("button.cmd, #pick-corners")) b.disabled = true;
+      state.reconnects = (state.reconnects || 0) + 1;
+      setTimeout(connect, 2000);
     };
   }
   onControl({ page: "?", you: false, holder: null });
