@@ -264,12 +264,11 @@ class Console:
             )
             return
         self.counters["commands"] += 1
-        args = {k: v for k, v in args.items() if k != "id"}
-        ack = (
-            await self.link.command(name, **args)
-            if self.link
-            else {"ok": False, "reason": "no boat"}
-        )
+        args = {k: v for k, v in args.items() if k in PAGE_COMMANDS[name]}
+        if self.link is None:
+            ack = {"ok": False, "reason": "no boat"}
+        else:
+            ack = await self.link.command(name, args)
         reply = {"type": "reply", "req": rid, "cmd": name, "ok": bool(ack.get("ok")),
                  "reason": ack.get("reason"), "lines": ack.get("lines"), "mode": ack.get("mode")}  # fmt: skip
         if name == "preview" and ack.get("path"):

@@ -94,11 +94,14 @@ async def _smuggle(base: str, cookie: str):
                 "cmd": "gui_thrust", "port": 400.0, "stbd": 400.0, "seq": 0, "name": "x"}})  # fmt: skip
             await ws.send_str("not json")
             await ws.send_json({"type": "cmd", "req": 8, "cmd": "gui_thrust", "args": {}})
-            replies = []
-            while len(replies) < 2:
+            replies, seen = [], []
+            end = time.monotonic() + 30
+            while len(replies) < 2 and time.monotonic() < end:
                 m = await ws.receive_json(timeout=15)
+                seen.append(m["type"])
                 if m["type"] == "reply":
                     replies.append(m)
+            assert len(replies) == 2, (replies, seen[-20:])
         async with s.get(base + "/status", headers={"Cookie": headers["Cookie"]}) as r:
             return replies, await r.json()
 
