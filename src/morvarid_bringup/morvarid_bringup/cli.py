@@ -161,6 +161,7 @@ TOOLS = {
         "publish a recorded bag again, with clock",
     ),
     "shore": ("morvarid_control.shore_client", "main", "terminal client of the shore link"),
+    "console": ("morvarid_console.cli", "main", "operator console: the shore link as a web page"),
     "demo": ("morvarid_bringup.demo", "main", "the main job: a simulated survey, reported"),
     "bathy": (
         "morvarid_report.bathy",

@@ -9,7 +9,8 @@ Subscribes (telemetry): ``gnss/fix``, ``odometry/filtered``,
 ``sonar/{port,center,stbd}/depth``, ``sonar/water_temperature``, ``battery``,
 ``mission/plan``, ``guidance/progress``, ``guidance/cross_track_error``,
 ``control_mode``, ``control/status``; (answers) ``control/response``,
-``mission/status``.
+``mission/status``, ``mission/preview`` (the planner's answer to a ``preview`` command:
+acked with the previewed plan as a ``path`` entry, nothing is run).
 
 Publishes: ``cmd/gui`` (WrenchStamped, gui_thrust as tau_u/tau_r), ``cmd/gui/thrust``
 (Vector3Stamped, gui_thrust as port/stbd), ``control/request`` (start, pause, resume,
@@ -180,6 +181,7 @@ class ShoreLinkNode(Node):
         self.create_subscription(String, contract.CONTROL_STATUS, self._on_status, LATCHED)
         self.create_subscription(String, contract.CONTROL_RESPONSE, self._on_response, 20)
         self.create_subscription(String, contract.MISSION_STATUS, self._on_mission_status, 5)
+        self.create_subscription(String, contract.MISSION_PREVIEW, self._on_preview, 5)
 
         try:
             port = self.server.start(cfg.address, cfg.port)
@@ -321,7 +323,8 @@ class ShoreLinkNode(Node):
                 break
             self._command(*item)
         for client, cid, name, why in self.requests.expired(self._now()):
-            self.counters["planner_timeouts" if name == "mission" else "arbiter_timeouts"] += 1
+            planner = name in ("mission", "preview")
+            self.counters["planner_timeouts" if planner else "arbiter_timeouts"] += 1
             self.server.send(client, P.ack(cid, name, False, why))
 
     def _command(self, client: int, cid, name: str, args: dict) -> None:
@@ -352,6 +355,11 @@ class ShoreLinkNode(Node):
             rid = self.requests.to_arbiter(client, cid, name, now)
             self._publish_request({"id": rid, "request": name, **args})
             return
+        if name == "preview":
+            pid = self.requests.to_preview(client, cid, now)
+            req = {**P.mission_request(args), "preview": pid}
+            self.pub_mission.publish(String(data=json.dumps(req)))
+            return
         if name == "mission":
             if not self.requests.to_planner(client, cid, now):
                 self.server.send(
@@ -377,6 +385,22 @@ class ShoreLinkNode(Node):
         reason = str(resp.get("reason", ""))[:300]
         mode = resp.get("mode") if isinstance(resp.get("mode"), str) else None
         self.server.send(client, P.ack(cid, name, ok, reason, mode=mode))
+
+    def _on_preview(self, m: String) -> None:
+        ans = self._json(m.data, "preview")
+        entry = self.requests.preview_answer(ans.get("preview")) if isinstance(ans, dict) else None
+        if entry is None:
+            return
+        client, cid = entry
+        extra = {"lines": ans.get("lines") if isinstance(ans.get("lines"), int) else None}
+        if ans.get("accepted") and isinstance(ans.get("plan"), dict):
+            try:
+                extra["path"] = P.path_message(ans["plan"], 0, self.cfg.max_path_points)
+            except (KeyError, TypeError, ValueError) as exc:
+                self.counters["bad_preview"] += 1
+                ans = {"accepted": False, "reason": f"the previewed plan is not usable: {exc!r}"}
+        reason = str(ans.get("reason", ""))[:300]
+        self.server.send(client, P.ack(cid, "preview", bool(ans.get("accepted")), reason, **extra))
 
     def _on_mission_status(self, m: String) -> None:
         st = self._json(m.data, "mission_status")

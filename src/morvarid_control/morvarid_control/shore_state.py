@@ -3,8 +3,9 @@
 ``Telemetry`` keeps the newest value of each telemetry topic with its receive time and
 gives the fields of a ``telemetry`` message (``protocol.telemetry_message``), a value
 older than ``stale_after`` sent as null. ``Requests`` tracks the commands waiting for
-the mode arbiter (``control/response``, by request id) and the one mission waiting for
-the planner (``mission/status``), and which of them have timed out.
+the mode arbiter (``control/response``, by request id), the one mission waiting for
+the planner (``mission/status``) and the plan previews waiting for it
+(``mission/preview``, by preview id), and which of them have timed out.
 ``shore_link_node`` is the rclpy adapter; the protocol is in ``protocol.py``.
 """
 
@@ -54,6 +55,7 @@ class Telemetry:
         if pr and now - pr["t"] <= self.stale_after:
             for k in ("line", "lines", "state", "fraction"):
                 kw[k] = pr.get(k)
+            kw["time_left"] = pr.get("time_left_s")
         if self.plan is not None:
             kw["path_id"] = self.plan_id
             kw["target"] = P.line_target(self.plan, kw.get("line"))
@@ -68,6 +70,7 @@ class Requests:
         self.mission_timeout = float(mission_timeout)
         self.pending: dict[str, tuple] = {}  # request id -> (client, cmd id, cmd, deadline)
         self.mission = None  # (client, cmd id, deadline)
+        self.previews: dict[str, tuple] = {}  # preview id -> (client, cmd id, deadline)
         self._n = 0
 
     def to_arbiter(self, client: int, cid, name: str, now: float) -> str:
@@ -81,6 +84,18 @@ class Requests:
         """(client, cmd id, cmd) of the request ``rid`` answers, or None (not ours)."""
         entry = self.pending.pop(rid, None) if isinstance(rid, str) else None
         return None if entry is None else entry[:3]
+
+    def to_preview(self, client: int, cid, now: float) -> str:
+        """Register a plan preview for the planner; its preview id."""
+        self._n += 1
+        pid = f"shore-preview-{self._n}"
+        self.previews[pid] = (client, cid, now + self.mission_timeout)
+        return pid
+
+    def preview_answer(self, pid) -> tuple | None:
+        """(client, cmd id) of the preview ``pid`` answers, or None (not ours)."""
+        entry = self.previews.pop(pid, None) if isinstance(pid, str) else None
+        return None if entry is None else entry[:2]
 
     def to_planner(self, client: int, cid, now: float) -> bool:
         """Register a mission request; False when one is already pending."""
@@ -105,6 +120,11 @@ class Requests:
                 del self.pending[rid]
                 why = f"no answer from the mode arbiter within {self.request_timeout:g} s"
                 out.append((client, cid, name, why))
+        why = f"no answer from the planner within {self.mission_timeout:g} s"
+        for pid, (client, cid, deadline) in list(self.previews.items()):
+            if now > deadline:
+                del self.previews[pid]
+                out.append((client, cid, "preview", why))
         if self.mission is not None and now > self.mission[2]:
             client, cid, _ = self.mission
             self.mission = None

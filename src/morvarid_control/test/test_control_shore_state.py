@@ -56,3 +56,29 @@ def test_one_mission_request_at_a_time():
     assert rq.to_planner(2, "m2", now=2.0)
     assert rq.expired(12.5) == [(2, "m2", "mission", "no answer from the planner within 10 s")]
     assert rq.mission is None
+
+
+def test_previews_are_answered_by_id_and_time_out_as_the_planner_s():
+    r = Requests(request_timeout=1.0, mission_timeout=5.0)
+    pid = r.to_preview(3, "c1", now=0.0)
+    assert r.preview_answer("not ours") is None
+    assert r.preview_answer(pid) == (3, "c1")
+    assert r.preview_answer(pid) is None  # answered once
+    r.to_preview(4, "c2", now=0.0)
+    assert r.expired(4.0) == []
+    [(client, cid, name, why)] = r.expired(5.5)
+    assert (client, cid, name) == (4, "c2", "preview") and "planner" in why
+
+
+def test_telemetry_carries_the_guidance_time_left():
+    tel = Telemetry(stale_after=2.0)
+    tel.progress = {
+        "t": 10.0,
+        "line": 1,
+        "lines": 3,
+        "state": "line",
+        "fraction": 0.4,
+        "time_left_s": 321.0,
+    }
+    assert tel.fields(11.0)["time_left"] == 321.0
+    assert "time_left" not in tel.fields(13.0)  # stale
