@@ -169,7 +169,7 @@ def main() -> int:
             done = res.exists() and res.read_text().startswith("exit 0")
             if not done and args.analyse_only:
                 continue
-            if not (done and args.reuse):
+            if not (done and (args.reuse or args.analyse_only)):  # analyse-only never runs
                 try:
                     wall = run_graph(d, law, seed, args)
                 except RuntimeError as exc:
