@@ -11,7 +11,7 @@ out, see the test). One run, in order:
 1. the office's ``start``: a survey runs with the thrust going through the board;
 2. the simulated RC transmitter switched on mid-line (``morvarid rc on``): RC drives at
    the arbiter's next step; switched off: auto again after the RC time-out;
-3. the board's cable pulled for 2 s (``morvarid rc unplug 2``): the simulated board's
+3. the board's cable pulled for 4 s (``morvarid rc unplug 4``): the simulated board's
    own watchdog puts the motors to zero within its 0.5 s, motor_board_node reports
    ERROR on /diagnostics, and both recover when it is plugged back in;
 4. the e-stop: zero thrust at once, still zero after the button is released, thrust
@@ -226,10 +226,12 @@ def test_boat_profile_drives_the_simulated_board(launch, tmp_path, ros_domain):
         t_back = p.modes[-1][0]
         assert 1.5 - 0.2 <= t_back - t_last_rc <= 1.5 + 0.5, (t_last_rc, t_back)
 
-        # 3. the board unplugged for 2 s
+        # 3. the board unplugged for 4 s: ERROR comes after the node's lost_timeout (1 s),
+        # so 2 s left a 1 s window that one late 1 Hz diagnostics tick missed on a loaded
+        # machine (CI beside a CPU hog)
         p.wait(lambda: moving(p, t_back + 1.0), 30, "moving again after RC")
         t0 = p.thrust[-1][0]
-        rc(ros_domain, "unplug", "2")
+        rc(ros_domain, "unplug", "4")
         p.wait(lambda: any(t > t0 and s == "W" for t, *_, s in p.thrust), 30, "board watchdog")
         t_w, tp, ts, _ = next(e for e in p.thrust if e[0] > t0 and e[3] == "W")
         assert (tp, ts) == (0.0, 0.0)

@@ -25,7 +25,8 @@ from morvarid_report import report
 
 ROOT = Path(__file__).resolve().parents[3]
 SHIPPED = ROOT / "bags" / "sim_caspian_run3"
-RATE = 5.0  # sim s per wall s: a maximum, the player waits for the EKF when it lags
+RATE = 3.0  # sim s per wall s: a maximum, the player waits for the EKF when it lags (5 gave
+# 0.111 m once in a fresh clone's CI beside a CPU hog, two graph runs and a demo)
 PLAY_S = 150.0  # s of bag time replayed (transit, capture and most of line 1)
 SETTLE_S = 10.0  # s of the common span left out: the two filters' initialisation
 
