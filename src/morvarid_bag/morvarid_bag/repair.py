@@ -1,22 +1,6 @@
 """``morvarid bag repair BAG``: recover a bag whose recorder was killed.
 
-A recorder stopped by SIGKILL (or a power cut) leaves its last ``.mcap`` without the
-summary and footer, and ``metadata.yaml`` missing or stale. What was written is still
-there: the recorder closes a chunk at least every second (``bag.BagWriter``), and a
-closed chunk is a self-contained, CRC-checked MCAP record. Repair:
-
-1. walks each ``.mcap`` record by record (opcode + length framing of the MCAP spec),
-   stopping at the first record that runs past the end of the file (the cut);
-2. takes the schemas, channels, messages of every complete chunk whose CRC holds, and
-   the metadata records (``morvarid`` labels, ``rosbag2``);
-3. rewrites that file as a finished MCAP with the ``mcap`` library (the original is
-   kept as ``<file>.mcap.orig`` unless ``--no-backup``);
-4. rebuilds ``metadata.yaml`` (rosbag2 version 9) from all files, like
-   ``ros2 bag reindex`` does.
-
-The record walk is the only hand-written part: ``mcap``'s StreamReader reads records
-but raises on a truncated tail without saying where the last good record ended, which
-is what repair needs. Records themselves are parsed with ``mcap.records``.
+Design notes: ``docs/design/bag.md``, section ``morvarid_bag.repair``.
 """
 
 from __future__ import annotations

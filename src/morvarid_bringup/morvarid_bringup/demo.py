@@ -1,18 +1,7 @@
 """``morvarid demo``: the main job. A full simulated survey through the real node graph,
 recorded and reported.
 
-1. ``morvarid launch sim`` on the paper's Caspian field mission (three 150 m lines 25 m
-   apart, 1.1 m/s): the simulated hull, the four real drivers on its ptys, the EKF,
-   planner, guidance, mixer, mode arbiter, shore link and recorder, in sim time at
-   ``--speedup``; it ends when the guidance reports the mission complete (exit 0), or
-   fails (a node died, ``--timeout`` passed).
-2. ``morvarid report`` on the run's bag: the per-line table (the paper's Table 3
-   statistics) printed, ``report.json`` and the plots (Fig. 5, 6, 7 style) written into
-   the run directory.
-3. ``morvarid bathy`` on the same bag: soundings, depth grids (GeoTIFF, BAG), the depth
-   and coverage maps (PNG) into ``run_dir/bathy`` and a short S-44 summary printed.
-
-Everything it makes is simulated and labelled so (bag metadata, report header, plots).
+Design notes: ``docs/design/bringup.md``, section ``morvarid_bringup.demo``.
 """
 
 from __future__ import annotations

@@ -1,32 +1,6 @@
 """What the launcher shows of the graph's health, from ``/diagnostics`` (pure, no rclpy).
 
-Every node publishes diagnostic_msgs/DiagnosticArray on ``diagnostics`` at 1 Hz (named
-``<node>`` or ``<node>: <part>``, see morvarid_common.diagnostics). ``GraphHealth``
-keeps the latest status of each name and turns them into what the user of
-``morvarid launch`` sees:
-
-- ``update()`` returns the lines to print *now*: a status that goes to WARN or ERROR is
-  printed once, the moment it does, with its name (which starts with its node); a rise
-  from WARN to ERROR too; one that comes back to OK is printed once ("ok again").
-  A message that only changes its numbers ("stale: no valid sentence for 3.1 s", then
-  4.1 s...) is the same episode and is not repeated. A status that keeps going bad
-  and good again (flapping) is printed at most once per ``repeat_after`` (30 s), with
-  the number of episodes held back; one held back that stays bad is printed when that
-  time is up.
-- When every expected device driver has reported and none of its inputs delivers data,
-  one line says so ("every device port is missing" when none could even be opened).
-- ``mission_status()`` does the same for the planner's answers on ``mission/status``:
-  a refused mission (at start or from the shore link) is printed with the reason.
-- ``check_silence()``: a node whose diagnostics stop coming for ``silent_after`` (15 s of
-  the launcher's clock) is said once, and shown ``silent`` instead of its last state.
-- ``summary()`` is the status line's health part: each device's state (``no port``,
-  ``no data``, ``stale``, ``ok``), the GNSS fix quality, the EKF state, the control
-  mode and active failsafes, and the last refused mission.
-
-Statuses are recognised by their content, not by a list of node names: a driver input
-carries ``connected`` and ``port`` values (morvarid_drivers.core.link_status); the GNSS
-driver adds ``fix_quality``; the EKF's is ``<node>: filter``; the mode arbiter's
-carries ``mode`` and ``failsafes``.
+Design notes: ``docs/design/bringup.md``, section ``morvarid_bringup.health``.
 """
 
 from __future__ import annotations

@@ -1,30 +1,6 @@
 """The headless launcher: node processes (or containers of nodes), watched, stopped cleanly.
 
-ros2 launch is not in the PyPI ROS wheels, so this is our own (see
-../shared/design/node-graph.md). What it does for ``morvarid launch PROFILE``:
-
-1. writes the run directory: ``profile.yaml`` (the profile as used, overrides
-   applied), ``params/<node>.yaml`` (each node's merged parameters), ``logs/<node>.log``;
-2. starts every node as its own process in its own session/process group, with
-   ROS_DOMAIN_ID, ``--ros-args -r __node:=NAME --params-file ...`` and its remappings,
-   and asks the kernel to SIGTERM it should the launcher die (PR_SET_PDEATHSIG); the
-   nodes of a profile's ``container`` share one ``morvarid_container`` process instead
-   (``morvarid_common.container``; spec in ``containers/<name>.json``, the same ROS
-   arguments per node, one log ``logs/<name>.log``);
-   (before a node starts, every planner's start-up mission is planned by the planner's
-   own code, ``preflight.check_missions``: a refusal ends the launch, exit 2);
-3. waits until every node is in the ROS graph, naming the missing ones on time-out;
-4. prints a one-line live status (nodes up, run time, mission progress when the
-   guidance publishes it, the graph's health from /diagnostics: ``health.py``), and a
-   line whenever a status goes to WARN/ERROR or back, a mission is answered, or the
-   shore link's ``shore.json`` appears;
-5. on SIGINT/SIGTERM, on ``--duration``, when a node exits: stops every node (SIGINT
-   to its group, then SIGTERM, then SIGKILL after time-outs) and exits. A node that
-   dies unexpectedly makes the launcher exit non-zero within about 0.2 s, naming the
-   node (or the container and its nodes), its exit code and the tail of its log. A
-   node marked ``on_exit: shutdown`` that exits 0 ends the run successfully (the
-   guidance at mission end; in a container, the container exits with the code of the
-   node that finished and names it in ``containers/<name>.exit.json``).
+Design notes: ``docs/design/bringup.md``, section ``morvarid_bringup.launcher``.
 """
 
 from __future__ import annotations

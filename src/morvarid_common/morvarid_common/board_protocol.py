@@ -6,34 +6,7 @@ ASCII sentences with NMEA 0183 framing: ``$`` + payload + ``*`` + two hex digits
 + the manufacturer code ``MRV``) followed by one letter naming the sentence. A sentence
 without a checksum is always refused: these frames move motors.
 
-IPC -> board:
-
-- ``$PMRVC,seq,pwm_port,pwm_stbd*hh`` thrust command: seq 0..65535 (wraps), pulse
-  widths in whole microseconds 1000..2000 (1500 neutral).
-- ``$PMRVM,seq,ARM|DISARM|RESET*hh`` arm, disarm, reset a latched e-stop.
-
-Board -> IPC:
-
-- ``$PMRVK,seq,pwm_port,pwm_stbd,state*hh`` acknowledgement of every C and M frame,
-  with the pulse widths the board is actually applying and its state: ``A`` armed,
-  ``D`` disarmed, ``E`` e-stop, ``W`` armed but its watchdog holds neutral.
-- ``$PMRVS,state,estop,watchdog_ms,rx_bad*hh`` status, 10 Hz: estop ``N`` clear, ``P``
-  button pressed, ``L`` released but latched until a RESET; watchdog_ms the board's
-  command watchdog (neutral after that long without a valid C frame); rx_bad the
-  frames the board refused since it booted.
-- ``$PMRVR,failsafe,ch1,...,ch8*hh`` RC receiver, 20 Hz: failsafe 1 when the receiver
-  lost the transmitter; channels in microseconds (empty when the receiver gives none).
-- ``$PMRVJ,override,x,y*hh`` local joystick, 20 Hz: override 1 while the manual
-  switch is on; x (+ = turn to starboard) and y (+ = ahead) in -1000..1000.
-- ``$PMRVB,voltage,current,charge,soc*hh`` battery, 1 Hz: V, A (+ = discharging), Ah
-  remaining, percent; an empty field is not measured.
-- ``$PMRVT,rpm_port,rpm_stbd,amps_port,amps_stbd*hh`` motors, 10 Hz; an empty field
-  is not measured.
-
-``decode(text, accept)`` turns one sentence candidate (from
-``framing.LineAssembler``) into one of the frame tuples below or raises ``BadFrame``
-with a ``Reason``; ``encode`` writes a frame tuple as bytes. Both sides use them: the
-IPC's (morvarid_drivers.board) and the simulated board's (morvarid_sim.board).
+Design notes: ``docs/design/common.md``, section ``morvarid_common.board_protocol``.
 """
 
 from __future__ import annotations

@@ -1,19 +1,6 @@
 """Declare ROS parameters from a frozen dataclass and build the config from them.
 
-A node describes its parameters once, as a frozen dataclass whose fields carry their
-defaults and a ``doc`` string in the field metadata::
-
-    @dataclass(frozen=True)
-    class MixerConfig:
-        watchdog_timeout: float = param(0.5, "s without a command before zero thrust")
-
-        def validate(self) -> None:
-            if self.watchdog_timeout <= 0: raise ValueError("watchdog_timeout must be > 0")
-
-``declare_config(node, MixerConfig)`` declares every field as a parameter with its
-description, reads the values (YAML files and ``-p`` overrides included), builds the
-dataclass and calls its ``validate()``. The dataclass itself has no rclpy import, so the
-pure layer can build and validate it in tests.
+Design notes: ``docs/design/common.md``, section ``morvarid_common.config``.
 """
 
 from __future__ import annotations

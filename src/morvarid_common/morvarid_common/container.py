@@ -1,33 +1,6 @@
 """``morvarid_container``: several nodes in one process and one executor (composition).
 
-rclpy has no component container (rclcpp_components is C++), so this is the Python
-equivalent the launcher uses for a profile's ``container:`` groups. Why: every rclpy
-process carries a DDS participant, its middleware threads and an executor, and every
-message between two processes is serialised, copied through shared memory and taken
-again; in one process Fast DDS delivers within the participant. ``bench/bench_graph.py``
-measured the sim graph at about half the CPU when its twelve nodes share one process.
-The price is fault isolation: a node that raises ends the whole container (and the
-launcher then stops the run, naming the container), which is why the boat profile
-keeps one process per node.
-
-Nodes are found by name in the ``morvarid_components`` entry-point group, which every
-package declares in its setup.py beside its console scripts (``ekf_node =
-morvarid_ekf.ekf_node:EkfNode``), so this module imports none of them. Each node gets
-its own ROS arguments (``cli_args``: its name, remappings, parameter file), exactly the
-ones it would get as a process of its own.
-
-Usage (written by the launcher): ``morvarid_container SPEC.json`` with::
-
-    {"name": "graph", "exit_file": ".../containers/graph.exit.json",
-     "nodes": [{"name": "ekf", "package": "morvarid_ekf", "executable": "ekf_node",
-                "on_exit": "fail",
-                "ros_args": ["--ros-args", "-r", "__node:=ekf", "--params-file", "..."]}]}
-
-When a node's ``done()`` turns true the container stops every node and exits with
-that node's ``exit_code``, after writing ``{"node": NAME, "code": N}`` to
-``exit_file``: the launcher applies that node's ``on_exit``. A node whose ``on_exit``
-(optional in the spec, default ``fail``) is ``ignore`` ends alone, as it would as a
-process of its own: the container takes it out and goes on.
+Design notes: ``docs/design/common.md``, section ``morvarid_common.container``.
 """
 
 from __future__ import annotations

@@ -1,30 +1,6 @@
 """Byte stream -> NMEA 0183 sentence candidates, robust to what real serial lines carry.
 
-pyserial hands us arbitrary chunks of bytes; pynmea2 wants one sentence per string and
-has no stream assembler, so this small one is hand-written. ``LineAssembler.feed``
-accepts any chunk (partial reads, many lines at once) and returns the complete sentence
-candidates it contains, in order, as ``Frame`` objects:
-
-- lines end at CR, LF, CRLF (or LFCR, or runs of them); NUL bytes (padding some
-  gateways and sounders emit between sentences) end a line too, so a NUL inside a
-  sentence splits it into two fragments that both fail their checksum instead of being
-  silently "repaired";
-- a sentence starts at ``$`` or ``!`` (the two NMEA start delimiters, reserved
-  characters that never appear inside fields); bytes before it on the line (binary
-  junk, line noise, a lone ``$`` of ``$$GPGGA``) are junk and only counted in
-  ``junk_bytes``; an NMEA 4.10 TAG block (``\\s:sounder*hh\\``) right before the start
-  delimiter is kept in ``Frame.tag`` instead;
-- two sentences glued on one line (``...*hh$GPRMC,...``) are split at the second start
-  delimiter;
-- a candidate longer than ``max_length`` characters (start delimiter through checksum,
-  line terminator excluded; NMEA 0183 allows 82 including CR LF, so 80) is returned
-  with ``reject = "too_long"``; a line that is still unterminated after ``max_length``
-  bytes is cut there, reported once as too long, and the rest of it is dropped up to
-  the next terminator or start delimiter, so memory stays bounded whatever the stream.
-
-Checksum verification lives here too (``split_checksum``): the 8-bit XOR of the
-characters between the start delimiter and ``*``, written as two hex digits in either
-case.
+Design notes: ``docs/design/common.md``, section ``morvarid_common.framing``.
 """
 
 from __future__ import annotations

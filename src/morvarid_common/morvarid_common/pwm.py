@@ -6,21 +6,7 @@ the thrust non-decreasing, zero over the ESC's dead band around ``neutral_us``, 
 ``measured`` (false for a default). Between points the curve is linear; outside the
 table it is held at the end values.
 
-``ThrusterCurve.pwm(thrust)`` inverts it:
-
-- a thrust whose magnitude is below ``min_thrust`` gives the neutral pulse (no motion
-  asked for what the motor cannot make);
-- any other thrust is looked up on its own branch (ahead: the points above the dead
-  band; astern: below it), so a small thrust lands just outside the dead band, where
-  the motor starts to turn, never inside it (the dead band is skipped, not rounded
-  into);
-- beyond the table's range it saturates at the end pulse widths;
-- ``reverse`` (a thruster wired or propped the other way round) mirrors the pulse about
-  the neutral one, the calibration stays that of the thrust the boat feels.
-
-``ThrusterCurve.thrust(pwm)`` is the forward direction (what the simulated board uses
-to turn the pulse it applies back into newtons). Pulse widths are whole microseconds,
-as the board's timers take them.
+Design notes: ``docs/design/common.md``, section ``morvarid_common.pwm``.
 """
 
 from __future__ import annotations

@@ -3,36 +3,7 @@
 Thin adapter around ``arbiter.Arbiter`` (the modes, priorities and failsafes are
 documented there and in the package README).
 
-Subscribes: ``cmd/manual``, ``cmd/rc``, ``cmd/gui`` (geometry_msgs/WrenchStamped),
-``guidance/cmd_wrench`` (the auto source), ``cmd/<source>/thrust``
-(geometry_msgs/Vector3Stamped, x = T_port, y = T_stbd, N) for every source,
-``odometry/filtered``, ``gnss/fix``, ``battery``, ``bathy/shallow_water`` (std_msgs/Bool,
-the shallow-water failsafe) and ``control/request`` (std_msgs/String JSON ``{"id": ..,
-"request": start|pause|resume|abort|set_mode|link_lost|clear_failsafe|status,
-"mode": ..}``).
-
-Publishes: ``control/cmd_wrench`` (WrenchStamped, the mixer's input; see below),
-``control_mode`` (std_msgs/String, transient local: manual|rc|gui|auto|hold|return|
-stop), ``control/status`` (std_msgs/String JSON, transient local: mode, reason,
-failsafes, armed...), ``control/response`` (std_msgs/String JSON ``{"id", "request",
-"ok", "reason", "mode"}``) and ``diagnostics``. Every mode switch is logged with its
-reason. Time is the node clock only (receive time of each message), so sim time works.
-
-When ``control/cmd_wrench`` goes out (node parameter ``publish_on_command``):
-
-- true (default): the arbiter steps and publishes at once when a command (wrench or
-  thrust pair) arrives from the source that is driving (the mode is that source), so
-  the guidance's command reaches the mixer in the same callback. The ``rate`` Hz timer
-  still steps (time-outs, failsafes, hold and return), and publishes when the mode
-  switched, the output changed, or nothing was published since its previous tick (so
-  the mixer hears at least every two periods and a command stream is not sent twice;
-  "since the previous tick" rather than a time gap because on sim time every node's
-  timer fires on the same clock message, just before the command its tick caused
-  upstream). A source that is not driving yet takes over at the next timer step, as
-  before.
-- false: the timer steps and publishes every tick (the timer-driven arbiter).
-
-Requests are acted on and published at once either way.
+Design notes: ``docs/design/control.md``, section ``morvarid_control.mode_arbiter_node``.
 """
 
 from __future__ import annotations

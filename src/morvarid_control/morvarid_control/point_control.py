@@ -4,26 +4,7 @@ Used by the mode arbiter for its ``hold`` (station keeping where the failsafe or
 office's pause found the boat) and ``return`` (go back to the start point, then hold)
 modes. Pure numpy/math, no rclpy: explicit state in, wrench out.
 
-The boat is underactuated (tau_v = 0, paper eq 4), so a point cannot be held with a
-fixed heading in a cross current; the law points the bow at the target and drives
-along the heading, so that in a steady current the boat settles just down-current of
-the point with its bow into the current (a weathervaning equilibrium):
-
-- line of sight to the point: psi_d = atan2(n_t - y, e_t - x) while the point is more
-  than ``heading_deadzone`` away (with a 2:1 hysteresis, so that the bearing's
-  singularity at the point itself never makes the heading hunt); nearer than that the
-  heading held on entering the dead zone is kept;
-- surge speed: outside ``radius`` u_d = min(max_speed, k d) cos(e)^2 for cos(e) > 0 and
-  0 otherwise (turn on the spot before driving, slow down near the point: k d gives an
-  exponential approach with time constant 1/k and no overshoot); inside ``radius``
-  u_d = clamp(k a, -reverse_speed, max_speed) with a = d cos(e) the distance to the
-  point along the bow, so the boat creeps forwards or backwards onto the point;
-- speed and yaw-rate loops with the hull model as feed-forward (paper eq 5 with
-  v = 0; Fossen 2011 ch. 12 "feedback linearisation" of the surge and yaw axes):
-  tau_u = D_u(u_d) + m11 k_u (u_d - u) and tau_r = D_r(r_d) + m33 k_r (r_d - r), with
-  r_d = clamp(k_psi e, +-max_yaw_rate) and D_x(x) = d1 x + d2 |x| x + d3 x^3;
-- allocation within the thrusters' limits with yaw first (``allocate``): heading is what
-  keeps the underactuated hull on its line, so surge is given up before yaw.
+Design notes: ``docs/design/control.md``, section ``morvarid_control.point_control``.
 """
 
 from __future__ import annotations

@@ -1,29 +1,6 @@
 """The shore link's wire protocol ``morvarid.shore/1``: newline-delimited JSON over TCP.
 
-The paper's boat talks to the office over a TCP socket at 10 Hz; it gives the fields,
-not a format. This module is the format (documented for office programmers in the
-package's README.md): message encoding and decoding, the HMAC-SHA256 challenge-response
-and per-command signatures, command validation, telemetry and path messages. Pure (no
-rclpy, no sockets); the standard library's ``json``, ``hmac``, ``hashlib`` and
-``secrets`` do the work, pymap3d the map -> geodetic conversion of the path. There is no
-field library for this because the protocol is our own; it is hand-written here.
-
-Authentication (client and server share a secret of at least 16 bytes):
-
-1. server -> ``hello`` with a fresh random ``nonce`` (32 bytes, hex);
-2. client -> ``auth`` with its own ``cnonce`` (16-64 bytes, hex) and
-   ``mac = HMAC-SHA256(secret, "morvarid.shore/1 client " + nonce + " " + cnonce)``;
-3. server -> ``auth_ok`` with ``mac = HMAC(secret, "morvarid.shore/1 server " + nonce +
-   " " + cnonce)`` (the client may check that the boat knows the secret too), or
-   ``auth_failed`` and the connection is closed;
-4. both derive the session key ``K = HMAC(secret, "morvarid.shore/1 session " + nonce +
-   " " + cnonce)`` (32 raw bytes); every command is ``{"type": "cmd", "body": B, "mac":
-   HMAC(K, B)}`` with ``B`` the command object as JSON *text*, carrying a ``seq`` that
-   must grow from one command to the next. A captured command cannot be replayed on the
-   same connection (seq) nor on another (different nonce, so different K), and the MAC
-   over the exact text needs no JSON canonicalisation in any language.
-
-MACs are compared with ``hmac.compare_digest``.
+Design notes: ``docs/design/control.md``, section ``morvarid_control.protocol``.
 """
 
 from __future__ import annotations

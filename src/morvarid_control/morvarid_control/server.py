@@ -5,32 +5,7 @@ No rclpy: the node hands telemetry, acks and the path in through thread-safe cal
 commands out of ``inbound`` (a bounded ``queue.Queue``). The socket loop never blocks
 on a client and never waits for the ROS side; the ROS side never waits for a socket.
 
-Bounds (``ServerLimits``), so that no client can make the node slow or big:
-
-- ``max_clients`` connections in all, at most ``max_pending`` of them not yet
-  authenticated; a new connection beyond ``max_pending`` evicts the oldest pending one
-  (a real office authenticates within one round trip, a squatter cannot hold a slot);
-  unauthenticated connections are closed after ``auth_timeout`` unless read-only
-  telemetry is allowed;
-- ``max_line_bytes`` per message (a longer line is discarded up to its newline and
-  answered with one error);
-- ``message_rate`` / ``message_burst``: a token bucket per client for every line; lines
-  over the rate are dropped and counted, with at most one error reply per second;
-- ``send_buffer``: the kernel send buffer of each connection (SO_SNDBUF), kept small so
-  that a slow client's backlog is visible here and bounded;
-- ``max_output_bytes`` per client: telemetry is skipped for a client whose output
-  backlog is above ``telemetry_skip_bytes``, and a client whose backlog would pass
-  ``max_output_bytes`` is disconnected (a slow client never stalls the others);
-- ``inbound`` holds at most ``max_inbound`` commands; beyond that a command is refused
-  ("busy");
-- ``max_observers`` read-only observers (a connection that sends ``observe`` instead of
-  authenticating): they get telemetry, the path and events, never a command, and are not
-  closed after ``auth_timeout``; one more is refused and closed. They count towards
-  ``max_clients`` but not towards ``max_pending``.
-
-The rate limiter and time-outs use ``time.monotonic`` (injectable as ``clock``): they
-are about the wall-clock behaviour of sockets, not about the boat's (possibly
-simulated) time, which the node keeps.
+Design notes: ``docs/design/control.md``, section ``morvarid_control.server``.
 """
 
 from __future__ import annotations

@@ -1,19 +1,6 @@
 """``morvarid shore HOST:PORT``: a terminal office client for the shore link.
 
-Connects, authenticates with the shared secret (``--secret-file``, the
-``MORVARID_SHORE_SECRET`` environment variable, or the secret a simulated run generated
-when the address is its run directory: ``morvarid shore runs/sim-...``) or, with
-``--read-only``, watches as an observer without the secret; prints one line per telemetry message
-and every ack and event, and can send a survey mission (``--mission FILE``: JSON or
-YAML with ``corners`` (four [lat, lon]), ``line_spacing``, ``point_spacing``, ``speed``
-and optionally ``start``), start it (``--start``) or send single commands
-(``--command pause``, ``--command set_mode=hold``...), as the office program would.
-
-    morvarid shore 127.0.0.1:7788 --secret-file ~/.morvarid/shore.secret \\
-        --mission mission.yaml --start --count 50
-
-Exit codes: 0 done, 1 connection or protocol failure, 2 bad arguments, 3 a command was
-refused (its reason is printed).
+Design notes: ``docs/design/control.md``, section ``morvarid_control.shore_client``.
 """
 
 from __future__ import annotations

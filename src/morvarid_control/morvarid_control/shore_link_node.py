@@ -5,20 +5,7 @@ exchanges with it through thread-safe queues only: telemetry, acks and the path 
 out, authenticated and validated commands come in and are drained by a timer. The
 protocol is in ``protocol.py`` and the package README.
 
-Subscribes (telemetry): ``gnss/fix``, ``odometry/filtered``,
-``sonar/{port,center,stbd}/depth``, ``sonar/water_temperature``, ``battery``,
-``mission/plan``, ``guidance/progress``, ``guidance/cross_track_error``,
-``control_mode``, ``control/status``; (answers) ``control/response``,
-``mission/status``, ``mission/preview`` (the planner's answer to a ``preview`` command:
-acked with the previewed plan as a ``path`` entry, nothing is run).
-
-Publishes: ``cmd/gui`` (WrenchStamped, gui_thrust as tau_u/tau_r), ``cmd/gui/thrust``
-(Vector3Stamped, gui_thrust as port/stbd), ``control/request`` (start, pause, resume,
-abort, set_mode; link_lost when the client that drove in gui disconnects),
-``mission/request`` (the mission command as JSON) and ``diagnostics``.
-
-Timers run on the node clock (sim time works); the server's rate limits and time-outs
-are wall-clock socket matters and use ``time.monotonic`` inside ``server.py``.
+Design notes: ``docs/design/control.md``, section ``morvarid_control.shore_link_node``.
 """
 
 from __future__ import annotations

@@ -1,38 +1,6 @@
 """The IPC's side of the motor board: a pure state machine (no rclpy; docs/motor_board.md).
 
-``BoardLink`` sits between the mixer's thrust topics and the board's serial line:
-
-- ``thrust(side, newtons, t)`` records a mixer command; once both sides are fresh a
-  ``$PMRVC`` frame goes out with the next sequence number, the thrust turned into
-  pulse widths by each thruster's calibration (``pwm.ThrusterCurve``: dead band,
-  saturation, reverse). ``tick(t)`` (the node's timer) repeats the last pulses at
-  ``rate`` when the mixer is quiet (it publishes only news), and sends neutral once the
-  mixer's last command is older than ``command_timeout`` (the mixer died), so the
-  motors stop even before the board's own watchdog does. A non-finite thrust is
-  refused, counted, and that side sent neutral.
-- ``tick`` also asks the board to arm (``$PMRVM ARM``) while it reports disarmed and no
-  e-stop, when ``arm_on_connect`` (and after an ``arm`` request); a latched e-stop is
-  cleared only by a ``reset`` request (``request(name, t)``: arm | disarm | reset), never
-  by this side on its own.
-- ``feed(bytes, t)`` assembles and decodes what the board sends
-  (``board_protocol.decode``; every refused frame counted under its ``Reason``) and
-  returns what the node publishes: ``Wrench("manual", ...)`` while the joystick's
-  override switch is on, ``Wrench("rc", ...)`` while the RC receiver is not in
-  failsafe and the transmitter's enable switch is up (so the mode arbiter's own
-  time-outs see a source vanish when its switch goes off, the transmitter is lost or
-  the board goes silent: nothing is published then), ``BatteryReading``,
-  ``AppliedPwm`` (each acknowledgement) and ``EstopState`` (on change). No frame that
-  fails its checksum or any field check produces anything.
-
-Sticks to wrench: joystick y (ahead +) and RC throttle give tau_u = stick *
-``max_surge_ahead`` (astern: ``max_surge_astern``); joystick x and RC steering (to
-starboard +) give tau_r = -stick * ``max_yaw`` (ENU: a turn to starboard is clockwise,
-negative). RC channel values are centred on ``rc_center_us`` with ``rc_span_us`` to full
-deflection and ``rc_deadzone_us`` of dead zone.
-
-Times are the node clock in seconds (sim time works). ``BoardPort`` puts a link on a
-serial port (the reader thread of ``serial_io``, one lock), still without rclpy; the
-node only converts messages.
+Design notes: ``docs/design/drivers.md``, section ``morvarid_drivers.board``.
 """
 
 from __future__ import annotations

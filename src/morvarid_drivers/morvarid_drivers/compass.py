@@ -1,19 +1,6 @@
 """Heading sentences -> ENU yaw and yaw rate (no rclpy).
 
-NMEA headings are degrees clockwise from North; the boat's yaw (REP-103, the paper's
-psi) is counter-clockwise from East: ``yaw = pi/2 - radians(true_heading)``, wrapped to
-[-pi, pi). Sources, in order of preference (``heading_source: auto``; a type is used
-when no better one arrived within ``source_timeout`` s):
-
-- HDT: true heading, used as is;
-- HDG: magnetic *sensor* heading with deviation and variation (degrees, E positive):
-  magnetic = sensor + deviation, true = magnetic + variation; an empty deviation is
-  the ``deviation_deg`` parameter, an empty variation the ``declination_deg`` one;
-- HDM: magnetic heading; true = magnetic + ``declination_deg``.
-
-ROT (rate of turn, degrees per minute, negative = bow turning to port, status A) gives
-the yaw rate ``r = -radians(rot) / 60`` (ENU, counter-clockwise positive); it is carried
-in the next heading message when not older than ``rot_max_age`` s.
+Design notes: ``docs/design/drivers.md``, section ``morvarid_drivers.compass``.
 """
 
 from __future__ import annotations

@@ -1,18 +1,6 @@
 """The thin rclpy adapter the four drivers share: ports, wake-up, raw topic, diagnostics.
 
-Each input (one serial port) has a ``serial_io.SerialReader`` thread and a
-``core.DriverCore``. When a chunk that may complete a line arrives, the reader thread
-itself drains the queue, runs the pure pipeline and publishes (under the node's drain
-lock, so the inputs of one node and the timer never interleave): the data path needs
-no executor wake-up at all, and the executor never waits on a port. (It used to
-trigger a guard condition for an executor callback: one executor wake-up per
-sentence, the drivers' main cost, and rclpy's EventsExecutor has no guard
-conditions.) The 1 Hz diagnostics timer drains too (a safety net for data without
-line ends) before it publishes ``diagnostics`` (``core.link_status`` per input) and
-logs the level changes. Receive stamps come from the node clock
-(``use_sim_time`` works; while ROS time is still 0 - sim time before the first
-``/clock`` - nothing is published and the sentences are counted as
-``unpublished_before_clock``).
+Design notes: ``docs/design/drivers.md``, section ``morvarid_drivers.driver_node``.
 """
 
 from __future__ import annotations

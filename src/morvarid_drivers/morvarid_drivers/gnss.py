@@ -5,40 +5,7 @@ covariance), GSA (HDOP for RMC/GLL fixes), RMC and VTG (velocity over ground; RM
 preferred), ZDA, RMC and GGA (UTC time; ZDA preferred, GGA only once a date is known
 from ZDA/RMC).
 
-One fix per GNSS epoch (the sentence's time of day): from GGA with a position and a
-valid quality, else from RMC with status A, else from GLL with status A; never two
-valid fixes for one epoch from two sentence types (the first valid one of the epoch is
-published, a later one of another type is counted in ``fix_same_epoch``; the same type
-again with new content is a receiver with a one-second time at a higher rate: a fix). So a receiver that sends GGA, RMC and GLL in turn (one
-per second), or leaves GGA's quality empty, still gives every fix it reports. A
-receiver that sends GGA *after* RMC/GLL in its epochs (learned from the first epoch
-where a valid GGA came second) has RMC/GLL wait for the GGA while its last valid GGA is
-less than ``gll_fallback_after`` s old. An invalid GGA (quality 0, empty, or no
-position) still gives a STATUS_NO_FIX message when the epoch has no valid fix.
-
-Fix status and covariance (the field's convention, as ROS' nmea_navsat_driver):
-- GGA quality 1 (GPS SPS) and 3 (PPS) -> STATUS_FIX, 2 (DGPS) and 9 (SBAS/WAAS) ->
-  STATUS_SBAS_FIX, 4 (RTK fixed) and 5 (RTK float) -> STATUS_GBAS_FIX; 0 (invalid),
-  6 (dead reckoning), 7 (manual), 8 (simulator) and an empty field -> STATUS_NO_FIX.
-- Covariance (ENU, m^2): from the last GST when its UTC time is within
-  ``gst_max_age`` s of the fix (latitude/longitude/altitude sigmas: DIAGONAL_KNOWN; or
-  the error ellipse: KNOWN); else HDOP x the quality's UERE parameter per horizontal
-  axis and ``vertical_factor`` x that vertically (APPROXIMATED); else all zeros with
-  COVARIANCE_TYPE_UNKNOWN (no HDOP: no data, not a guess).
-- Service from the talker: GP (and QZ, IN, II, numeric) GPS, GL GLONASS, GA Galileo,
-  GB/BD BeiDou (SERVICE_COMPASS), GN all four (a combined solution; the sentence does
-  not say which constellations it used).
-- Altitude: GGA's mean-sea-level altitude plus its geoid separation = height above the
-  WGS 84 ellipsoid (NavSatFix's convention); without the separation, MSL altitude.
-- Empty latitude/longitude/altitude are None (NaN in the message), never 0.
-
-Time: each time-tagged type (GGA, GLL, RMC, ZDA) must advance. A sentence repeating the
-previous one of its type exactly, or stamped earlier than it (time going backwards:
-counted in ``time_backwards``), is rejected as ``stale``; after
-``max_time_backwards`` consecutive backward ones (of any types: a receiver's clock jump
-shows in all of them) the receiver's new time base is accepted for every type
-(``time_resets``). GGA carries no date: ``UtcClock`` keeps the date from the
-last ZDA/RMC and rolls it over when the time of day wraps at midnight.
+Design notes: ``docs/design/drivers.md``, section ``morvarid_drivers.gnss``.
 """
 
 from __future__ import annotations

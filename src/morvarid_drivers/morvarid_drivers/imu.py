@@ -1,35 +1,6 @@
 """IMU sentences -> orientation, angular velocity and specific force in REP-103/145 frames.
 
-Two ASCII protocols are read; pynmea2 has no class for the first and a fragile one for
-the second (see ``nmea.py``), so both are split by hand:
-
-``$VNYMR`` (VectorNav VN-100 "yaw, pitch, roll, magnetic, acceleration, angular rate";
-what the simulated IMU speaks)::
-
-    $VNYMR,yaw,pitch,roll,magX,magY,magZ,accelX,accelY,accelZ,gyroX,gyroY,gyroZ*CS
-
-- yaw, pitch, roll: degrees, NED/FRD Tait-Bryan angles (yaw clockwise from North,
-  pitch nose up, roll starboard down); magnetic field: gauss, body FRD; acceleration:
-  m/s^2, body FRD specific force (z about -9.81 when level); angular rate: rad/s, body
-  FRD. CS: 8-bit XOR of the characters between ``$`` and ``*``, two hex digits
-  (``*XX`` = checksum output disabled on the device: treated as a missing checksum).
-  The line is about 110 characters, longer than NMEA's 80: the imu driver's
-  ``max_line_length`` defaults to 128.
-
-``$PASHR`` (Applanix / TSS attitude, also written by many INS)::
-
-    $PASHR,hhmmss.sss,heading,T,roll,pitch,heave,roll_acc,pitch_acc,heading_acc,aid,ins*CS
-
-- heading: degrees true; roll: degrees, positive port side up (= starboard down);
-  pitch: degrees, positive bow up; accuracies: degrees (1 sigma). No rates or
-  accelerations: those are marked unknown (REP-145 covariance[0] = -1).
-
-Conversion to REP-103/145 (``imu/data``: orientation of FLU ``base_link`` in ENU,
-angular velocity and acceleration in FLU): with FRD -> FLU = diag(1, -1, -1) and
-NED -> ENU swapping x/y and negating z, the ENU/FLU Tait-Bryan angles are
-``roll_flu = roll``, ``pitch_flu = -pitch``, ``yaw_enu = pi/2 - yaw``; vectors map
-``(x, y, z)_FLU = (x, -y, -z)_FRD`` (a level IMU at rest then reads +9.81 on z, as
-REP-145 wants).
+Design notes: ``docs/design/drivers.md``, section ``morvarid_drivers.imu``.
 """
 
 from __future__ import annotations

@@ -4,31 +4,7 @@
 returns a ``Sentence`` or raises ``Rejected`` with one of the ``Reject`` reasons that
 the drivers count in their diagnostics.
 
-What pynmea2 1.19 does and does not do, checked against its source (``nmea.py``,
-``nmea_utils.py``, ``types/``), and what is done about it here:
-
-- Talker IDs: its address regex takes any two word characters, so GP, GN, GL, GA, GB,
-  BD, QZ, IN, II, HE, HC, SD and the numeric talkers NMEA 2000 gateways emit ("01",
-  "9A") all parse. An address starting with ``P`` is tried as a *proprietary* sentence
-  first, so a gateway talker such as "P1" (``$P1GGA``) would come back as manufacturer
-  "1GG"; such addresses (``P`` + digit + a supported formatter) are rewritten to
-  talker ``XX`` before parsing, and the real talker is kept in ``Sentence.talker``.
-- It accepts only ``$`` as the start delimiter: the delimiter is stripped here and
-  ``$`` passed, so ``!`` sentences reach the same code path (and are then unsupported
-  unless their formatter is one the driver handles).
-- Its field getters return None for an empty typed field, but the raw *string* when
-  the conversion fails, and an untyped field comes back as ''. ``LatLonFix.latitude``
-  returns 0.0 for an empty latitude - a fake position in the Gulf of Guinea. So the
-  mappers read ``Sentence.get(name)`` (the stripped text, or None when the field is
-  empty or absent) and convert with the helpers below, which give None for "no data"
-  and raise ValueError (counted as unparsable) for garbage. Field *names and
-  positions* are pynmea2's (``name_to_idx``).
-- ``$VNYMR`` (VectorNav) is unknown to it, and its Ashtech ``$PASHR`` class raises
-  IndexError on a short sentence and falls back to a generic class when the time has
-  no decimals: both are split by hand here (``Sentence.fields``), their layouts are
-  documented in ``imu.py``.
-- Lower-case checksum hex is accepted (by ``split_checksum`` as by pynmea2); whether a
-  sentence without a checksum is accepted is the driver's ``accept_missing_checksum``.
+Design notes: ``docs/design/drivers.md``, section ``morvarid_drivers.nmea``.
 """
 
 from __future__ import annotations

@@ -1,26 +1,6 @@
 """A serial reader thread that never blocks the executor and survives vanishing ports.
 
-``SerialReader(url, ...)`` opens ``url`` with ``serial.serial_for_url`` (a device path,
-a pty or its symlink, ``socket://host:port``, ``rfc2217://...``, ``loop://``) in its own
-daemon thread and hands every chunk it reads, with its receive time from ``clock()``
-(the node clock in a driver, so sim time works), to the node through a thread-safe
-deque (``drain()``). Port events (opened, lost, cannot open) travel in the same deque
-as ``PortEvent`` items, so the node sees them in order with the data. ``wakeup()`` is
-called, in the reader thread, when a chunk holding a line terminator arrives (the
-driver node drains and publishes right there), so the work happens once per line
-rather than once per byte on slow links.
-
-A port that cannot be opened, or fails while reading (a USB adapter unplugged, a pty
-whose master closed: EIO; a socket the other end closed), is closed and retried after
-``backoff_initial`` s, the delay doubling up to ``backoff_max``; it resets after a
-successful open. Failures are reported as ``PortEvent`` items (for the node to log;
-"cannot open" once per distinct error, not per retry) and in ``state()``, never raised.
-The queue holds at most ``queue_max`` chunks; beyond that new chunks are dropped and
-counted (``dropped_chunks``). Note that pyserial flushes the input buffer when it opens
-a port, so bytes written before the open are not seen.
-
-Back-off delays are wall-clock (``threading.Event.wait``): they pace real I/O retries,
-not the simulated world.
+Design notes: ``docs/design/drivers.md``, section ``morvarid_drivers.serial_io``.
 """
 
 from __future__ import annotations

@@ -1,16 +1,6 @@
 """Echo sounder sentences -> depth and water temperature (no rclpy).
 
-- DBT (depth below transducer, in feet / metres / fathoms: the metres field is used,
-  else feet, else fathoms) and DPT (depth below transducer in metres, transducer offset,
-  range scale) -> ``Depth``. DPT is preferred when both arrive (``depth_source: auto``).
-- The published depth is ``depth below transducer + offset``, where ``offset`` is the
-  sounder's entry in the ``offsets`` parameter with NMEA DPT's sign convention
-  (positive: transducer to waterline, so the result is depth below the surface;
-  negative: transducer to keel). With ``use_dpt_offset: true`` a DPT's own offset
-  field, when present, is used instead.
-- MTW (water temperature, degrees C; F converted) -> ``WaterTemperature``.
-- An empty depth field (no bottom lock) is "no data": nothing is published and it is
-  counted, never turned into 0.
+Design notes: ``docs/design/drivers.md``, section ``morvarid_drivers.sonar``.
 """
 
 from __future__ import annotations

@@ -7,27 +7,7 @@ Subscribes (sensor-data QoS for sensors, reliable for the thrust commands):
 (Float64, N; stamped with the node clock on receipt, Float64 has no header, but never
 earlier than the filter time).
 
-Publishes ``odometry/filtered`` (nav_msgs/Odometry: pose in ``map_frame``, twist in
-``base_frame``, the filter's full x/y/yaw and u/v/r covariance blocks) at ``rate`` Hz,
-predicted to the node clock's time without committing the prediction, and, with
-``publish_on_gnss`` (node parameter, default true), also right after each GNSS fix the
-filter takes (accepted, re-initialised on, or initialised from): that message is the
-state just after the update, stamped with the filter time, which is the fix's own stamp
-when it came in order (later by the re-filtered events when it came out of order), so
-the control chain acts on a fix at once instead of up to a timer period later, and a
-command can be traced to its fix by the stamp. A timer publication due less than half a
-period after such a GNSS-driven one is skipped (nothing new to say; the stream stays
-below about ``rate`` + the fix rate). Stamps of the odometry stream are therefore not
-strictly increasing when a timer message, predicted to its own "now", went out between
-a fix's stamp and its processing (a few ms);
-``ekf/water_current`` (TwistWithCovarianceStamped, linear x/y = current east/north)
-when ``water_current`` is on; ``diagnostics`` (filter status, per-sensor innovation
-statistics, rejections and time since the last message). Service ``ekf/reset``
-(std_srvs/Trigger) puts the filter back to waiting for a fix and a heading.
-
-Time comes from header stamps and the node clock only (sim time and replay work);
-a zero stamp is taken as "now" and counted, a stamp more than ``max_future_s`` ahead
-of the clock is refused and counted.
+Design notes: ``docs/design/ekf.md``, section ``morvarid_ekf.ekf_node``.
 """
 
 from __future__ import annotations

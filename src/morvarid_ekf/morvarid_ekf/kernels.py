@@ -1,19 +1,9 @@
 """The EKF's covariance algebra compiled with numba (the filter's fast path).
 
-At 6..13 states every numpy call costs more than its arithmetic (0.3..1 us each, see
-``filter``), so ``filter.HullEkf`` hands each whole covariance step to one of these
-functions instead: a prediction ``P- = F P F^T + Q`` and a gated Joseph-form update.
-They do exactly what the numpy path of ``HullEkf`` does (``test_ekf_kernels.py`` checks
-the two against each other to 1e-12 on a whole simulated survey, and the bench checks
-both against filterpy), with explicit loops that numba compiles once per process (the
-machine code is cached beside this file, ``cache=True``; the first compile on a
-machine takes a few seconds). Without numba (``AVAILABLE`` false) or with the EKF's
-``compiled`` parameter false the filter uses its numpy path.
+Eq 8's P = F P F^T + Q and eq 9's Joseph-form update; the dense numpy form in
+``filter.HullEkf`` is the test oracle and the fallback.
 
-Conventions (as the numpy path): P is kept exactly symmetric (every result is computed
-on one triangle and mirrored), the returned Cholesky factor C (lower, P = C C^T) is
-the positive-definiteness check after an update and what the next prediction
-propagates: ``predict_factor`` computes (F C)(F C)^T + Q.
+Design notes: ``docs/design/ekf.md``, section ``morvarid_ekf.kernels``.
 """
 
 from __future__ import annotations

@@ -1,24 +1,6 @@
 """SIMULATED sensor data and survey runs for the EKF's tests and benches (pure numpy).
 
-Everything in this module is simulated: the ground truth comes from
-``morvarid_model.hull_sim.HullSimulator`` (the same pure simulator the ``sim_hull_node``
-runs), steered along a survey pattern by a simple line-of-sight controller that sees the
-true state, and the sensor readings are drawn from the project's error model
-(``docs/interfaces.md``):
-
-- GNSS at 5 Hz, per horizontal axis white noise sigma 0.7 m plus a first-order
-  Gauss-Markov bias sigma 0.2 m, time constant 600 s (exact discrete form
-  b+ = a b + sigma sqrt(1 - a^2) w, a = e^{-dt/tau}, b0 drawn from the stationary
-  distribution); the fix carries the receiver's reported per-axis variance
-  0.7^2 + 0.2^2 (what GST reports). GNSS velocity (ENU, from SOG/COG) with white noise.
-- compass at 10 Hz: true yaw plus white noise;
-- IMU at 50 Hz: true yaw rate plus white noise; horizontal specific force in the body
-  frame a = nu' + omega x nu (from ``dynamics.f`` with the actual thrust, tau_w and the
-  current at the sample time) plus white noise.
-
-The compass/IMU/GNSS-velocity sigmas are not fixed by ``docs/interfaces.md``: the
-defaults here (0.5 deg, 0.002 rad/s, 0.05 m/s^2, 0.05 m/s) are the EKF's defaults too
-and are parameters of ``SensorErrorModel``.
+Design notes: ``docs/design/ekf.md``, section ``morvarid_ekf.synthetic``.
 """
 
 from __future__ import annotations

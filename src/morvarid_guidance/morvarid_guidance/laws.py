@@ -1,30 +1,10 @@
 """Guidance and control laws as pure functions and small state classes (no rclpy).
 
-Notation: Fossen (2011, "Handbook of Marine Craft Hydrodynamics and Motion Control",
-ch. 10 and 12; 2021 2nd ed. ch. 12). Map frame ENU, yaw psi 0 = East, CCW positive.
-The cross-track error ``e`` is + to port (left) of the path direction, so with the path
-tangent angle pi_p a positive e needs a turn to starboard:
+The paper's search ball and potential field (eq 10-13), its thrust law (eq 14) and
+preset thrust (eq 15); LOS, ILOS and ALOS after Fossen (2011, ch. 10 and 12).
+Map frame ENU, yaw 0 = East, CCW positive; cross-track error + to port.
 
-- ``los_heading``: lookahead-based LOS (Fossen 2011 eq 10.73 with Kp = 1/Delta):
-  psi_d = pi_p - atan(e / Delta).
-- ``ILOS``: integral LOS of Borhaug, Pavlov and Pettersen (2008, "Integral LOS control
-  for path following of underactuated marine surface vessels in the presence of
-  constant ocean currents", CDC), Fossen 2011 eq 10.84-10.85:
-  psi_d = pi_p - atan((e + sigma e_int) / Delta), e_int' = Delta e / ((e + sigma e_int)^2
-  + Delta^2). It removes the steady offset a current or a thrust misalignment causes.
-- ``ALOS``: adaptive LOS of Fossen (2023, "An adaptive line-of-sight (ALOS) guidance law
-  for path following of aircraft and marine craft", IEEE TCST 31(6)):
-  psi_d = pi_p - beta_hat - atan(e / Delta), beta_hat' = gamma Delta / sqrt(Delta^2 +
-  e^2) e, with beta_hat projected onto [-beta_max, beta_max]. beta_hat estimates the
-  crab angle (course minus heading) the drift forces make.
-- ``search_ball_points``, ``potential_direction``, ``search_ball_thrusts``: the paper's
-  search ball + potential field law (eq 10-14), see their docstrings for the choices
-  the paper leaves open.
-- ``HeadingController``: PID on the heading error with yaw-rate feedback (D on the
-  measured r, not on the error), a hull-model feed-forward and anti-windup.
-- ``SpeedController``: surge force from the hull model's damping at the desired speed
-  (eq 5: tau_u = d_u1 u + d_u2 |u| u + d_u3 u^3 - m22 v r at steady state) plus PI
-  feedback on the speed over ground.
+Design notes: ``docs/design/guidance.md``, section ``morvarid_guidance.laws``.
 """
 
 from __future__ import annotations

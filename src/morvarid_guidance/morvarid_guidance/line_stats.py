@@ -1,38 +1,6 @@
 """Per-line cross-track statistics (the paper's Table 3) and turn overshoot, pure numpy.
 
-For survey line k (start S, unit direction d, left normal n = (-d_y, d_x)), a position
-p has the along-line coordinate a = (p - S) . d and the signed offset y = (p - S) . n,
-+ to port of the line direction. The statistics use the samples on the straight part,
-skip_start <= a <= L - skip_end (turns, lead-ins and lead-outs are outside), and, when
-``line_of_sample`` is not given, |y| < spacing / 2 so that the other lines' samples are
-not counted. As the paper (sec. "Results"): RMSE = sqrt(sum (y_i - 0)^2 / n) against
-the target line, SD = sqrt(sum (y_i - mean)^2 / n) (population), range R = max - min,
-mean, max, min.
-
-Sign conventions. ``frame="port"``: + to port of each line's direction (the
-guidance's ``cross_track_error``). ``frame="fixed"``: + toward the first line's port
-side for every line (North-positive for a West->East first line), i.e. the offset
-y_i - y^_i of the map coordinate across the lines with the target line at zero. In the
-fixed frame a world-fixed cause (a current across the lines) gives the same sign on
-every line and a body-fixed one (thruster misalignment, hull asymmetry, a heading
-bias) flips the sign between W->E and E->W lines; in the port frame it is the other
-way round.
-
-Which one Table 3 uses (its means: negative on the W->E lines 1 and 3, positive on
-the E->W line 2). The paper defines the statistics on y_i - y^_i, y being the plot's
-North axis across its West-East lines ("the target line is taken as the reference,
-its position the zero of the coordinates"), and says the offset "can be compensated by
-adding/subtracting a number to the line spacing", a per-direction correction that only
-a body-fixed offset needs. So Table 3 is read here in the fixed, North-positive frame:
-the boat ran South of the W->E lines and North of the E->W line, i.e. to starboard of
-every line, a body-fixed cause (misalignment, hull, compass), with a smaller common
-southward part (the W->E/E->W pair means, -0.4 to -1.8 m) that a set toward the South
-would explain. (Read in the port frame instead, the same numbers would mean a boat
-South of every line, a current-like cause.) What the simulation shows
-(``closed_loop``, the search-ball law): a +2 deg thruster misalignment alone gives
-exactly the fixed-frame pattern of Table 3 but only about 3 cm; a 0.2 m/s current across
-the lines gives about 2 m downstream on every line, so with both the current dominates:
-the sign flips in the port frame, not in the fixed one.
+Design notes: ``docs/design/guidance.md``, section ``morvarid_guidance.line_stats``.
 """
 
 from __future__ import annotations

@@ -1,30 +1,6 @@
 """Survey missions: four corners, line and point spacing, speed, line direction, turns.
 
-A mission is what the user gives the boat (the paper: "the user clicks four points on
-the map, or types the latitude/longitude of four points; the boat receives the area,
-the start point, the point spacing and the line spacing"). It comes as a YAML (or JSON,
-a subset of YAML) mapping, optionally under a top-level ``mission:`` key::
-
-    mission:
-      name: caspian_field
-      frame: geodetic              # corners as [lat, lon] degrees; or enu: [east, north] m
-      corners: [[36.856451, 53.369], [36.856451, 53.3706808], ...]
-      line_spacing: 25.0           # m between survey lines
-      point_spacing: 1.0           # m between path points
-      speed: 1.1                   # m/s over ground on the lines
-      line_direction: longest_edge # or an azimuth in degrees (clockwise from North)
-      turn_style: auto             # auto | arc | bulb
-      lead_in: 10.0                # m of straight before each line
-      lead_out: 5.0                # m of straight after each line
-      cross_lines: 0               # tie lines across the main lines, run after them
-
-``load_mission`` parses and type-checks it (``MissionError`` with the reason when it is
-malformed); the geometric checks (degenerate, self-intersecting or non-convex
-quadrilateral, spacing wider than the area, too many lines, coordinates out of range)
-need the ENU corners and live in ``check_geometry``, which ``planner.plan_survey``
-calls, so a refused mission always says why and never half-replaces a plan.
-
-Pure module: numpy, pyyaml, pymap3d; no rclpy.
+Design notes: ``docs/design/guidance.md``, section ``morvarid_guidance.mission``.
 """
 
 from __future__ import annotations

@@ -1,29 +1,10 @@
 """Differential-thrust mixer: wrench (tau_u, tau_r) -> (T_port, T_stbd), pure.
 
-Eq 4 with ENU signs, tau_u = T_p + T_s and tau_r = (T_s - T_p) B/2, is inverted by
-``morvarid_model.dynamics.tau_to_thrust``. Then, in order:
+Eq 4 inverted (``morvarid_model.dynamics.tau_to_thrust``), then, in order: saturation
+with yaw priority, the paper's minimum-thrust deadband, a slew-rate limit on increases,
+and a watchdog that zeroes both sides.
 
-1. Saturation with yaw priority: each thruster is limited to [-reverse_limit,
-   max_thrust]. When the pair does not fit, the difference (the yaw moment, which keeps
-   the boat on its line) is kept and the common part (surge) is moved into the range
-   that admits it: T_p = m - D/2, T_s = m + D/2 with m clamped to [lo + |D|/2,
-   hi - |D|/2]; if even m = (lo + hi)/2 cannot hold D, D is clipped to hi - lo.
-   Without yaw priority each side is clipped on its own.
-2. Deadband (the paper's minimum thrust, option): the paper found 0.2 of the total
-   thrust is the least that moves the boat; with ``min_thrust_fraction`` f > 0 a side
-   commanded below f * max_thrust in magnitude gets 0 (a thrust the motor cannot make
-   is not asked for).
-3. Slew-rate limit on thrust increases: each side's magnitude rises by at most
-   ``slew_rate`` N/s (spin-up, and through zero on a reversal); a decrease toward zero
-   is applied at once, so a stop command, a failsafe of the mode arbiter or a dead
-   command source reaches zero thrust in one update rather than after a ramp.
-4. Watchdog: no command for longer than ``watchdog_timeout`` -> both sides 0 at once
-   (no slew) and ``tripped``; output resumes only with a command received after the
-   trip (a fresh one). Time is whatever clock the caller passes (the node's clock, so
-   sim time works).
-
-Non-finite wrenches are refused and counted (the previous command stays in force until
-the watchdog runs out).
+Design notes: ``docs/design/guidance.md``, section ``morvarid_guidance.mixer``.
 """
 
 from __future__ import annotations

@@ -1,25 +1,6 @@
 """``mixer_node`` (node name ``mixer``): wrench -> per-thruster thrust, with a watchdog.
 
-Thin adapter around ``mixer.Mixer`` (parameters: ``mixer.MixerConfig`` plus
-``cmd_topic``). Subscribes ``cmd_topic`` (default ``guidance/cmd_wrench``,
-geometry_msgs/WrenchStamped: force.x = tau_u, torque.z = tau_r); with the mode arbiter
-in the graph, point it at ``control/cmd_wrench``. Publishes ``thrusters/port/thrust``
-and ``thrusters/stbd/thrust`` (std_msgs/Float64, N) and ``diagnostics``: ERROR while
-the watchdog holds the thrusters at zero (no command for ``watchdog_timeout`` s). Time
-is the node clock (receive time), so sim time works: the watchdog runs on simulated
-seconds.
-
-When it publishes (node parameter ``publish_on_command``):
-
-- true (default): at once on every command (the thrust a fresh command asks for goes
-  out in the same callback), and from the ``rate`` Hz timer (the watchdog, the slew
-  ramp) only when the output changed or no command came since the previous tick: so
-  the thrusters hear from the mixer at least every two periods, and a command stream
-  does not get every value twice (each thrust message also costs the EKF, the
-  simulator and the recorder). "Since the previous tick" rather than a time gap,
-  because on sim time the timers of all nodes fire on the same clock message, right
-  before the command their own tick caused upstream.
-- false: only from the timer, every tick (a purely timer-driven mixer, for comparison).
+Design notes: ``docs/design/guidance.md``, section ``morvarid_guidance.mixer_node``.
 """
 
 from __future__ import annotations

@@ -7,34 +7,7 @@ lines, and the path points (``point_spacing`` apart) that the guidance follows a
 docs/interfaces.md (schema ``morvarid.plan/1``); ``plan_to_geojson`` exports it for a
 GIS (coordinates [lon, lat], RFC 7946).
 
-Geometry (map frame ENU, metres):
-- Corners go to ENU about the datum with pymap3d (``mission.corners_enu``) and are
-  checked (``mission.check_geometry``): convex, simple, not degenerate, near the datum.
-- Line direction d: along the longest edge (first one on a tie), or the mission's
-  azimuth. n is d's left normal. Lines lie at offsets c_k = c_0 + k s (s the line
-  spacing) across the area, starting on the longest edge (or the lowest offset for an
-  azimuth), so the first line runs along the area's edge as the paper's first line
-  starts at its start point; the last line is within s of the far edge. Each line is
-  the chord of the (convex) quadrilateral at its offset; chords shorter than
-  ``limits.min_edge`` (at a vertex) are dropped.
-- Turns: the paper's 180 deg arc of radius s/2 joins consecutive lines. When s is below
-  the boat's turning diameter D (``limits.turning_diameter``, turn_style ``auto``) or
-  the mission asks for ``bulb``, a bulb ("omega") turn of radius R = max(D/2, s/2) is
-  used instead: an arc away from the next line, a wide arc round, an arc onto the next
-  line, all of radius R and tangent to each other; with R = s/2 it reduces to the
-  paper's semicircle. Lead-outs/lead-ins are lengthened where the ends of consecutive
-  lines are not level (skewed areas), so every turn starts and ends square to the lines.
-- Cross lines (``mission.cross_lines`` = k > 0): after the main lines, k tie lines along
-  n at along-offsets evenly spread over the area (1/(k+1) ... k/(k+1) of its length),
-  each the area's chord there, reached by a straight (a ``turn`` segment) from the last
-  lead-out, joined to each other by the same turns; ``SurveyLine.cross`` marks them.
-- Start: of the four ways to run the lines (from either side, first line either way),
-  the planner picks the one whose first path point is nearest the boat (the paper's boat
-  "first finds the nearest path point and goes to it"); with no boat position, the first
-  line starts at the longest edge's first corner. The choice is in ``Plan.extra["start"]``
-  (the plan JSON's ``start``: first point, compass end, boat position, distance, text).
-
-Pure module (numpy, pymap3d through ``mission``); no rclpy.
+Design notes: ``docs/design/guidance.md``, section ``morvarid_guidance.planner``.
 """
 
 from __future__ import annotations

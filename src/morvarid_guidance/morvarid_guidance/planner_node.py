@@ -1,27 +1,6 @@
 """``planner_node`` (node name ``planner``): missions in, survey plan out.
 
-Thin adapter around ``mission`` and ``planner``. A mission comes from the YAML file of
-the ``mission_file`` parameter at start (a path, or a name under this package's
-``config/missions/``) and at run time from ``mission/request`` (std_msgs/String, the
-mission file format as YAML or JSON). Every request is answered on ``mission/status``
-(std_msgs/String JSON ``{"accepted": bool, "reason": str, "lines": n}``, transient
-local). A refused mission (malformed, degenerate, self-intersecting or non-convex
-quadrilateral, spacing <= 0 or wider than the area, too many lines, coordinates out of
-range) keeps the current plan.
-
-Publishes (transient local, reliable): ``mission/path`` (nav_msgs/Path in
-``frame_id``, one pose per path point, yaw along the path) and ``mission/plan``
-(std_msgs/String, the morvarid.plan/1 JSON of docs/interfaces.md); ``diagnostics``.
-Subscribes ``odometry/filtered`` for the boat position, so a plan starts at the path
-end nearest the boat where it is when the mission starts; the plan's ``start`` entry
-and the log say which end was chosen and why. A mission that comes before the first
-position (the ``mission_file`` at start-up, before the EKF has a fix) is checked at once
-(a bad one is refused then) and waits for the position up to ``boat_wait_s`` s of node
-time; after that it is planned from the longest edge's first corner and re-ordered
-once when the first position comes. With ``geojson_file`` set, each accepted plan is also written as
-GeoJSON there. A request carrying ``"preview": ID`` is planned (from the boat's position
-as now) but not run: the answer goes to ``mission/preview`` (``{"preview": ID,
-"accepted", "reason", "lines", "plan"}``, the plan JSON or null) and the plan is kept.
+Design notes: ``docs/design/guidance.md``, section ``morvarid_guidance.planner_node``.
 """
 
 from __future__ import annotations

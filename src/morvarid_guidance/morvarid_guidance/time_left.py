@@ -1,26 +1,6 @@
 """Time left of a survey: the remaining path at the planned speeds, paced, smoothed.
 
-``remaining_m / speed`` (what the launcher's status line did) jumps with every turn: the
-boat slows to about 0.3 m/s in a turn and the "time left" of a four-hour survey swung
-between 7,600 s and 17,800 s from one second to the next. Here:
-
-- ``time_table(s, speed)``: the planned time from each path vertex to the end, from the
-  guidance's speed profile (the mission speed on the lines, the slower turn speeds
-  ``sqrt(a_lat R)``, the braking before the end), so turns are counted where they are;
-  ``planned_left(table, i, t)`` interpolates it at a foot point on piece ``i``.
-- ``TimeLeft.update(t, planned)``: the estimate. A pace factor (actual time over planned
-  time for the progress made in the last ``window`` s, bounded to ``pace_bounds``)
-  scales the planned time left (a current or a weak motor makes the boat slower than
-  planned), low-pass filtered with time constant ``tau``, so the estimate follows the
-  planned time (continuous along the path) and a slowly varying pace. While the boat makes progress
-  (the planned time left went down within the last ``stall`` s) the estimate may only
-  fall; when it has made none for ``stall`` s (holding, paused, blown back) it may rise.
-  (Not "since the last update": updates come faster than the foot point moves, and a
-  pace still being learnt then raised the estimate between them, 579 -> 729 s in a demo.) A boat slower than
-  planned therefore sees the estimate hold (stop counting down) until the paced
-  estimate has come below it, never a jump up.
-
-Pure module (numpy); no rclpy. Times in s of the caller's clock (sim time in a sim).
+Design notes: ``docs/design/guidance.md``, section ``morvarid_guidance.time_left``.
 """
 
 from __future__ import annotations

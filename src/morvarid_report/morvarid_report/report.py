@@ -1,26 +1,6 @@
 """``morvarid report BAG``: the paper's per-line accuracy table from a recorded run.
 
-Reads from the bag only the topics it needs (``mission/plan`` or ``mission/path``,
-``odometry/filtered``, ``sim/ground_truth``, the thruster and wrench commands), finds
-the survey lines, leaves out turns and a lead-in, and gives per line the statistics of
-``stats.line_stats`` (range, min, max, mean, SD, RMSE of the signed cross-track error,
-paper Table 3) from the boat's own estimate; with ground truth in the bag also the true
-cross-track error and the EKF's position and heading errors (truth interpolated at the
-estimate's stamps). Times are the messages' header stamps (sim time in simulation).
-
-Sign conventions (``--frame``): ``port`` (default), + to port of each line's direction
-of travel (the guidance's ``cross_track_error``, docs/interfaces.md); ``fixed``, + toward
-the first line's port side on every line (North-positive for the Caspian mission's
-West->East first line), the frame the paper's Table 3 reads in (see
-``morvarid_guidance.line_stats``). A world-fixed cause (a current across the lines) has
-one sign on every line in the fixed frame; a body-fixed one (thruster misalignment, a
-compass error) flips between W->E and E->W lines there.
-
-``compare_estimates(a, b)`` (``--against``): the RMS difference of two runs' EKF
-estimates (position in m, heading in deg) over their common time span, B interpolated at
-A's stamps: how a replay reproduces the live estimate.
-
-No rclpy: this runs on a laptop with only the bag.
+Design notes: ``docs/design/report.md``, section ``morvarid_report.report``.
 """
 
 from __future__ import annotations

@@ -5,24 +5,7 @@ implementation in the workspace); this module adds what the report needs around 
 sample selection from a recorded track, line extraction from a recorded plan or path,
 time alignment of the EKF estimate with ground truth.
 
-The paper judges a run line by line on the signed cross-track error e_i of the boat's
-positions against the target line, turns excluded (digest, "Statistics per line"):
-
-    RMSE = sqrt( sum e_i^2 / n )          (against the line, i.e. target y^ = 0)
-    SD   = sqrt( sum (e_i - mean)^2 / n ) (population form, 1/n, as printed)
-    R    = max - min,  mean, max, min
-
-so RMSE^2 = mean^2 + SD^2 exactly. Sign: + to port of the line's direction of travel
-(``docs/interfaces.md``, the guidance's ``cross_track_error``): a boat set to the South
-shows negative offsets on West->East lines and positive ones on East->West lines, the
-pattern of the paper's Caspian runs.
-
-Line geometry (ENU ``map`` plane, yaw 0 = East, CCW +): a line runs from ``start`` to
-``end``; along-track s = (p - start) . t and cross-track e = t x (p - start) with the
-unit tangent t, so e > 0 to the left (port). A sample counts for line k when it lies
-between ``lead_in`` after the start and ``lead_out`` before the end, within a corridor
-of the line, and the boat's course is within ``heading_tol`` of the line's direction
-(this drops turns, transits that cross the line, and the turn-in near the start).
+Design notes: ``docs/design/report.md``, section ``morvarid_report.stats``.
 """
 
 from __future__ import annotations

@@ -1,31 +1,6 @@
 """The simulated motor board: the board's side of docs/motor_board.md (pure, sim time).
 
-What a motherboard between the IPC and the thrusters does, as the simulator plays it on
-a pseudo-terminal (``sim_hull_node`` with ``thrust_source: board``):
-
-- reads ``$PMRVC`` thrust frames and ``$PMRVM`` ARM / DISARM / RESET frames
-  (``morvarid_common.board_protocol``), refusing and counting (``rx_bad``) every frame
-  that fails its checksum or a field check, and acknowledges each good one with the
-  pulse widths it applies (``$PMRVK``);
-- applies a pulse only while armed and with no e-stop, clamped to its output range
-  ``PWM_OUT`` (the ESCs' 1100-1900 us); otherwise neutral;
-- its own watchdog: no valid thrust frame for ``watchdog`` s (sim time; 0.5 s, the
-  protocol's figure) -> neutral at once (state ``W``) until a fresh frame;
-- the e-stop button: pressed -> neutral at once and disarmed (state ``E``, estop ``P``);
-  released -> still ``E`` (estop ``L``) until a RESET frame, which leaves the board
-  disarmed: it moves again only once the IPC arms it;
-- turns the applied pulses back into newtons with the thrusters' calibration curves
-  (``morvarid_common.pwm.ThrusterCurve.thrust``): what the hull model gets;
-- sends the status (10 Hz), the simulated RC receiver (20 Hz), the joystick (20 Hz), the
-  motors (10 Hz: thrust-based current estimate, no RPM measured) and the battery
-  (1 Hz), on sim time.
-
-The RC transmitter, the joystick and the e-stop button are set with ``set_inputs`` (a
-dict, from the ``sim/board/input`` topic or a test): ``{"rc": {"on": bool, "enable":
-bool, "throttle": -1..1, "steer": -1..1}, "joystick": {"override": bool, "x": -1..1,
-"y": -1..1}, "estop": "press" | "release"}``. A transmitter that is off gives failsafe
-frames. The channel layout matches motor_board_node's defaults: steering ch1, throttle
-ch3, enable switch ch5 (1900 us on, 1100 off). Everything this board sends is simulated.
+Design notes: ``docs/design/sim.md``, section ``morvarid_sim.board``.
 """
 
 from __future__ import annotations

@@ -1,22 +1,6 @@
 """The simulated boat and its devices, one fixed step at a time (pure; no rclpy, no I/O).
 
-``SimEngine.step(cmd_port, cmd_stbd)`` advances ``morvarid_model.hull_sim.HullSimulator``
-by one ``dt`` and returns the bytes each simulated serial device emits at the new sim
-time, already passed through the fault injectors. ``sim_hull_node`` writes them to the
-pseudo-terminals; the tests read them directly. Output epochs are whole multiples of the
-device period in steps (GNSS 5 Hz, compass 10 Hz, IMU 50 Hz, sounders 5 Hz at dt 0.01),
-so the byte stream depends only on the configuration, the seeds and the command
-sequence, never on wall time or the speed-up.
-
-Faults (all in sim time):
-- GNSS outage windows ``[t1, t2)``: no GNSS sentences (``silent``) or no-fix GGA/RMC/VTG
-  and no GST (``nofix``);
-- corrupted (one wrong character, checksum mismatch) or truncated sentences, each with
-  its probability per sentence, on ``fault_devices`` (seeded per device);
-- a device that disappears at t1 and comes back at t2 (``present[name]`` False in
-  ``[t1, t2)``: no output; the node closes its pty and removes its symlink).
-Sensor noise is drawn on every epoch whatever the faults, so a fault never shifts the
-noise sequence of any device.
+Design notes: ``docs/design/sim.md``, section ``morvarid_sim.engine``.
 """
 
 from __future__ import annotations

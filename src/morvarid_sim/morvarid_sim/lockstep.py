@@ -1,40 +1,6 @@
 """Lockstep of the simulator with the control chain (pure; no rclpy).
 
-With sim time the simulator is the clock; left to its pacer it runs at the asked
-speed-up whether or not the graph keeps up, and a saturated graph then answers late in
-sim time: the boat steers on stale commands and the results depend on the machine. As
-Gazebo's lockstep does, ``Lockstep`` tells the simulator when it may take its next step:
-
-- Fix gate: after a GNSS epoch with a position is written, the simulator may run at
-  most ``fix_lead`` s of sim time past it until the control chain has answered that
-  fix: the driver's ``gnss/fix`` (its stamp, the driver's receive time) came back and
-  a ``guidance/cmd_wrench`` stamped with that stamp or later (the EKF stamps its
-  fix-driven odometry with the fix's stamp and the guidance stamps its wrench with the
-  odometry's) arrived, and then, in ``auto`` mode, the thrust pair the mixer made of it
-  (or ``thrust_grace`` wall s passed: the arbiter sends only what changed).
-  At real time the answer comes a few ms after the epoch, within the first step.
-- Lead gate (``lead`` > 0; off with 0, the default): the simulator may not run more
-  than ``lead`` s of sim time past the newest answer of any kind (a wrench from the
-  EKF's timer-driven odometry too). Off by default: those answers come from the
-  nodes' sim-time timers, which fired late after a hold (tried in the sim graph at
-  8x: lead 0.08 s and 0.25 s gave 78 and 58 half-second timeouts in 24 and 48 s of sim
-  time, 0.3-1.2x reached; the fix gate alone: no timeout, about 4x on the loaded
-  machine). The fix-driven answer is a pure event chain (fix -> EKF -> guidance ->
-  arbiter -> mixer) and needs no timer.
-- Sensor gate (``sensor_lead`` > 0): after an IMU sample is written intact, the
-  simulator may run at most ``sensor_lead`` s of sim time past it until the driver's
-  ``imu/data`` came back. The drivers stamp on receipt; without this gate a driver
-  starved of CPU read its pty late and stamped the samples late in sim time, so the
-  filter's input depended on the machine's load (the EKF's ``imu: stale`` bursts in
-  every loaded run of bench_speedup.py). One sample's lead (0.02 s at 50 Hz) lets the
-  simulator write the next sample while the last is on its way.
-- No gate blocks before the chain has answered once (start-up: drivers not yet
-  on their ptys, filter not initialised). A gate held longer than ``timeout`` wall
-  seconds is let go and counted (``timeouts``); after ``disarm_after`` of them in a
-  row the lockstep stands down (``armed`` False, counted in ``disarms``) until the
-  chain answers again, so a graph without guidance still runs.
-
-Wall time is read only for those timeouts, through the injectable ``clock``.
+Design notes: ``docs/design/sim.md``, section ``morvarid_sim.lockstep``.
 """
 
 from __future__ import annotations

@@ -1,20 +1,6 @@
 """Pseudo-terminals for the simulated serial devices (docs/interfaces.md), no rclpy.
 
-Each device is one ``os.openpty()`` pair: the simulator writes to the master, a driver
-opens the slave (``/dev/pts/N``) with pyserial exactly as it would open a real port.
-- The slave is put in raw mode (``tty.setraw``: no echo, no CR/LF translation, no
-  line editing), so the bytes arrive exactly as written.
-- The simulator keeps its own slave fd open, so the pty stays valid while no driver has
-  it open and a driver can close and reopen it.
-- The master is non-blocking: with no reader the kernel buffer fills, a write then
-  fails with EAGAIN and the data are dropped and counted (``dropped_writes``,
-  ``dropped_bytes``); the simulation never blocks. A zero-timeout ``poll`` for POLLOUT
-  comes first, because a write into a full pty costs far more than the poll. A partial write keeps its tail
-  (capped) and sends it first next time, so lines are not cut by the pty itself.
-- ``DeviceSet`` writes ``run_dir/devices.yaml`` ({name: slave path or null}) and the
-  ``run_dir/dev/<name>`` symlinks (atomically replaced), and closes/reopens a device
-  for the "disappears and comes back" fault: closed = pty gone, symlink removed, yaml
-  entry null; reopened = a new pty, symlink re-pointed, yaml rewritten.
+Design notes: ``docs/design/sim.md``, section ``morvarid_sim.ptys``.
 """
 
 from __future__ import annotations

@@ -7,17 +7,7 @@ auto are exercised through the board. Everything here is simulated, except ``res
 which is the operator's e-stop reset through the IPC (``board/request``), the same
 request as on the boat.
 
-    morvarid rc on [--throttle T] [--steer S]   transmitter on, RC switch up (T, S in -1..1)
-    morvarid rc off                             RC switch down (transmitter still on)
-    morvarid rc lost                            transmitter off: the receiver's failsafe
-    morvarid rc joystick [--x X] [--y Y]        manual override switch on, stick at X, Y
-    morvarid rc joystick-off                    manual override switch off
-    morvarid rc estop press | release           the board's e-stop button
-    morvarid rc reset                           reset a released e-stop (board/request)
-    morvarid rc unplug SECONDS                  pull the board's cable for that long
-
-Options: ``--domain-id`` (default $ROS_DOMAIN_ID), ``--namespace``, ``--wait`` (s to
-wait for the simulator's or the board node's subscription, default 10).
+Design notes: ``docs/design/sim.md``, section ``morvarid_sim.rc_cli``.
 """
 
 from __future__ import annotations

@@ -1,21 +1,6 @@
 """Sensor error models of the simulated devices (pure numpy, seeded).
 
-- GNSS (per horizontal axis): white noise ``gnss_noise`` plus a first-order
-  Gauss-Markov bias b' = -b / tau + w, sigma ``gnss_bias_sigma``, time constant
-  ``gnss_bias_tau`` (docs/interfaces.md: 0.7 m + 0.2 m / 600 s, about 1 m RMS in all),
-  discretised exactly: b_{k+1} = a b_k + sigma sqrt(1 - a^2) n_k, a = e^{-dt/tau}, with
-  b_0 drawn from the stationary distribution. Velocity: white noise per axis.
-- Compass: white heading noise and a constant error ``compass_bias_deg`` (clockwise +,
-  an uncorrected deviation such as a hull's or the motors' magnetic field gives; the
-  same in HDT and HDG); the magnetic heading of HDG is the compass heading minus the
-  (East positive) magnetic variation.
-- IMU: white noise on each channel (yaw, tilt, mag, accel, gyro) and a constant z gyro
-  bias; the body kinematics of the sample come from the hull model (``imu_truth``).
-- Echo sounders: depth of the seabed under each transducer (its body offset rotated
-  into the map) minus the transducer depth, plus white noise.
-
-Each model draws all its random numbers in one call per sample, from its own Generator,
-so the noise of one device never depends on another's rate or faults.
+Design notes: ``docs/design/sim.md``, section ``morvarid_sim.sensors``.
 """
 
 from __future__ import annotations

@@ -1,16 +1,6 @@
 """NMEA 0183 and VectorNav $VNYMR sentence generators for the simulated devices (pure).
 
-Every NMEA sentence is built with pynmea2 (``pynmea2.GGA('GP', 'GGA', fields)``), which
-renders the ``*hh`` checksum; this module only formats the fields with the widths real
-receivers use (latitude ``ddmm.mmmmm``, longitude ``dddmm.mmmmm``, UTC ``hhmmss.ss``,
-date ``ddmmyy``). ``$VNYMR`` is VectorNav's proprietary ASCII output, which pynmea2 does
-not model, so it is formatted by hand to the layout of docs/interfaces.md; its checksum
-is pynmea2's NMEA XOR (``NMEASentence.checksum``). Each function returns one line
-terminated by CR LF.
-
-Talkers (docs/interfaces.md): GNSS ``GP``, compass ``HC``, echo sounders ``SD``.
-Headings and courses are true degrees, clockwise from North (the NMEA convention); the
-ENU yaw of the model is converted with ``enu_yaw_to_heading_deg``.
+Design notes: ``docs/design/sim.md``, section ``morvarid_sim.sentences``.
 """
 
 from __future__ import annotations

@@ -4,36 +4,7 @@ Integrates ``engine.SimEngine`` (the 3-DOF hull of ``morvarid_model``) at a fixe
 from the thruster commands and writes the simulated devices' NMEA / $VNYMR byte streams
 into pseudo-terminals (``ptys.DeviceSet``), as docs/interfaces.md specifies.
 
-Subscribes: ``thrusters/port/thrust``, ``thrusters/stbd/thrust`` (std_msgs/Float64, N,
-zero-order hold; a command older than ``cmd_timeout`` sim seconds counts as zero).
-With ``thrust_source: board`` the thrust comes instead from the simulated motor board
-on the pty ``dev/board`` (``board.py``: motor_board_node's PWM frames through the
-calibration curves, its own watchdog and e-stop); the board then sends the battery
-(no ``battery`` topic from here), and ``sim/board/input`` (std_msgs/String JSON, from
-``morvarid rc`` or a test) sets its simulated RC transmitter, joystick, e-stop button
-and cable; ``sim/board/thrust`` (Vector3Stamped: x, y N, z the board state 0 A 1 D 2 E 3 W; on
-change) and ``sim/board/state``
-(String, transient local) report what it applies (simulated).
-Publishes: ``sim/ground_truth`` (nav_msgs/Odometry, map -> base_link, twist in the body
-frame; simulated truth), ``battery`` (sensor_msgs/BatteryState, simulated pack),
-``diagnostics``, and with ``use_sim_time`` true ``clock`` (rosgraph_msgs/Clock).
-
-Time: with ``use_sim_time`` the simulator is the clock. It advances sim time by ``dt``
-per step, publishes ``clock``, and stamps its messages with its own sim time; it paces
-itself on the monotonic wall clock (``pacing.Pacer``, a steady-time ROS timer), never on
-the clock topic it publishes, at ``speedup`` x real time (0 = as fast as possible).
-Results do not depend on the speed-up: the steps are fixed, only when commands arrive
-(in sim time) can shift. Without ``use_sim_time`` messages are stamped with the node
-clock (run at speedup 1 then).
-
-Lockstep (``lockstep``, default on with sim time; ``lockstep.Lockstep``): the pacer's
-steps are also held back until the control chain has answered, so sim time never
-outruns the graph: the simulator then also subscribes ``gnss/fix`` (the driver's
-stamp of each fix), ``guidance/cmd_wrench`` (the answer, stamped with the odometry it
-was computed from), ``control_mode`` and ``imu/data`` (each IMU sample back from the
-driver, ``lockstep_imu_lead``). The speed-up actually reached is
-``speedup_achieved`` on diagnostics (WARN when below 90 % of the asked one while the
-lockstep held the simulator back).
+Design notes: ``docs/design/sim.md``, section ``morvarid_sim.sim_hull_node``.
 """
 
 from __future__ import annotations
