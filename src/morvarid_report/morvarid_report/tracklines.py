@@ -1,18 +1,6 @@
 """Survey lines found in a recorded track (a bag without a mission plan).
 
-``find_lines(t, x, y)``: the track (ENU m) is walked by distance; the local course is
-the direction over the next ``window`` m; a run goes on while the local course stays
-within ``max_turn_deg`` of the run's first course, and a run whose ends are at least
-``min_length`` m apart is a line. Each line is the total-least-squares (principal axis)
-fit of the run's points, oriented along the direction of travel, with its ends the
-projections of the run's first and last points: the report then gives the paper's
-statistics (``stats.line_stats``) of the offsets from this best-fit line.
-
-``fix_track(reader)``: a bag without ``odometry/filtered`` (an ingested field log, a
-bag of another boat) -> (t, x, y, course, speed) from gnss/fix (STATUS_FIX or better)
-in the bag's datum (``morvarid.datum``, else its first fix), course and speed from
-successive positions. The offsets are then of the GNSS antenna's track, not of an EKF
-estimate; the report says so.
+Design notes: ``docs/design/report.md``, section ``morvarid_report.tracklines``.
 """
 
 from __future__ import annotations
@@ -20,12 +8,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 
 DATUM_KEY = "morvarid.datum"
-
-
-def _wrap(a):
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 def find_lines(t, x, y, min_length: float = 50.0, max_turn_deg: float = 10.0, window=5.0):
@@ -52,7 +37,7 @@ def find_lines(t, x, y, min_length: float = 50.0, max_turn_deg: float = 10.0, wi
             continue
         k = i
         while k + 1 < n and not np.isnan(course[k + 1]):
-            if abs(_wrap(course[k + 1] - course[i])) > tol:
+            if abs(wrap_pi(course[k + 1] - course[i])) > tol:
                 break
             k += 1
         end = min(j[k], n - 1)
