@@ -14,13 +14,6 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from morvarid_bag import bag, player_node, replay, synthetic
 
 
-@pytest.fixture(scope="module")
-def sensor_bag(tmp_path_factory):
-    path = tmp_path_factory.mktemp("replay") / "sensors"
-    synthetic.write_survey_bag(path, n_lines=1, length=12.0, rate=10.0, sensors=True)
-    return path
-
-
 def test_pacer():
     p = replay.Pacer(10 * 10**9, rate=4.0)
     assert p.bag_ns(0.0) == 10 * 10**9

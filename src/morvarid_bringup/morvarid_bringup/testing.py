@@ -2,6 +2,7 @@
 
 - ``ros_domain``: a ROS_DOMAIN_ID leased for this test only (file lock, see
   morvarid_common.testing), so concurrent test runs on one machine never cross.
+- ``sensor_bag``: a simulated one-line bag with the raw sensor topics, made once.
 - ``launch``: starts ``morvarid launch`` runs as subprocesses on that domain, each
   in its own session; at teardown every run is interrupted, then killed, and the test
   fails if any process of the run (found by its MORVARID_RUN_TAG environment
@@ -157,6 +158,16 @@ def launch(ros_domain, tmp_path):
 def node_processes(ros_domain, tmp_path):
     with NodeProcesses(ros_domain, log_dir=tmp_path / "logs") as procs:
         yield procs
+
+
+@pytest.fixture(scope="session")
+def sensor_bag(tmp_path_factory):
+    """A SIMULATED one-line survey bag with the raw sensor topics (read-only)."""
+    from morvarid_bag import synthetic
+
+    path = tmp_path_factory.mktemp("replay") / "sensors"
+    synthetic.write_survey_bag(path, n_lines=1, length=12.0, rate=10.0, sensors=True)
+    return path
 
 
 # --- test tiers ---------------------------------------------------------------------------

@@ -1,5 +1,9 @@
 """Test helpers shared by every package's tests (no rclpy import at module level).
 
+``wait_for`` (poll a condition, never a fixed sleep), ``FakePty`` (a simulated serial
+device), ``NodeTestContext`` and ``NodeProcesses``; pytest fixtures are in
+``morvarid_bringup.testing``.
+
 ``allocate_domain_id()`` hands out a ROS_DOMAIN_ID no other test or run on this machine
 holds, by taking an exclusive ``fcntl`` lock on ``/tmp/morvarid-domain-locks/<id>``;
 the lock is released when the returned handle is closed or the process dies, so a
@@ -14,11 +18,55 @@ import contextlib
 import fcntl
 import os
 import random
+import time
+import tty
 from pathlib import Path
 
 LOCK_DIR = Path(os.environ.get("MORVARID_DOMAIN_LOCK_DIR", "/tmp/morvarid-domain-locks"))
 # 0 is the default domain a user's own tools sit on; keep tests away from it.
 DOMAIN_RANGE = range(30, 102)
+
+
+def wait_for(pred, timeout: float = 10.0, step: float = 0.01) -> bool:
+    """Poll ``pred()`` until it holds or ``timeout`` s pass; its last value."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(step)
+    return bool(pred())
+
+
+class FakePty:
+    """A simulated device like morvarid_sim's: a raw pty and a symlink to its slave."""
+
+    def __init__(self, link):
+        self.link = str(link)
+        self.master = self.slave = -1
+
+    def open(self) -> FakePty:
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        tmp = self.link + ".tmp"
+        os.symlink(os.ttyname(self.slave), tmp)
+        os.replace(tmp, self.link)
+        return self
+
+    def close(self) -> None:
+        if self.master >= 0:
+            os.unlink(self.link)
+            os.close(self.master)
+            os.close(self.slave)
+        self.master = self.slave = -1
+
+    def write(self, data: bytes) -> None:
+        os.write(self.master, data)
+
+    def write_lines(self, payloads) -> None:
+        """Write NMEA payloads as framed sentences (checksum, CR LF)."""
+        from .framing import with_checksum
+
+        self.write("".join(with_checksum(p) + "\r\n" for p in payloads).encode())
 
 
 class DomainLease:

@@ -7,20 +7,12 @@ import threading
 import time
 
 import pytest
+from morvarid_common.testing import wait_for
 from morvarid_control.shore_client import ShoreClient
 
 from morvarid_control import protocol as P
 
 SECRET = b"server-test-secret-0123456789"
-
-
-def wait(pred, timeout=10.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return bool(pred())
 
 
 def test_authenticated_command_reaches_inbound_and_unauthenticated_does_not(server_factory):
@@ -34,7 +26,7 @@ def test_authenticated_command_reaches_inbound_and_unauthenticated_does_not(serv
     with ShoreClient("127.0.0.1", srv.port) as good:
         good.authenticate(SECRET)
         good.send(good.session.command("set_mode", mode="hold", id="m1"))
-        assert wait(lambda: srv.inbound.qsize() == 1)
+        assert wait_for(lambda: srv.inbound.qsize() == 1)
     cid, cmd_id, name, args = srv.inbound.get_nowait()
     assert (cmd_id, name, args) == ("m1", "set_mode", {"mode": "hold"})
     assert srv.stats()["unauthenticated"] == 1 and srv.stats()["auth_ok"] == 1
@@ -76,7 +68,7 @@ def test_overlong_lines_and_floods_are_answered_and_bounded(server_factory):
         pong, _ = c.recv_until(lambda m: m["type"] == "pong")
         assert pong is not None  # the line after the long one is read normally
         c.send_raw(b"garbage\n" * 500)
-        assert wait(lambda: srv.stats()["malformed"] + srv.stats()["rate_limited"] >= 500)
+        assert wait_for(lambda: srv.stats()["malformed"] + srv.stats()["rate_limited"] >= 500)
         st = srv.stats()
         assert st["rate_limited"] >= 480 and st["malformed"] <= 20 and st["too_long"] == 1
         err, _ = c.recv_until(lambda m: "rate limit" in m.get("reason", ""))
@@ -95,7 +87,7 @@ def test_slow_client_is_dropped_and_never_stalls_the_others(server_factory):
     slow.sendall(P.encode(sess.auth_message(hello)))
     with ShoreClient("127.0.0.1", srv.port) as fast:
         fast.authenticate(SECRET)
-        assert wait(lambda: srv.stats()["authenticated"] == 2)
+        assert wait_for(lambda: srv.stats()["authenticated"] == 2)
         big = {"schema": P.SCHEMA, "type": "event", "event": "x", "pad": "p" * 20_000}
         got = 0
         for k in range(100):  # 2 MB to each client: the slow one cannot take it
@@ -104,7 +96,7 @@ def test_slow_client_is_dropped_and_never_stalls_the_others(server_factory):
             m, _ = fast.recv_until(lambda m, k=k: m["type"] == "telemetry" and m["seq"] == k)
             got += m is not None
         assert got == 100  # the reading client got every telemetry message
-        assert wait(lambda: srv.stats()["slow_dropped"] == 1)
+        assert wait_for(lambda: srv.stats()["slow_dropped"] == 1)
         st = srv.stats()
         assert st["authenticated"] == 1 and st["buffered"] <= st["memory_bound"]
         assert st["telemetry_skipped"] >= 1  # skipped for the slow one before the drop
@@ -120,7 +112,7 @@ def test_pending_connections_are_bounded_by_evicting_the_oldest(server_factory):
             for _ in range(20):
                 s = socket.create_connection(("127.0.0.1", srv.port))
                 socks.append(s)
-            assert wait(lambda: srv.stats()["connections"] == 21)
+            assert wait_for(lambda: srv.stats()["connections"] == 21)
             st = srv.stats()
             assert st["clients"] <= 6 and st["clients"] - st["authenticated"] <= 4
             assert st["evicted"] == 16 and st["authenticated"] == 1
@@ -144,7 +136,7 @@ def test_max_clients_refuses_with_a_reason(server_factory):
         data = s.recv(4096)
         assert b"too many clients" in data
         s.close()
-        assert wait(lambda: srv.stats()["refused"] == 1)
+        assert wait_for(lambda: srv.stats()["refused"] == 1)
     finally:
         for c in clients:
             c.close()
@@ -155,7 +147,7 @@ def test_unauthenticated_connection_times_out(server_factory):
     with ShoreClient("127.0.0.1", srv.port) as c:
         err, _ = c.recv_until(lambda m: m["type"] == "error", timeout=5.0)
         assert err and "not authenticated within" in err["reason"]
-    assert wait(lambda: srv.stats()["auth_timeouts"] == 1)
+    assert wait_for(lambda: srv.stats()["auth_timeouts"] == 1)
 
 
 def test_terminal_client_shows_telemetry_and_sends_commands(server_factory, monkeypatch, capsys):

@@ -6,42 +6,16 @@ from __future__ import annotations
 import math
 import os
 import time
-import tty
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistWithCovarianceStamped
-from morvarid_common.testing import NodeTestContext
-from morvarid_drivers.framing import with_checksum
+from morvarid_common.testing import FakePty, NodeTestContext
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, NavSatFix, Range, Temperature, TimeReference
 from std_msgs.msg import String
-
-
-class FakePty:
-    def __init__(self, link):
-        self.link = str(link)
-        self.master = self.slave = -1
-
-    def open(self):
-        self.master, self.slave = os.openpty()
-        tty.setraw(self.slave)
-        tmp = self.link + ".tmp"
-        os.symlink(os.ttyname(self.slave), tmp)
-        os.replace(tmp, self.link)
-        return self
-
-    def close(self):
-        if self.master >= 0:
-            os.unlink(self.link)
-            os.close(self.master)
-            os.close(self.slave)
-        self.master = self.slave = -1
-
-    def write_lines(self, payloads):
-        os.write(self.master, "".join(with_checksum(p) + "\r\n" for p in payloads).encode())
 
 
 class Inbox:

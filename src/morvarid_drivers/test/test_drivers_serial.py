@@ -2,49 +2,15 @@
 
 from __future__ import annotations
 
-import os
 import socket
 import threading
 import time
-import tty
 
 import pytest
+from morvarid_common.testing import FakePty, wait_for
 from morvarid_drivers.serial_io import PortEvent, SerialReader
 
 LINE = b"$HCHDT,123.4,T*2D\r\n"
-
-
-class FakePty:
-    """A simulated device like morvarid_sim's: a raw pty and a symlink to its slave."""
-
-    def __init__(self, link):
-        self.link = str(link)
-        self.master = self.slave = -1
-
-    def open(self):
-        self.master, self.slave = os.openpty()
-        tty.setraw(self.slave)
-        tmp = self.link + ".tmp"
-        os.symlink(os.ttyname(self.slave), tmp)
-        os.replace(tmp, self.link)
-
-    def close(self):
-        os.unlink(self.link)
-        os.close(self.master)
-        os.close(self.slave)
-        self.master = self.slave = -1
-
-    def write(self, data):
-        os.write(self.master, data)
-
-
-def wait_for(pred, timeout=10.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return pred()
 
 
 class Collector:

@@ -2,21 +2,13 @@
 
 from __future__ import annotations
 
-import pytest
 from morvarid_bag.player_node import PlayerNode
 from morvarid_bag.recorder_node import RecorderNode
 from morvarid_common.testing import NodeTestContext
 from rclpy.parameter import Parameter
 
-from morvarid_bag import bag, synthetic
+from morvarid_bag import bag
 from morvarid_report import report
-
-
-@pytest.fixture(scope="module")
-def sensor_bag(tmp_path_factory):
-    path = tmp_path_factory.mktemp("replay") / "sensors"
-    synthetic.write_survey_bag(path, n_lines=1, length=12.0, rate=10.0, sensors=True)
-    return path
 
 
 def test_replayed_run_is_recorded_on_sim_time_and_reports_like_the_original(sensor_bag, tmp_path):

@@ -9,21 +9,12 @@ from pathlib import Path
 import pynmea2
 import serial
 import yaml
-from morvarid_common.testing import NodeProcesses, allocate_domain_id
+from morvarid_common.testing import NodeProcesses, allocate_domain_id, wait_for
 from morvarid_sim.sentences import checksum
 
 from morvarid_sim.config import DEVICES
 
 NODE = str(Path(sys.executable).with_name("sim_hull_node"))
-
-
-def wait_for(pred, timeout: float) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return bool(pred())
 
 
 def test_process_ptys_dropout_and_nofix(tmp_path):
