@@ -43,13 +43,9 @@ from morvarid_bathy.georef import (
     yaw_from_quaternion,
 )
 from morvarid_common import contract as C
+from morvarid_common.timeutil import stamp_or_log_time as _stamp
 
 from morvarid_bag import bag as bagmod
-
-
-def _stamp(header, log_ns: int) -> float:
-    t = header.stamp.sec + header.stamp.nanosec * 1e-9
-    return t if t > 0 else log_ns * 1e-9
 
 
 def load_survey(path, vcfg: vessel.VesselConfig, datum=None) -> pipeline.SurveyData:

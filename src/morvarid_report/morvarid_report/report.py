@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from morvarid_common import contract
+from morvarid_common.timeutil import stamp_or_log_time as _stamp
 
 from morvarid_bag import bag as bagmod
 
@@ -72,11 +73,6 @@ class RunData:
         if self.simulated:
             return "simulated"
         return str(self.custom_data.get(bagmod.SOURCE_KEY, "recorded"))
-
-
-def _stamp(header, log_ns: int) -> float:
-    s = header.stamp.sec + header.stamp.nanosec * 1e-9
-    return s if s > 0 else log_ns * 1e-9
 
 
 def _odom_rows(rows) -> Track | None:

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 from morvarid_common.angles import wrap_pi
+from morvarid_common.timeutil import stamp_or_log_time
 
 DATUM_KEY = "morvarid.datum"
 
@@ -79,10 +80,9 @@ def _fixes(reader):
         m = reader.decode(topic, raw)
         if m.status.status < 0 or not (math.isfinite(m.latitude) and math.isfinite(m.longitude)):
             continue
-        st = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
         c = m.position_covariance
         known = m.position_covariance_type > 0
-        rows.append((st if st > 0 else log_ns * 1e-9, m.latitude, m.longitude,
+        rows.append((stamp_or_log_time(m.header, log_ns), m.latitude, m.longitude,
                      c[0] if known else 1.0, c[4] if known else 1.0))  # fmt: skip
     if len(rows) < 2:
         return None

@@ -19,7 +19,7 @@ from morvarid_common import contract, qos
 from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
-from morvarid_common.timeutil import fill_stamp
+from morvarid_common.timeutil import fill_stamp, stamp_to_sec
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -139,19 +139,16 @@ class SimHullNode(Node):
             self._tick()
 
     def _on_fix(self, msg: NavSatFix) -> None:
-        st = msg.header.stamp
         valid = msg.status.status >= NavSatStatus.STATUS_FIX and math.isfinite(msg.latitude)
-        self.lock.on_fix(st.sec + st.nanosec * 1e-9, valid)
+        self.lock.on_fix(stamp_to_sec(msg.header.stamp), valid)
         self._wake()
 
     def _on_imu(self, msg: Imu) -> None:
-        st = msg.header.stamp
-        self.lock.on_sensor(st.sec + st.nanosec * 1e-9)
+        self.lock.on_sensor(stamp_to_sec(msg.header.stamp))
         self._wake()
 
     def _on_answer(self, msg: WrenchStamped) -> None:
-        st = msg.header.stamp
-        self.lock.on_answer(st.sec + st.nanosec * 1e-9)
+        self.lock.on_answer(stamp_to_sec(msg.header.stamp))
         self._wake()
 
     def _on_mode(self, msg: String) -> None:
