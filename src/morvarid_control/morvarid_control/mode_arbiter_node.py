@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from morvarid_common import contract
-from morvarid_common.angles import msg_yaw
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.msgs import odometry_state
 from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp
@@ -115,23 +115,11 @@ class ModeArbiterNode(Node):
             self._step()
 
     def _on_odom(self, msg: Odometry) -> None:
-        p = msg.pose.pose
         c = msg.pose.covariance
         var = max(c[0], c[7])
         pos_std = math.sqrt(var) if var >= 0 else -1.0
         yaw_std = math.sqrt(c[35]) if c[35] >= 0 else -1.0
-        tw = msg.twist.twist
-        self.arbiter.odometry(
-            self._now(),
-            p.position.x,
-            p.position.y,
-            msg_yaw(p.orientation),
-            tw.linear.x,
-            tw.linear.y,
-            tw.angular.z,
-            pos_std,
-            yaw_std,
-        )
+        self.arbiter.odometry(self._now(), *odometry_state(msg), pos_std, yaw_std)
 
     def _on_fix(self, msg: NavSatFix) -> None:
         valid = (

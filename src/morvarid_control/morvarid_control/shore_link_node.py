@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from morvarid_common import contract
-from morvarid_common.angles import msg_yaw
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.msgs import odometry_state
 from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp
@@ -219,15 +219,8 @@ class ShoreLinkNode(Node):
         self.tel.fix = (self._now(), m.latitude, m.longitude, int(m.status.status))
 
     def _on_odom(self, m: Odometry) -> None:
-        p = m.pose.pose
-        tw = m.twist.twist.linear
-        self.tel.odom = (
-            self._now(),
-            p.position.x,
-            p.position.y,
-            msg_yaw(p.orientation),
-            math.hypot(tw.x, tw.y),
-        )
+        x, y, yaw, u, v, _ = odometry_state(m)
+        self.tel.odom = (self._now(), x, y, yaw, math.hypot(u, v))
 
     def _on_depth(self, side: str, m: Range) -> None:
         self.tel.depth[side] = (self._now(), m.range)

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 from geometry_msgs.msg import TwistWithCovarianceStamped, WrenchStamped
 from morvarid_common import contract, qos
-from morvarid_common.angles import msg_yaw
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
+from morvarid_common.msgs import odometry_state
 from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from nav_msgs.msg import Odometry
@@ -91,16 +91,7 @@ class GuidanceNode(Node):
 
     # ------------------------------------------------------------------ inputs
     def _on_odom(self, msg: Odometry) -> None:
-        p = msg.pose.pose
-        tw = msg.twist.twist
-        s = (
-            p.position.x,
-            p.position.y,
-            msg_yaw(p.orientation),
-            tw.linear.x,
-            tw.linear.y,
-            tw.angular.z,
-        )
+        s = odometry_state(msg)
         if not all(math.isfinite(v) for v in s):
             self.bad_odom += 1
             return
