@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from morvarid_common import contract
 from morvarid_common.angles import wrap_pi
+from morvarid_common.framing import tag_block, with_checksum
 
 from . import bag as bagmod
 
@@ -190,19 +191,7 @@ def wrench_msg(t: float, tau_u: float, tau_r: float) -> bytes:
 
 def nmea(body: str) -> str:
     """``$body*hh`` with the NMEA checksum (XOR of the characters of ``body``)."""
-    cs = 0
-    for ch in body.encode("ascii"):
-        cs ^= ch
-    return f"${body}*{cs:02X}"
-
-
-def tag_block(source: str) -> str:
-    """NMEA 4.10 TAG block naming a sentence's source, as the sonar driver prefixes it."""
-    body = f"s:{source}"
-    cs = 0
-    for ch in body.encode("ascii"):
-        cs ^= ch
-    return f"\\{body}*{cs:02X}\\"
+    return with_checksum(body)
 
 
 def restamp(template: bytes, t: float) -> bytes:

@@ -109,7 +109,10 @@ def _play(sensor_bag, extra, topics_to_watch, timeout=30.0):
         # its reliable queues hold most of the bag when the player finishes
         with bag.BagReader(sensor_bag) as r:
             want = {t: r.counts.get(t, 0) for t in topics_to_watch if t not in derived}
+            end = r.start_ns + r.duration_ns
         ctx.spin_until(lambda: all(len(got[t]) >= n for t, n in want.items()), timeout)
+        # and the clock's last messages (the player's clock reaches the bag's end)
+        ctx.spin_until(lambda: bool(clocks) and clocks[-1] >= end - 10**7, 5.0)
         ctx.spin_for(0.3)  # and the best-effort ones still queued
         counts = dict(player.counts)
     return got, clocks, counts

@@ -172,7 +172,49 @@ def with_checksum(payload: str, start: str = "$") -> str:
     return f"{start}{payload}*{nmea_checksum(payload):02X}"
 
 
-def tag_block(source: str) -> str:
-    """An NMEA 4.10 TAG block naming the sentence's source (``\\s:<source>*hh\\``)."""
-    body = f"s:{source}"
+def tag_block(source: str | None = None, time: float | None = None) -> str:
+    """An NMEA 4.10 TAG block: the sentence's source (``s:``) and/or its UNIX time in
+    seconds (``c:``, three decimals), with its checksum: ``\\c:..,s:..*hh\\``."""
+    parts = []
+    if time is not None:
+        parts.append(f"c:{time:.3f}")
+    if source is not None:
+        parts.append(f"s:{source}")
+    if not parts:
+        raise ValueError("a TAG block needs a source or a time")
+    body = ",".join(parts)
     return f"\\{body}*{nmea_checksum(body):02X}\\"
+
+
+def parse_tag_block(content: str) -> dict[str, str] | None:
+    """The fields (``{"c": ..., "s": ...}``) of a TAG block's content (as ``Frame.tag``
+    holds it); None when its checksum is wrong. A block without a checksum is read."""
+    body, star, cs = content.partition("*")
+    if star:
+        try:
+            if int(cs[:2], 16) != nmea_checksum(body):
+                return None
+        except ValueError:
+            return None
+    fields = {}
+    for part in body.split(","):
+        key, colon, value = part.partition(":")
+        if colon:
+            fields[key] = value
+    return fields
+
+
+def tag_time(content: str) -> tuple[float | None, bool]:
+    """(POSIX seconds or None, checksum_ok) of a TAG block's ``c:`` field; a value over
+    1e11 is milliseconds (loggers write both)."""
+    fields = parse_tag_block(content)
+    if fields is None:
+        return None, False
+    c = fields.get("c")
+    if c is None:
+        return None, True
+    try:
+        v = float(c)
+    except ValueError:
+        return None, True
+    return (v / 1000.0 if v > 1e11 else v), True

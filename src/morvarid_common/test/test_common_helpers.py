@@ -97,3 +97,19 @@ def test_diagnostics_timer_publishes_status():
         st = got[0].status[0]
         assert st.level == bytes([WARN]) and st.message == "stale"
         assert st.name == "diag_src" and {kv.key: kv.value for kv in st.values} == {"good": "3"}
+
+
+def test_tag_blocks_are_written_and_read_by_one_pair():
+    from morvarid_common.framing import LineAssembler, parse_tag_block, tag_block, tag_time
+
+    block = tag_block("stbd", time=1234.5)
+    assert block.startswith("\\c:1234.500,s:stbd*") and block.endswith("\\")
+    (frame,) = LineAssembler().feed((block + "$SDDBT,1.0,f,0.3,M,0.2,F*00\r\n").encode())
+    assert parse_tag_block(frame.tag) == {"c": "1234.500", "s": "stbd"}
+    assert tag_time(frame.tag) == (1234.5, True)
+    assert tag_time("c:1609459200125") == (1609459200.125, True)  # milliseconds
+    assert tag_time("s:port*00") == (None, False)  # wrong checksum
+    assert parse_tag_block("s:port*00") is None
+    assert tag_time(tag_block("port")[1:-1]) == (None, True)  # no time in it
+    with pytest.raises(ValueError):
+        tag_block()

@@ -39,6 +39,7 @@ from morvarid_common.framing import (
     LineAssembler,
     split_checksum,
     tag_block,
+    tag_time,
 )
 
 from . import cdr, logfmt
@@ -329,7 +330,7 @@ class Ingest:
             address[2:] if len(address) == 5 and start == "$" and not proprietary else address
         )
         if own is None and frame.tag:
-            t_tag, ok = logfmt.tag_time(frame.tag)
+            t_tag, ok = tag_time(frame.tag)
             self.glob["tag_blocks"] += 1
             if not ok:
                 self.quirks["bad_tag_checksum"] += 1

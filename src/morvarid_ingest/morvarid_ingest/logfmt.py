@@ -9,9 +9,8 @@ a logger's time prefix (the text before the first ``$``, ``!`` or ``\\``):
 - ISO-8601 ``2020-12-31T23:59:59.5Z``, ``2020-12-31 23:59:59`` (offset ``+hh:mm`` kept);
 - clock time ``23:59:59.500`` (time of day only: the date comes from the GNSS);
 
-each optionally in brackets and followed by a space, ``;`` or ``,``. ``tag_time``
-reads the ``c:`` field (UNIX time, seconds, or milliseconds when > 1e11) of an NMEA
-4.10 TAG block after checking its checksum.
+each optionally in brackets and followed by a space, ``;`` or ``,``. TAG blocks' ``c:``
+times are read by ``morvarid_common.framing.tag_time``.
 """
 
 from __future__ import annotations
@@ -21,8 +20,6 @@ import gzip
 import hashlib
 import re
 from pathlib import Path
-
-from morvarid_common.framing import nmea_checksum
 
 GZIP_MAGIC = b"\x1f\x8b"
 MAX_LINE = 65536  # bytes: a longer physical line is cut (counted), memory stays bounded
@@ -125,27 +122,6 @@ def parse_prefix(prefix: bytes):
         if h < 24 and mi < 60 and s < 61:
             return "tod", h * 3600 + mi * 60 + s
     return None
-
-
-def tag_time(tag: str):
-    """(POSIX seconds or None, checksum_ok) of an NMEA 4.10 TAG block's content."""
-    body, star, cs = tag.partition("*")
-    ok = True
-    if star:
-        try:
-            ok = int(cs[:2], 16) == nmea_checksum(body)
-        except ValueError:
-            ok = False
-    if not ok:
-        return None, False
-    for part in body.split(","):
-        if part.startswith("c:"):
-            try:
-                v = float(part[2:])
-            except ValueError:
-                return None, True
-            return (v / 1000.0 if v > 1e11 else v), True
-    return None, True
 
 
 def display_name(path) -> str:
