@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 from morvarid_common.config import param
 from morvarid_common.diagnostics import ERROR, OK, WARN, Status
+from morvarid_common.framing import tag_time
 
 from .framing import NMEA_MAX_LENGTH, Frame, LineAssembler
 from .nmea import NoData, Reject, Rejected, SentenceDecoder
@@ -50,8 +51,16 @@ class LinkConfig:
     reconnect_initial: float = param(0.5, "s: first retry delay after a port failed or vanished")
     reconnect_max: float = param(10.0, "s: longest retry delay (the delay doubles up to it)")
     read_timeout: float = param(0.1, "s: serial read timeout of the reader thread")
+    stamp_source: str = param(
+        "receipt",
+        "receipt: stamp with the node clock when the bytes were read; tag: with the "
+        "sentence's NMEA 4.10 TAG block c: time when it has one (a logger or a simulator "
+        "on the same clock as ROS), else on receipt",
+    )
 
     def validate(self) -> None:
+        if self.stamp_source not in ("receipt", "tag"):
+            raise ValueError("stamp_source must be receipt or tag")
         if self.baud <= 0:
             raise ValueError("baud must be > 0")
         if not 8 <= self.max_line_length <= 4096:
@@ -105,6 +114,7 @@ class LinkStats:
         self.rejected: dict[Reject, int] = {r: 0 for r in Reject}
         self.good_total = 0
         self.long_sentences = 0  # accepted sentences longer than NMEA's 80 characters
+        self.tag_stamped = 0  # sentences stamped with their TAG block's c: time
         self.last_error = ""
         self.last_error_t: float | None = None
         self.last_sentence_t: float | None = None
@@ -158,12 +168,25 @@ class DriverCore:
         self.stats = LinkStats()
 
     def feed(self, data: bytes, t: float) -> tuple[list[Frame], list]:
+        frames, stamped = self.feed_stamped(data, t)
+        return frames, [o for o, _ in stamped]
+
+    def feed_stamped(self, data: bytes, t: float) -> tuple[list[Frame], list]:
+        """``feed`` with each output's stamp: ``t``, or its TAG block's ``c:`` time with
+        ``stamp_source: tag`` (counted in ``tag_stamped``; without one, ``t``)."""
         if self.stats.first_t is None:
             self.stats.first_t = t
         frames = self.assembler.feed(data)
         outputs: list = []
+        by_tag = self.cfg.stamp_source == "tag"
         for frame in frames:
-            outputs.extend(self.handle(frame, t))
+            ts = t
+            if by_tag and frame.tag is not None:
+                tt, _ = tag_time(frame.tag)
+                if tt is not None:
+                    ts = tt
+                    self.stats.tag_stamped += 1
+            outputs.extend((o, ts) for o in self.handle(frame, ts))
         return frames, outputs
 
     def handle(self, frame: Frame, t: float) -> list:
@@ -239,6 +262,7 @@ def link_status(
         "dropped_chunks": port.dropped_chunks,
         "good": s.good_total,
         "long_sentences": s.long_sentences,
+        "tag_stamped": s.tag_stamped,
         "rate_hz": f"{sum(rates.values()):.2f}",
     }
     for k, n in sorted(s.good.items()):

@@ -112,7 +112,7 @@ class SerialDriverNode(Node):
                     else:
                         log.warning(f"{inp.name}: {item.text}")
                     continue
-                frames, outputs = inp.core.feed(item, t)
+                frames, outputs = inp.core.feed_stamped(item, t)
                 if t <= 0.0:
                     # use_sim_time before the first /clock: ROS time is 0, and a message
                     # stamped 0 would be wrong; parse (keeps counters and framing state)
@@ -123,8 +123,8 @@ class SerialDriverNode(Node):
                     continue
                 for f in frames:
                     inp.raw_pub.publish(ros_convert.raw(inp.tag + f.text))
-                for o in outputs:
-                    self.publish_output(inp, o, t)
+                for o, stamp in outputs:
+                    self.publish_output(inp, o, stamp)
 
     def _status(self):
         self._drain()

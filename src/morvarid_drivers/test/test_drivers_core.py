@@ -63,3 +63,34 @@ def test_preference():
     assert p.use("B", 1.5)  # A not seen for more than 1 s
     forced = Preference(("A", "B"), 1.0, "b")
     assert not forced.use("A", 0.0) and forced.use("B", 0.0)
+
+
+def test_tag_block_times_stamp_the_outputs_with_stamp_source_tag():
+    from dataclasses import replace
+
+    from morvarid_common.framing import tag_block
+
+    tagged = (tag_block(time=12.34) + with_checksum("HCHDT,10.0,T") + "\r\n").encode()
+    data = tagged + HDT  # the second sentence has no TAG block: stamped on receipt
+    by_receipt = DriverCore(compass.CompassMapper(CFG), compass.SUPPORTED, CFG)
+    _, out = by_receipt.feed_stamped(data, 20.0)
+    assert [t for _, t in out] == [20.0, 20.0] and by_receipt.stats.tag_stamped == 0
+    cfg = replace(CFG, stamp_source="tag")
+    by_tag = DriverCore(compass.CompassMapper(cfg), compass.SUPPORTED, cfg)
+    frames, out = by_tag.feed_stamped(data, 20.0)
+    assert len(frames) == 2 and [t for _, t in out] == [12.34, 20.0]
+    assert by_tag.stats.tag_stamped == 1
+    bad = tag_block(time=5.0).replace("*", "*0") + with_checksum("HCHDT,10.0,T") + "\r\n"
+    _, out = by_tag.feed_stamped(bad.encode(), 30.0)  # a TAG block failing its checksum
+    assert [t for _, t in out] == [30.0]
+    # feed() keeps its shape for the replay's re-parser
+    assert by_tag.feed(tagged, 40.0)[1] and by_tag.stats.tag_stamped == 2
+
+
+def test_stamp_source_is_checked():
+    from dataclasses import replace
+
+    import pytest
+
+    with pytest.raises(ValueError, match="stamp_source"):
+        replace(CFG, stamp_source="gps").validate()

@@ -66,8 +66,16 @@ class EkfNodeConfig:
         "(stamped with the filter time); the rate timer keeps the steady stream",
     )
 
+    odometry_trigger: str = param(
+        "timer",
+        "timer: odometry/filtered at rate Hz of the node clock, predicted to now; imu: on "
+        "the IMU sample whose stamp crosses each 1/rate boundary, at that stamp (the same "
+        "stream at any CPU load; the timer fills in when no IMU sample came for 2/rate)",
+    )
+
     def validate(self) -> None:
-        pass
+        if self.odometry_trigger not in ("timer", "imu"):
+            raise ValueError("odometry_trigger must be timer or imu")
 
 
 class EkfNode(Node):
@@ -90,6 +98,9 @@ class EkfNode(Node):
         self.published_on_gnss = 0
         self.timer_skipped = 0
         self._last_gnss_pub: float | None = None  # node-clock time of the last fix-driven one
+        self._imu_slot: int | None = None  # the 1/rate slot of the last IMU-driven one
+        self._last_imu_pub: float | None = None  # its node-clock time
+        self.published_on_imu = 0
         sensor = qos_profile_sensor_data
         reliable = qos.reliable(10)
         self.create_subscription(NavSatFix, contract.GNSS_FIX, self._on_fix, sensor)
@@ -198,6 +209,13 @@ class EkfNode(Node):
             if use_cov and ac[0] > 0.0 and ac[4] > 0.0:
                 var_a = max(ac[0], ac[4])
         self.est.process(ImuSample(t, msg.angular_velocity.z, ax, ay, var_r, var_a))
+        if self.node_cfg.odometry_trigger == "imu":
+            slot = math.floor(t * self.cfg.rate + 1e-6)
+            if slot != self._imu_slot and self.est.initialized and t >= self.est.t - 1e-9:
+                self._imu_slot = slot
+                self._publish(t)
+                self.published_on_imu += 1
+                self._last_imu_pub = self._now()
 
     def _thrust(self) -> None:
         # Float64 has no stamp: the command takes effect "now", but never before the
@@ -235,6 +253,10 @@ class EkfNode(Node):
         last = self._last_gnss_pub
         if last is not None and 0.0 <= now - last < 0.5 / self.cfg.rate:
             self.timer_skipped += 1  # a fix-driven message has just gone out
+            return
+        last = self._last_imu_pub
+        if last is not None and 0.0 <= now - last < 2.0 / self.cfg.rate:
+            self.timer_skipped += 1  # the IMU drives the stream
             return
         self._publish(now)
 
@@ -293,6 +315,7 @@ class EkfNode(Node):
             "thrust_stale": est.thrust_stale(now),
             "published": self.published,
             "published_on_gnss": self.published_on_gnss,
+            "published_on_imu": self.published_on_imu,
             "timer_skipped": self.timer_skipped,
         }
         if est.initialized:

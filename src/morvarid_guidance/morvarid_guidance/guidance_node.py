@@ -21,6 +21,7 @@ from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Statu
 from morvarid_common.msgs import odometry_state
 from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
+from morvarid_common.timeutil import stamp_to_sec
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from std_msgs.msg import Float64, String
@@ -38,10 +39,18 @@ class GuidanceNodeConfig:
     trigger: str = param(
         "odometry", "compute on each odometry message (odometry) or at rate Hz (timer)"
     )
+    law_time: str = param(
+        "receipt",
+        "the time the law's integrators and filters run on with trigger odometry: receipt "
+        "(the node clock when the odometry came) or stamp (the odometry's stamp, never "
+        "going back: the same time line at any CPU load)",
+    )
 
     def validate(self) -> None:
         if self.trigger not in TRIGGERS:
             raise ValueError(f"trigger must be one of {TRIGGERS}, got {self.trigger!r}")
+        if self.law_time not in ("receipt", "stamp"):
+            raise ValueError("law_time must be receipt or stamp")
 
 
 class GuidanceNode(Node):
@@ -55,6 +64,7 @@ class GuidanceNode(Node):
         self._state = None
         self._t_odom: float | None = None
         self._odom_stamp = None  # builtin_interfaces/Time of the latest odometry
+        self._t_law: float | None = None  # the law's time of its last odometry-driven step
         self._t_aux: float | None = None  # node time of the last cte/heading/progress
         self.computed = 0
         self._pending: Plan | None = None
@@ -103,7 +113,11 @@ class GuidanceNode(Node):
             self._start(self._pending)
         if self.on_odometry:
             self.stale = False
-            self._compute(self._t_odom)
+            t = self._t_odom
+            if self.node_cfg.law_time == "stamp" and self._odom_stamp is not None:
+                t = max(stamp_to_sec(stamp), self._t_law or 0.0)
+            self._t_law = t
+            self._compute(t)
 
     def _on_current(self, msg: TwistWithCovarianceStamped) -> None:
         """The EKF's water current (map ENU): the model feed-forwards and crab warm starts."""

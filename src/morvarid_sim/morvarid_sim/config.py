@@ -91,6 +91,11 @@ class SimConfig:
         1529049600.0, "UTC (s since 1970) of sim time 0 in NMEA sentences (2018-06-15 08:00)"
     )
     cmd_timeout: float = param(1.0, "thrust commands older than this (sim s) count as zero")
+    tag_times: bool = param(
+        False,
+        "prefix every sentence with an NMEA 4.10 TAG block whose c: is its sim (ROS) time, "
+        "so drivers with stamp_source: tag stamp a sample with its own time at any load",
+    )
     ground_truth_rate: float = param(50.0, "sim/ground_truth rate, Hz of sim time")
     clock_rate: float = param(100.0, "clock rate with use_sim_time, Hz of sim time")
     battery_rate: float = param(1.0, "battery message rate, Hz of sim time")
@@ -103,6 +108,21 @@ class SimConfig:
     lockstep_fix_lead: float = param(0.01, "lockstep: sim s allowed past an unanswered fix")
     lockstep_imu_lead: float = param(
         0.02, "lockstep: sim s allowed past an IMU sample not yet back as imu/data (0 = off)"
+    )
+    lockstep_odometry_rate: float = param(
+        0.0,
+        "lockstep: the EKF's odometry rate with odometry_trigger imu (0 = off); the IMU "
+        "sample opening each 1/rate slot is held like a fix until its thrust answer "
+        "(needs tag_times and the drivers' stamp_source tag)",
+    )
+    lockstep_compass_lead: float = param(
+        -1.0, "lockstep: sim s allowed past a heading not yet back as compass/heading (< 0 off)"
+    )
+    stagger_devices: bool = param(
+        False,
+        "write GNSS, compass and sonar one step after the IMU's phase, so that no other "
+        "sensor shares a step with an IMU sample (with the lockstep's gates the EKF then "
+        "takes every sample in stamp order at any load)",
     )
     lockstep_timeout: float = param(0.5, "lockstep: wall s a hold lasts before it is let go")
     # where the devices appear
@@ -280,9 +300,15 @@ class SimConfig:
         if not (math.isfinite(self.board_watchdog) and self.board_watchdog > 0):
             raise ValueError(f"board_watchdog must be > 0, got {self.board_watchdog}")
         if not (
-            self.lockstep_lead >= 0 and self.lockstep_fix_lead >= 0 and self.lockstep_imu_lead >= 0
+            self.lockstep_lead >= 0
+            and self.lockstep_fix_lead >= 0
+            and self.lockstep_imu_lead >= 0
+            and self.lockstep_odometry_rate >= 0
         ):
-            raise ValueError("lockstep_lead, lockstep_fix_lead and lockstep_imu_lead must be >= 0")
+            raise ValueError(
+                "lockstep_lead, lockstep_fix_lead, lockstep_imu_lead and "
+                "lockstep_odometry_rate must be >= 0"
+            )
         if not self.lockstep_timeout > 0:
             raise ValueError("lockstep_timeout must be > 0")
         parse_windows(self.gnss_outages)

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from morvarid_common import geodesy
+from morvarid_common.framing import tag_block
 from morvarid_model.battery import Battery, BatteryParams
 from morvarid_model.environment import EnvironmentParams
 from morvarid_model.hull_sim import HullSimulator
@@ -106,6 +107,8 @@ class SimEngine:
             "imu": cfg.every(cfg.imu_rate),
             "sonar": cfg.every(cfg.sonar_rate),
         }
+        lag = 1 if cfg.stagger_devices else 0  # steps after the IMU's phase
+        self.phase = {"gnss": lag, "compass": lag, "imu": 0, "sonar": lag}
         rngs = {d: np.random.default_rng([cfg.noise_seed, i]) for i, d in enumerate(DEVICES)}
         self._noise = rngs
         self._fault_rng = {
@@ -171,20 +174,21 @@ class SimEngine:
         k = sim.steps
         if k % self.BATTERY_EVERY == 0:
             self._drain(self.BATTERY_EVERY * self.dt)
-        ev = self.every
-        if k % ev["imu"] and k % ev["compass"] and k % ev["gnss"] and k % ev["sonar"]:
+        ev, ph = self.every, self.phase
+        due = {d: (k - ph[d]) % ev[d] == 0 for d in ("gnss", "compass", "imu", "sonar")}
+        if not any(due.values()):
             return []
         t = sim.t
         if self.dropouts:
             self._update_presence(t)
         out: list[tuple[str, list[str]]] = []
-        if k % ev["gnss"] == 0:
+        if due["gnss"]:
             out.append(("gnss", self._gnss(t)))
-        if k % ev["compass"] == 0:
+        if due["compass"]:
             out.append(("compass", self._compass()))
-        if k % ev["imu"] == 0:
+        if due["imu"]:
             out.append(("imu", self._imu()))
-        if k % ev["sonar"] == 0:
+        if due["sonar"]:
             for name in SONARS:
                 out.append((name, self._sonar(name, t)))
         result = []
@@ -198,6 +202,9 @@ class SimEngine:
             if self._faulty and self._fault_on[dev]:
                 lines = self._inject(dev, lines)
             cnt.sentences += len(lines)
+            if self.cfg.tag_times:
+                tag = tag_block(time=t)
+                lines = [tag + line for line in lines]
             result.append((dev, "".join(lines).encode("ascii")))
         return result
 

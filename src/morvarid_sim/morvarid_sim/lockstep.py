@@ -12,6 +12,17 @@ from collections.abc import Callable
 EPS = 1e-9
 
 
+def _answer(pend: deque, stamp: float) -> bool:
+    """An echo stamped ``stamp`` answers every pending sample at or before it, and at
+    least the oldest one; False when nothing was pending."""
+    if not pend:
+        return False
+    pend.popleft()
+    while pend and pend[0] <= stamp + EPS:
+        pend.popleft()
+    return True
+
+
 class Lockstep:
     def __init__(
         self,
@@ -21,10 +32,12 @@ class Lockstep:
         thrust_grace: float = 0.05,
         disarm_after: int = 3,
         sensor_lead: float = 0.0,
+        odometry_rate: float = 0.0,
+        compass_lead: float = -1.0,
         clock: Callable[[], float] = time.monotonic,
     ):
-        if sensor_lead < 0:
-            raise ValueError("need sensor_lead >= 0")
+        if sensor_lead < 0 or odometry_rate < 0:
+            raise ValueError("need sensor_lead >= 0 and odometry_rate >= 0")
         if lead < 0 or fix_lead < 0 or timeout <= 0 or thrust_grace < 0 or disarm_after < 1:
             raise ValueError("need lead >= 0, fix_lead >= 0, timeout > 0, disarm_after >= 1")
         self.lead = float(lead)
@@ -33,7 +46,14 @@ class Lockstep:
         self.thrust_grace = float(thrust_grace)
         self.disarm_after = int(disarm_after)
         self.sensor_lead = float(sensor_lead)
+        self.odometry_rate = float(odometry_rate)
+        self._slot: int | None = None  # the last 1/odometry_rate slot an IMU epoch opened
+        self._epoch_imu = False  # the outstanding epoch is an IMU one (its echo: imu/data)
+        self.imu_epochs = 0
         self._sensor_pending: deque[float] = deque()  # sim times of samples not yet back
+        self.compass_lead = float(compass_lead)  # < 0: no compass gate
+        self._compass_pending: deque[float] = deque()
+        self.compass_answers = 0
         self.sensor_answers = 0
         self.clock = clock
         self.armed = False
@@ -43,6 +63,7 @@ class Lockstep:
         self._fix_stamp: float | None = None  # gnss/fix stamp of that epoch
         self._thrust_wait_since: float | None = None  # wall time the fix answer came
         self._sides: set[int] = set()  # thrust sides heard since then
+        self._frames = 0  # motor-board frames heard since then
         self._blocked_since: float | None = None  # wall time the current hold began
         self._in_a_row = 0
         self.holds = 0  # steps refused (each hold counted once)
@@ -58,6 +79,7 @@ class Lockstep:
         """A GNSS epoch with a position was written at sim time ``t``."""
         # one outstanding at a time: while armed the gate has cleared the previous one
         self._epoch = float(t)
+        self._epoch_imu = False
         self._fix_stamp = None
         self._thrust_wait_since = None
 
@@ -65,22 +87,41 @@ class Lockstep:
         """An IMU sample was written intact at sim time ``t`` (gated while armed)."""
         if self.armed and self.sensor_lead > 0:
             self._sensor_pending.append(float(t))
+        if self.armed and self.odometry_rate > 0:
+            # the sample the EKF publishes odometry on (odometry_trigger imu): its answer
+            # is awaited as a fix's is
+            slot = int(t * self.odometry_rate + 1e-6)
+            if slot != self._slot:
+                self._slot = slot
+                if self._epoch is None:
+                    self._epoch = float(t)
+                    self._epoch_imu = True
+                    self._fix_stamp = None
+                    self._thrust_wait_since = None
+                    self.imu_epochs += 1
+
+    def compass_written(self, t: float) -> None:
+        """A heading sentence was written intact at ``t`` (gated with ``compass_lead``)."""
+        if self.armed and self.compass_lead >= 0:
+            self._compass_pending.append(float(t))
+
+    def on_compass(self, stamp: float) -> None:
+        """The driver's ``compass/heading`` came back: as ``on_sensor`` for the IMU."""
+        if _answer(self._compass_pending, stamp):
+            self.compass_answers += 1
 
     def on_sensor(self, stamp: float) -> None:
         """The driver's ``imu/data`` stamped ``stamp`` came back: it answers every
         sample written at or before its stamp, and at least the oldest one (a driver
         whose clock lags stamps early; a sample lost on the way is answered by the next)."""
-        pend = self._sensor_pending
-        if not pend:
-            return
-        self.sensor_answers += 1
-        pend.popleft()
-        while pend and pend[0] <= stamp + EPS:
-            pend.popleft()
+        if self._epoch_imu and self._fix_stamp is None and stamp >= self._epoch - 1e-3:
+            self._fix_stamp = float(stamp)  # the IMU epoch's sample is through the driver
+        if _answer(self._sensor_pending, stamp):
+            self.sensor_answers += 1
 
     def on_fix(self, stamp: float, valid: bool = True) -> None:
         """The driver's ``gnss/fix`` came back (``valid`` False: no position in it)."""
-        if self._epoch is None or self._fix_stamp is not None:
+        if self._epoch is None or self._fix_stamp is not None or self._epoch_imu:
             return
         if not valid:  # nothing for the chain to answer
             self._clear_epoch()
@@ -107,7 +148,16 @@ class Lockstep:
             if self.auto:
                 self._thrust_wait_since = self.clock()
                 self._sides = set()
+                self._frames = 0
             else:
+                self._clear_epoch()
+
+    def on_thrust_frame(self) -> None:
+        """A motor-board command frame reached the simulator: the board sends one per
+        thrust message, so the mixer's pair is complete with the second frame."""
+        if self._thrust_wait_since is not None:
+            self._frames += 1
+            if self._frames >= 2:
                 self._clear_epoch()
 
     def on_thrust(self, side: int) -> None:
@@ -124,6 +174,7 @@ class Lockstep:
 
     def _clear_epoch(self) -> None:
         self._epoch = None
+        self._epoch_imu = False
         self._fix_stamp = None
         self._thrust_wait_since = None
 
@@ -144,6 +195,9 @@ class Lockstep:
             lim = f if lim is None else min(lim, f)
         if self._sensor_pending:
             f = self._sensor_pending[0] + self.sensor_lead
+            lim = f if lim is None else min(lim, f)
+        if self._compass_pending:
+            f = self._compass_pending[0] + self.compass_lead
             lim = f if lim is None else min(lim, f)
         return lim
 
@@ -167,14 +221,19 @@ class Lockstep:
             return False
         # the chain did not answer in time: let go, count it (and say what it waited for)
         self.timeouts += 1
-        if self._sensor_pending and self._sensor_pending[0] + self.sensor_lead < t_next - EPS:
+        if self._compass_pending and self._compass_pending[0] + self.compass_lead < t_next - EPS:
+            self.last_timeout = (
+                f"no compass/heading back for the sample at {self._compass_pending[0]:.2f} s"
+            )
+        elif self._sensor_pending and self._sensor_pending[0] + self.sensor_lead < t_next - EPS:
             self.last_timeout = (
                 f"no imu/data back for the sample at {self._sensor_pending[0]:.2f} s"
             )
         elif self._epoch is None:
             self.last_timeout = f"no answer after {self.answered_until:.2f} s"
         elif self._fix_stamp is None:
-            self.last_timeout = f"no gnss/fix back for the epoch at {self._epoch:.2f} s"
+            what = "IMU sample" if self._epoch_imu else "fix"
+            self.last_timeout = f"no {what} back for the epoch at {self._epoch:.2f} s"
         elif self._thrust_wait_since is None:
             self.last_timeout = (
                 f"no answer to the fix of {self._epoch:.2f} s (stamp {self._fix_stamp:.3f}; "
@@ -187,6 +246,7 @@ class Lockstep:
         self._blocked_since = None
         self._clear_epoch()
         self._sensor_pending.clear()
+        self._compass_pending.clear()
         self.answered_until = t_next  # from here the lead counts again
         if self._in_a_row >= self.disarm_after:
             self.armed = False
@@ -205,6 +265,8 @@ class Lockstep:
             "lockstep_disarms": self.disarms,
             "lockstep_fix_answers": self.fix_answers,
             "lockstep_imu_answers": self.sensor_answers,
+            "lockstep_imu_epochs": self.imu_epochs,
+            "lockstep_compass_answers": self.compass_answers,
             "lockstep_held_wall_s": round(self.held_wall, 2),
             "lockstep_last_timeout": self.last_timeout,
         }

@@ -122,8 +122,14 @@ class SimHullNode(Node):
             fix_lead=cfg.lockstep_fix_lead,
             timeout=cfg.lockstep_timeout,
             sensor_lead=cfg.lockstep_imu_lead,
+            odometry_rate=cfg.lockstep_odometry_rate,
+            compass_lead=cfg.lockstep_compass_lead,
         )
-        if cfg.lockstep_imu_lead > 0:
+        if cfg.lockstep_compass_lead >= 0:
+            self.create_subscription(
+                Imu, contract.COMPASS_HEADING, self._on_compass, qos_profile_sensor_data
+            )
+        if cfg.lockstep_imu_lead > 0 or cfg.lockstep_odometry_rate > 0:
             self.create_subscription(Imu, contract.IMU_DATA, self._on_imu, qos_profile_sensor_data)
         self.create_subscription(
             NavSatFix, contract.GNSS_FIX, self._on_fix, qos_profile_sensor_data
@@ -145,6 +151,10 @@ class SimHullNode(Node):
 
     def _on_imu(self, msg: Imu) -> None:
         self.lock.on_sensor(stamp_to_sec(msg.header.stamp))
+        self._wake()
+
+    def _on_compass(self, msg: Imu) -> None:
+        self.lock.on_compass(stamp_to_sec(msg.header.stamp))
         self._wake()
 
     def _on_answer(self, msg: WrenchStamped) -> None:
@@ -204,9 +214,9 @@ class SimHullNode(Node):
         is the thrust answer it waits for (what the motors get, not the mixer's topic)."""
         before = self.board.board.counters.commands
         thrust = self.board.exchange(self.devices, t)
-        if self.lock is not None and self.board.board.counters.commands != before:
-            self.lock.on_thrust(0)
-            self.lock.on_thrust(1)
+        if self.lock is not None:
+            for _ in range(self.board.board.counters.commands - before):
+                self.lock.on_thrust_frame()
         return thrust
 
     def _tick(self) -> None:
@@ -229,8 +239,10 @@ class SimHullNode(Node):
         eng = self.engine
         t = eng.t
         gnss, imu = eng.counters.devices["gnss"], eng.counters.devices["imu"]
+        compass = eng.counters.devices["compass"]
         faults = gnss.corrupted + gnss.truncated
         imu_faults = imu.corrupted + imu.truncated
+        compass_faults = compass.corrupted + compass.truncated
         if self.board is not None:
             thrust = self._board_exchange(t)
             out = eng.step(*thrust)
@@ -245,6 +257,9 @@ class SimHullNode(Node):
             if dev == "imu" and self.lock is not None:
                 if written and imu.corrupted + imu.truncated == imu_faults:
                     self.lock.sensor_written(eng.t)  # a sample the IMU driver will publish
+            if dev == "compass" and self.lock is not None:
+                if written and compass.corrupted + compass.truncated == compass_faults:
+                    self.lock.compass_written(eng.t)
             if dev == "gnss" and self.lock is not None:
                 # a position the chain will answer (not a no-fix epoch, nothing mangled)
                 if not eng.in_outage(eng.t) and gnss.corrupted + gnss.truncated == faults:

@@ -92,7 +92,7 @@ def test_timeout_lets_go_counts_and_disarms_after_three_in_a_row():
         assert lock.may_step(t + 0.02)  # let go after 0.5 s wall
         assert lock.timeouts == k + 1
     assert not lock.armed and lock.disarms == 1
-    assert "no gnss/fix back" in lock.last_timeout
+    assert "no fix back" in lock.last_timeout
     lock.fix_epoch(5.0)
     assert lock.may_step(9.0)  # stood down: runs free
     lock.on_answer(5.0)  # the chain is back: armed again
@@ -166,3 +166,69 @@ def test_imu_gate_off_by_zero_lead_and_before_arming():
     idle.sensor_written(1.0)  # not armed: start-up, the driver may not be on its pty yet
     idle.on_answer(0.5)
     assert idle.may_step(5.0)
+
+
+def test_odometry_epochs_hold_the_first_imu_sample_of_each_slot_until_its_thrust():
+    lock, wall = armed(odometry_rate=20.0)
+    lock.set_mode("auto")
+    lock.sensor_written(1.00)  # opens slot 20: the EKF publishes odometry on this sample
+    assert lock.may_step(1.01)  # fix_lead
+    assert not lock.may_step(1.02)
+    lock.on_answer(1.00)  # a wrench before the sample came back through the driver
+    assert not lock.may_step(1.02)
+    lock.on_sensor(1.00)  # imu/data stamped with the sample's TAG time
+    assert not lock.may_step(1.02)
+    lock.on_answer(1.00)  # the wrench made of that sample's odometry
+    assert not lock.may_step(1.02)
+    lock.on_thrust(0)
+    lock.on_thrust(1)
+    assert lock.may_step(1.02)
+    lock.sensor_written(1.02)  # same slot (1.00-1.05): no epoch
+    lock.sensor_written(1.04)
+    assert lock.may_step(1.05)
+    lock.sensor_written(1.06)  # slot 21
+    assert not lock.may_step(1.08)
+    assert lock.stats()["lockstep_imu_epochs"] == 2
+
+
+def test_a_fix_epoch_in_the_same_step_answers_the_slot_too():
+    lock, wall = armed(odometry_rate=20.0)
+    lock.fix_epoch(2.00)
+    lock.sensor_written(2.00)  # the slot is taken by the fix's epoch
+    assert lock.stats()["lockstep_imu_epochs"] == 0
+    lock.on_sensor(2.00)  # an IMU echo does not stand in for the fix's
+    assert not lock.may_step(2.02)
+    lock.on_fix(2.00)
+    lock.on_answer(2.00)
+    assert lock.may_step(2.02)  # outside auto the answer alone releases
+
+
+def test_compass_gate_holds_at_the_heading_until_it_is_back():
+    lock, wall = armed(compass_lead=0.0)
+    lock.compass_written(3.01)
+    assert not lock.may_step(3.02)  # lead 0: not one step past it
+    lock.on_compass(3.01)
+    assert lock.may_step(3.02)
+    assert lock.stats()["lockstep_compass_answers"] == 1
+    lock.compass_written(3.11)
+    wall.t += 1.0
+    assert not lock.may_step(3.12)  # the hold begins
+    wall.t += 1.0
+    assert lock.may_step(3.12) and "compass/heading" in lock.last_timeout
+    off, _ = armed()  # compass_lead < 0: no gate
+    off.compass_written(1.0)
+    assert off.may_step(5.0)
+
+
+def test_through_the_board_the_pair_is_two_frames():
+    lock, wall = armed()
+    lock.set_mode("auto")
+    lock.fix_epoch(1.0)
+    lock.on_fix(1.0)
+    lock.on_answer(1.0)
+    lock.on_thrust_frame()  # the port message's frame (starboard still the old one)
+    assert not lock.may_step(1.02)
+    lock.on_thrust_frame()
+    assert lock.may_step(1.02)
+    lock.on_thrust_frame()  # no epoch waiting: nothing to do
+    assert lock.may_step(1.03)

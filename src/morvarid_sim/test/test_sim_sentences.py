@@ -385,3 +385,29 @@ def test_sounder_latency_bumps_and_gross_errors():
             ev[k] = ev.get(k, 0) + n
     assert sum(ev.values()) == 3 * 600 and ev["ok"] > 0.97 * 1800  # 1 % gross errors
     assert {"spike", "double_echo", "dropout"} <= set(ev), ev
+
+
+def test_tag_times_prefix_every_sentence_with_its_sim_time():
+    from morvarid_common.framing import LineAssembler, tag_time
+
+    eng, out = run_engine(SimConfig(u0=1.0, tag_times=True), 2.0)
+    n = 0
+    for t, dev, data in out:
+        for frame in LineAssembler(160).feed(data):
+            assert frame.tag is not None, (dev, frame.text)
+            assert tag_time(frame.tag) == (pytest.approx(t, abs=5e-4), True)
+            n += 1
+    assert n > 200
+    _, plain = run_engine(SimConfig(u0=1.0), 0.5)
+    assert all(b"\\" not in data for _, _, data in plain)
+
+
+def test_staggered_devices_never_share_a_step_with_an_imu_sample():
+    _, out = run_engine(SimConfig(u0=1.0, stagger_devices=True), 2.0)
+    steps = {}
+    for t, dev, _ in out:
+        steps.setdefault(round(t, 3), set()).add(dev)
+    imu_steps = [s for s, devs in steps.items() if "imu" in devs]
+    assert len(imu_steps) == 100
+    assert all(steps[s] == {"imu"} for s in imu_steps)
+    assert sum("gnss" in devs for devs in steps.values()) == 10
