@@ -15,37 +15,29 @@ nodes:
     parameters: [morvarid_sim/config/sim_hull.yaml]
     # clock at 50 Hz of sim time (the IMU rate) rather than 100: each of the twelve
     # Python nodes with use_sim_time receives every tick
-    # The same run at any speed-up (docs/interfaces.md, "Sim time and the control
-    # chain"): sentences carry their sim time in TAG blocks (the drivers' stamp_source
-    # tag), the EKF publishes on the IMU sample opening each 1/20 s (odometry_trigger
-    # imu), the guidance runs on odometry stamps (law_time stamp), and the simulator
-    # holds at each fix, heading and odometry sample until the chain has answered it
     set: {run_dir: $(run_dir), x0: [-20.0, -12.0], yaw0: 0.4, clock_rate: 50.0,
-          thrust_source: board, tag_times: true, stagger_devices: true,
-          lockstep_odometry_rate: 20.0, lockstep_fix_lead: 0.0, lockstep_compass_lead: 0.0,
-          lockstep_timeout: 1.0}
+          thrust_source: board}
   gnss:
     package: morvarid_drivers
     executable: gnss_node
     parameters: [morvarid_drivers/config/gnss.yaml]
-    set: {port: $(run_dir)/dev/gnss, stamp_source: tag}
+    set: {port: $(run_dir)/dev/gnss}
   compass:
     package: morvarid_drivers
     executable: compass_node
     parameters: [morvarid_drivers/config/compass.yaml]
-    set: {port: $(run_dir)/dev/compass, stamp_source: tag}
+    set: {port: $(run_dir)/dev/compass}
   imu:
     package: morvarid_drivers
     executable: imu_node
     parameters: [morvarid_drivers/config/imu.yaml]
-    set: {port: $(run_dir)/dev/imu, stamp_source: tag}
+    set: {port: $(run_dir)/dev/imu}
   sonar:
     package: morvarid_drivers
     executable: sonar_node
     parameters: [morvarid_drivers/config/sonar.yaml]
     set:
       ports: [$(run_dir)/dev/sonar_port, $(run_dir)/dev/sonar_center, $(run_dir)/dev/sonar_stbd]
-      stamp_source: tag
   # the thrust goes through the simulated motor board on its pty, as on the boat
   motor_board:
     package: morvarid_drivers
@@ -56,7 +48,6 @@ nodes:
     package: morvarid_ekf
     executable: ekf_node
     parameters: [morvarid_ekf/config/ekf.yaml]
-    set: {odometry_trigger: imu}
   planner:
     package: morvarid_guidance
     executable: planner_node
@@ -65,7 +56,7 @@ nodes:
     package: morvarid_guidance
     executable: guidance_node
     parameters: [morvarid_guidance/config/guidance.yaml]
-    set: {exit_when_complete: true, law_time: stamp}
+    set: {exit_when_complete: true}
     on_exit: shutdown
   mixer:
     package: morvarid_guidance
