@@ -73,7 +73,8 @@ nodes:
     parameters: [morvarid_control/config/shore_link.yaml]
     # a free port and a secret of this run's own, both in $(run_dir)/shore.json, so that
     # simulated runs side by side never collide and `morvarid shore RUN_DIR` connects
-    set: {port: 0, generate_secret: true, info_file: $(run_dir)/shore.json}
+    # simulated: telemetry says so and the console shows SIMULATED
+    set: {port: 0, generate_secret: true, info_file: $(run_dir)/shore.json, simulated: true}
   bathy:
     package: morvarid_bathy
     executable: bathy_node

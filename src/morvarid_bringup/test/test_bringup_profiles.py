@@ -229,3 +229,11 @@ def test_the_sim_profile_runs_in_one_container():
     prof = load_profile("sim")
     assert list(prof.groups()) == ["graph"]
     assert prof.groups()["graph"] == list(prof.nodes)
+
+
+def test_only_the_sim_profile_labels_its_shore_link_telemetry_simulated(tmp_path):
+    labels = {}
+    for name in ("sim", "boat"):
+        prof = load_profile(name)
+        labels[name] = node_parameters(prof.nodes["shore_link"], prof, tmp_path)["simulated"]
+    assert labels == {"sim": True, "boat": False}

@@ -6,8 +6,10 @@ Routes: ``/login?token=T`` (token -> session cookie, then ``/``), ``/`` (the pag
 session cookie (403 without); ``/ws`` also needs an exact Origin (auth.py). Over the
 WebSocket the page gets the boat's telemetry, path and events as the boat sent them
 (the same JSON lines, relayed), the link state at 2 Hz and the answers to its commands;
-it sends ``take_control``, ``release_control`` and ``cmd``. Each page has a bounded
-send queue: a slow page loses telemetry, never stalls the others.
+it sends ``take_control``, ``release_control`` and ``cmd``. A message is encoded once
+(UTF-8 bytes) and the same bytes go to every page as a WebSocket text frame, without
+permessage-deflate (no per-page compression); each page has a bounded send queue and
+a sender task of its own: a slow page loses telemetry, never stalls the others.
 """
 
 from __future__ import annotations
@@ -40,15 +42,19 @@ HEADERS = {
 }
 
 
+def _encode(msg: dict) -> bytes:
+    return json.dumps(msg, separators=(",", ":")).encode()
+
+
 class Page:
     def __init__(self, pid: int, ws: web.WebSocketResponse, depth: int):
         self.id, self.ws = pid, ws
         self.queue: asyncio.Queue = asyncio.Queue(maxsize=depth)
         self.dropped = 0
 
-    def put(self, text: str) -> None:
+    def put(self, data: bytes) -> None:
         try:
-            self.queue.put_nowait(text)
+            self.queue.put_nowait(data)
         except asyncio.QueueFull:
             self.dropped += 1
 
@@ -63,8 +69,8 @@ class Console:
         self.desk = Desk()
         self.pages: dict[int, Page] = {}
         self._next = 1
-        self.last_path: str | None = None
-        self.last_telemetry: str | None = None
+        self.last_path: bytes | None = None
+        self.last_telemetry: bytes | None = None
         self.area: list | None = None
         self.counters = {"relayed": 0, "commands": 0, "refused_http": 0, "ws_refused": 0,
                          "bad_page_messages": 0, "dropped": 0}  # fmt: skip
@@ -74,13 +80,13 @@ class Console:
         kind = msg.get("type")
         if kind not in RELAYED:
             return
-        text = line.decode().strip()
+        data = line.strip()  # the boat's UTF-8 JSON line, relayed as it came: no re-encoding
         if kind == "path":
-            self.last_path = text
+            self.last_path = data
         elif kind == "telemetry":
-            self.last_telemetry = text
+            self.last_telemetry = data
         for page in self.pages.values():
-            page.put(text)
+            page.put(data)
         self.counters["relayed"] += 1
 
     def on_link_state(self) -> None:
@@ -102,13 +108,13 @@ class Console:
         }
 
     def broadcast(self, msg: dict) -> None:
-        text = json.dumps(msg)
+        data = _encode(msg)
         for page in self.pages.values():
-            page.put(text)
+            page.put(data)
 
     def control_messages(self) -> None:
         for page in self.pages.values():
-            page.put(json.dumps(self._control(page.id)))
+            page.put(_encode(self._control(page.id)))
 
     def _control(self, pid: int) -> dict:
         return {"type": "control", "page": pid, "you": self.desk.holder == pid,
@@ -176,18 +182,18 @@ class Console:
             return self._forbidden(f"Origin {request.headers.get('Origin')!r} is not this console")
         # a ping every 60 s, closed without a pong within 30 s: a starved browser (20
         # pages on a loaded 2-core machine in the bench) missed aiohttp's 10 s at 20 s
-        ws = web.WebSocketResponse(heartbeat=60.0, max_msg_size=1 << 16)
+        ws = web.WebSocketResponse(heartbeat=60.0, max_msg_size=1 << 16, compress=False)
         await ws.prepare(request)
         page = Page(self._next, ws, self.queue_depth)
         self._next += 1
         self.pages[page.id] = page
         sender = asyncio.create_task(self._send_loop(page))
-        page.put(json.dumps(self._welcome(page.id)))
-        for text in (self.last_path, self.last_telemetry):
-            if text:
-                page.put(text)
+        page.put(_encode(self._welcome(page.id)))
+        for data in (self.last_path, self.last_telemetry):
+            if data:
+                page.put(data)
         if self.area:
-            page.put(json.dumps({"type": "area", "corners": self.area}))
+            page.put(_encode({"type": "area", "corners": self.area}))
         self.control_messages()
         try:
             async for msg in ws:
@@ -228,8 +234,8 @@ class Console:
     async def _send_loop(self, page: Page) -> None:
         try:
             while True:
-                text = await page.queue.get()
-                await page.ws.send_str(text)
+                data = await page.queue.get()
+                await page.ws.send_frame(data, WSMsgType.TEXT)
         except (ConnectionError, RuntimeError, asyncio.CancelledError):
             return
 
@@ -260,7 +266,7 @@ class Console:
             ok, why = False, f"set_mode needs a mode of {', '.join(PAGE_MODES)}"
         if not ok:
             page.put(
-                json.dumps({"type": "reply", "req": rid, "cmd": name, "ok": False, "reason": why})
+                _encode({"type": "reply", "req": rid, "cmd": name, "ok": False, "reason": why})
             )
             return
         self.counters["commands"] += 1
@@ -277,7 +283,7 @@ class Console:
             self.area = args.get("corners")
             self.broadcast({"type": "area", "corners": self.area})
         if page.id in self.pages:  # the page may have closed while the boat answered
-            page.put(json.dumps(reply))
+            page.put(_encode(reply))
         note = f"page {page.id}: {name} {'ok' if reply['ok'] else 'REFUSED'}: {reply['reason']}"
         self.broadcast({"type": "note", "text": note})
 

@@ -89,10 +89,11 @@ def browser():
 class FakeBoat:
     """The shore link's server with telemetry published by a thread (no ROS)."""
 
-    def __init__(self, secret: bytes, rate: float = 10.0, port: int = 0, answer=True, **limits):
+    def __init__(self, secret: bytes, rate=10.0, port=0, answer=True, simulated=True, **limits):
         self.server = ShoreServer(ServerLimits(**limits), secret, "test boat")
         self.port = self.server.start("127.0.0.1", port)
         self.rate = rate
+        self.simulated = simulated  # its telemetry is made up: labelled so unless a test says
         self.answer = answer  # ack every command at once ("fake boat: done")
         self.commands: list[tuple] = []
         self.seq = 0
@@ -113,6 +114,7 @@ class FakeBoat:
                     self.seq, time.time(), lat=36.8565 + 1e-6 * self.seq, lon=53.369,
                     heading_deg=45.0, speed=1.1, depth_center=8.0 + 0.01 * (self.seq % 50),
                     mode="auto", line=1, lines=2, fraction=0.1, cte=0.4,
+                    simulated=self.simulated,
                 )  # fmt: skip
                 self.published[self.seq] = time.time()
                 self.server.broadcast_telemetry(msg)

@@ -148,7 +148,7 @@ def test_listening_beyond_loopback_without_tls_is_refused(fake_boat, console, se
 def test_the_console_survives_a_dropped_link_and_a_browser_closed_mid_command(
     fake_boat, console, secret_file
 ):
-    boat = fake_boat(answer=False)
+    boat = fake_boat(answer=False, simulated=False)  # telemetry not labelled simulated
     port = boat.port
     con = console(f"127.0.0.1:{port}", "--secret-file", str(secret_file), "--listen", "127.0.0.1:0")
     url = con.wait_login()
@@ -156,6 +156,9 @@ def test_the_console_survives_a_dropped_link_and_a_browser_closed_mid_command(
         page = b.new_page()
         page.goto(url)
         wait_js(page, "window.morvarid.link && !window.morvarid.link.stale")
+        wait_js(page, "window.morvarid.tel && window.morvarid.tel.source === 'boat'")
+        assert not page.locator("#sim-badge").is_visible()  # a boat's data: no badge
+        assert page.inner_text("#t-source") == "boat"
         # telemetry stops (the boat's link is silent): stale shown, then cleared
         boat.paused.set()
         wait_js(page, "window.morvarid.link.stale")
@@ -169,8 +172,12 @@ def test_the_console_survives_a_dropped_link_and_a_browser_closed_mid_command(
         boat.stop()
         wait_js(page, "!window.morvarid.link.connected")
         assert "LINK DOWN" in page.inner_text("#link-state")
-        boat = fake_boat(port=port, answer=False)
+        boat = fake_boat(port=port, answer=False)  # this one says its data is simulated
         wait_js(page, "window.morvarid.link.connected && !window.morvarid.link.stale", 30)
+        wait_js(page, "window.morvarid.tel.simulated === true")
+        assert page.locator("#sim-badge").is_visible()
+        assert page.inner_text("#sim-badge") == "SIMULATED"
+        assert page.inner_text("#t-source") == "simulation"
         history = page.evaluate("() => document.getElementById('alert-history').textContent")
         assert "LINK LOST" in history and "cleared" in history  # kept (in a closed details)
         # a command whose page closes before the boat answers

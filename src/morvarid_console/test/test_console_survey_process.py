@@ -75,6 +75,9 @@ def test_browser_plans_starts_watches_and_aborts_a_simulated_survey(
                     page.goto(url)
                     wait_js(page, "window.morvarid.tel && window.morvarid.tel.lat !== null", 60)
                     assert "connected" in page.inner_text("#link-state")
+                    # the sim profile's shore link labels its telemetry: the page says so
+                    assert page.locator("#sim-badge").is_visible()
+                    assert page.inner_text("#t-source") == "simulation"
                     assert "read-only" in page.inner_text("#control-state")
                     assert page.locator("#btn-start").is_disabled()  # read-only until taken
                     page.click("#take-control")

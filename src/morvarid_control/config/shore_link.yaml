@@ -29,3 +29,4 @@ shore_link:
     gui_max_yaw: 500.0
     max_path_points: 2000
     max_rss_mb: 400.0
+    simulated: false           # the sim profile: true (telemetry says "simulated": true)

@@ -501,8 +501,13 @@ def telemetry_message(
     east=None,
     north=None,
     time_left=None,
+    simulated=False,
 ) -> dict:
-    """One telemetry message (README "telemetry"); missing or stale values are null."""
+    """One telemetry message (README "telemetry"); missing or stale values are null.
+
+    ``simulated`` (the sim profile's shore link) labels the data: ``"simulated": true``
+    and ``"source": "simulation"``, else ``false`` and ``"boat"``.
+    """
 
     def _int(x):
         return x if isinstance(x, int) and not isinstance(x, bool) else None
@@ -539,6 +544,8 @@ def telemetry_message(
         "state": state if isinstance(state, str) else None,
         "fraction": _round(fraction, 4),
         "time_left": _round(time_left, 1),
+        "simulated": bool(simulated),
+        "source": "simulation" if simulated else "boat",
     }
 
 

@@ -244,6 +244,7 @@ def _format(msg: dict) -> str:
             f"depth={f(d.get('port'), 2)}/{f(d.get('center'), 2)}/{f(d.get('stbd'), 2)} "
             f"T={f(msg.get('water_temp'))} bat={f(msg.get('battery_voltage'))}V "
             f"line={line} cte={f(msg.get('cte'), 2)} fs={fs}"
+            + (" SIMULATED" if msg.get("simulated") else "")
         )
     if kind == "path":
         return (

@@ -81,6 +81,9 @@ class ShoreLinkConfig:
     gui_max_yaw: float = param(500.0, "N m: largest gui_thrust tau_r")
     max_path_points: int = param(2000, "points of the path message at most (decimated)")
     max_rss_mb: float = param(400.0, "MB: resident memory above which diagnostics warn")
+    simulated: bool = param(
+        False, "the graph is simulated (sim profile): telemetry says so, the console shows it"
+    )
 
     def validate(self) -> None:
         if not 0 <= self.port <= 65535:
@@ -298,7 +301,13 @@ class ShoreLinkNode(Node):
         kw = self.tel.fields(now)
         self._seq += 1
         msg = P.telemetry_message(
-            self._seq, now, mode=self.tel.mode, failsafes=self.tel.failsafes, obstacles=(), **kw
+            self._seq,
+            now,
+            mode=self.tel.mode,
+            failsafes=self.tel.failsafes,
+            obstacles=(),
+            simulated=self.cfg.simulated,
+            **kw,
         )
         self.server.broadcast_telemetry(msg)
 

@@ -91,12 +91,16 @@
     });
   }
   let lineLayers = [];
+  let highlighted = null;   // the line drawn as active: restyled only when it changes
   function drawPath() {
     lineLayers = drawLines(layers.path, state.path, { color: "#2e7d32", points: true });
+    highlighted = null;
     highlightActive();
   }
   function highlightActive() {
     const k = state.tel && state.tel.line;
+    if (k === highlighted) return;
+    highlighted = k;
     lineLayers.forEach((pl, i) => pl.setStyle(i + 1 === k
       ? { color: "#d50000", weight: 5 } : { color: "#2e7d32", weight: 3 }));
   }
@@ -118,7 +122,11 @@
     const all = layers.sonar.getLayers();
     if (all.length > 4000) layers.sonar.removeLayer(all[0]);
   }
+  let obstaclesShown = "[]";
   function drawObstacles(obs) {
+    const key = JSON.stringify(obs || []);   // redrawn only when the boat's list changes
+    if (key === obstaclesShown) return;
+    obstaclesShown = key;
     layers.obstacles.clearLayers();
     for (const o of obs || []) {
       const p = Array.isArray(o) ? o : [o.lat, o.lon];
@@ -136,36 +144,55 @@
     const h = Math.floor(s / 3600), m = Math.floor((s % 3600) / 60), r = s % 60;
     return (h ? h + ":" + String(m).padStart(2, "0") : m) + ":" + String(r).padStart(2, "0");
   }
+  // the telemetry fields: elements looked up once, text written only when it changes
+  const cells = {};
+  function show(id, text) {
+    const c = cells[id] || (cells[id] = { el: $(id), text: null });
+    if (c.text !== text) { c.el.textContent = text; c.text = text; }
+  }
+  let heading = null;
   function onTelemetry(t) {
     state.tel = t;
-    $("t-lat").textContent = fmt(t.lat, 7, "°");
-    $("t-lon").textContent = fmt(t.lon, 7, "°");
-    $("t-heading").textContent = fmt(t.heading, 1, "°");
-    $("t-speed").textContent = fmt(t.speed, 2, " m/s");
+    show("t-lat", fmt(t.lat, 7, "°"));
+    show("t-lon", fmt(t.lon, 7, "°"));
+    show("t-heading", fmt(t.heading, 1, "°"));
+    show("t-speed", fmt(t.speed, 2, " m/s"));
     const d = t.depth || {};
-    $("t-depth-port").textContent = fmt(d.port, 2, " m");
-    $("t-depth-center").textContent = fmt(d.center, 2, " m");
-    $("t-depth-stbd").textContent = fmt(d.stbd, 2, " m");
-    $("t-water-temp").textContent = fmt(t.water_temp, 1, " °C");
-    $("t-battery").textContent = t.battery_voltage == null ? "-" :
-      t.battery_voltage.toFixed(1) + " V" + (t.battery_fraction == null ? "" : ` (${Math.round(t.battery_fraction * 100)} %)`);
-    $("t-mode").textContent = t.mode || "-";
-    $("t-failsafes").textContent = (t.failsafes || []).join(", ") || "none";
-    $("t-time").textContent = fmt(t.t, 1, " s");
-    $("t-line").textContent = t.lines ? `line ${t.line} of ${t.lines}` : "-";
-    $("t-percent").textContent = t.fraction == null ? "-" : (t.fraction * 100).toFixed(1) + " %";
-    $("t-time-left").textContent = hms(t.time_left);
-    $("t-state").textContent = t.state || "-";
+    show("t-depth-port", fmt(d.port, 2, " m"));
+    show("t-depth-center", fmt(d.center, 2, " m"));
+    show("t-depth-stbd", fmt(d.stbd, 2, " m"));
+    show("t-water-temp", fmt(t.water_temp, 1, " °C"));
+    show("t-battery", t.battery_voltage == null ? "-" :
+      t.battery_voltage.toFixed(1) + " V" + (t.battery_fraction == null ? "" : ` (${Math.round(t.battery_fraction * 100)} %)`));
+    show("t-mode", t.mode || "-");
+    show("t-failsafes", (t.failsafes || []).join(", ") || "none");
+    show("t-time", fmt(t.t, 1, " s"));
+    show("t-line", t.lines ? `line ${t.line} of ${t.lines}` : "-");
+    show("t-percent", t.fraction == null ? "-" : (t.fraction * 100).toFixed(1) + " %");
+    show("t-time-left", hms(t.time_left));
+    show("t-state", t.state || "-");
+    // simulated data says so (the sim profile's shore link): a badge beside the title
+    const sim = t.simulated === true;
+    if (sim !== state.simulated) {
+      state.simulated = sim;
+      $("sim-badge").hidden = !sim;
+      document.body.classList.toggle("simulated", sim);
+    }
+    show("t-source", t.source || "-");
     const cte = t.cte;   // + to port (left) of the path direction
-    $("t-cte").textContent = cte == null ? "cross-track -" :
-      `cross-track ${Math.abs(cte).toFixed(2)} m ${cte > 0 ? "left" : cte < 0 ? "right" : ""}`;
-    $("xte-mark").style.left = cte == null ? "50%" : (50 - Math.max(-1, Math.min(1, cte / 10)) * 50) + "%";
+    show("t-cte", cte == null ? "cross-track -" :
+      `cross-track ${Math.abs(cte).toFixed(2)} m ${cte > 0 ? "left" : cte < 0 ? "right" : ""}`);
+    const left = cte == null ? "50%" : (50 - Math.max(-1, Math.min(1, cte / 10)) * 50).toFixed(1) + "%";
+    if (cells.xte !== left) { $("xte-mark").style.left = left; cells.xte = left; }
     if (t.lat != null && t.lon != null) {
       const p = [t.lat, t.lon];
       if (!boat) boat = L.marker(p, { icon: boatIcon, interactive: false }).addTo(layers.boat);
       else boat.setLatLng(p);
       const g = boat.getElement() && boat.getElement().querySelector("#boat-rot");
-      if (g && t.heading != null) g.setAttribute("transform", `rotate(${t.heading})`);
+      if (g && t.heading != null && t.heading !== heading) {
+        g.setAttribute("transform", `rotate(${t.heading})`);
+        heading = t.heading;
+      }
       const last = state.trail[state.trail.length - 1];
       if (!last || map.distance(last, p) > 0.3) {   // a point per 0.3 m moved, 3000 at most
         state.trail.push(p);
@@ -185,7 +212,10 @@
   // ------------------------------------------------------------------ alerts
   function alert(key, on, text) {
     const was = !!state.alerts[key];
-    if (on && !was) {
+    if (!!on === was && (!on || state.alerts[key] === text)) return;   // unchanged: no DOM work
+    if (on && was) {
+      state.alerts[key] = text;   // the same alert, a new text (the link's age)
+    } else if (on && !was) {
       state.alerts[key] = text;
       const li = document.createElement("li");
       li.textContent = `${new Date().toLocaleTimeString()} ${text}`;
