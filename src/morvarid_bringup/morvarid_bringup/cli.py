@@ -68,12 +68,14 @@ def profile_options(profile) -> argparse.ArgumentParser:
         p.add_argument(arg, help=f"the {profile.name} profile's {arg}")
     for opt in profile.options.values():
         help_text = opt.help + (f" (sets {', '.join(opt.set)})" if opt.set else "")
+        bare = {} if opt.const is None else {"nargs": "?", "const": opt.const}
         p.add_argument(
             f"--{opt.name.replace('_', '-')}",
             dest=f"opt_{opt.name}",
             default=None,
             help=help_text,
             metavar=opt.name.upper(),
+            **bare,
         )
     return p
 
@@ -97,10 +99,12 @@ def load_launch_profile(args: argparse.Namespace, extra: list[str]):
             f"unknown option(s) {' '.join(unknown)} for profile {profile.name} "
             f"(its own options: {known})"
         )
-    sets = []
+    sets, enable = [], []
     for name, opt in profile.options.items():
         value = getattr(opts, f"opt_{name}")
         if value is not None:
+            if opt.enables:
+                enable.append(opt.enables)  # --foxglove starts the optional foxglove node
             if opt.type == "str" and not opt.choices and Path(value).is_file():
                 value = str(Path(value).resolve())  # --mission FILE: relative to here
             sets += opt.to_sets(value)
@@ -111,6 +115,7 @@ def load_launch_profile(args: argparse.Namespace, extra: list[str]):
         args.without,
         args.only,
         isolate=getattr(args, "isolated", False),
+        enable=enable,
     )
 
 

@@ -42,6 +42,7 @@ class NodeSpec:
     container: str | None = None  # None: the profile's ``container``; "": its own process
     max_restarts: int = 5  # on_exit restart: restarts before a death ends the run
     restart_delay: float = 0.5  # on_exit restart: s before a restart (doubled, see above)
+    optional: bool = False  # started only when an option ``enables`` it (--foxglove)
 
 
 @dataclass
@@ -51,7 +52,9 @@ class OptionSpec:
     ``set`` lists ``node.param`` targets. With ``split`` the value is split on that
     separator and the parts go to the targets in order (``--current 0.1,-0.2``);
     without, the value goes to every target.
-    ``type`` is float, int or str; ``choices`` limits the values.
+    ``type`` is float, int or str; ``choices`` limits the values. ``enables`` names an
+    optional node that the option starts; with ``const`` the option may be given without
+    a value (``--foxglove`` = ``--foxglove 8765``).
     """
 
     name: str
@@ -60,6 +63,8 @@ class OptionSpec:
     type: str = "str"
     split: str = ""
     choices: list[str] = field(default_factory=list)
+    enables: str = ""
+    const: str | None = None
 
     def to_sets(self, value: str) -> list[str]:
         # without a separator the one value goes to every target (--seed sets both seeds)
@@ -96,6 +101,7 @@ class Profile:
     options: dict[str, OptionSpec] = field(default_factory=dict)
     arguments: list[str] = field(default_factory=list)
     container: str = ""  # default process group of the nodes ("" = one process each)
+    optional: dict[str, NodeSpec] = field(default_factory=dict)  # not started unless enabled
 
     def container_of(self, node: str) -> str:
         """The container a node runs in ("" = a process of its own)."""
@@ -133,8 +139,9 @@ class Profile:
                         if n.on_exit == "restart"
                         else {}
                     ),
+                    **({"optional": True} if n.optional else {}),
                 }
-                for n in self.nodes.values()
+                for n in [*self.nodes.values(), *self.optional.values()]
             },
         }
 
@@ -198,7 +205,12 @@ def parse_profile(data: Any, source: str = "") -> Profile:
             container=None if spec.get("container") is None else str(spec["container"]),
             max_restarts=max_restarts,
             restart_delay=restart_delay,
+            optional=bool(spec.get("optional", False)),
         )
+    optional = {n: spec for n, spec in nodes.items() if spec.optional}
+    nodes = {n: spec for n, spec in nodes.items() if not spec.optional}
+    if not nodes:
+        raise ProfileError(f"{source}: every node is optional")
     options: dict[str, OptionSpec] = {}
     for oname, ospec in (data.get("options") or {}).items():
         if not isinstance(ospec, dict) or not ospec.get("set"):
@@ -206,8 +218,17 @@ def parse_profile(data: Any, source: str = "") -> Profile:
         targets = [str(t) for t in ospec["set"]]
         for t in targets:
             node, _, param = t.partition(".")
-            if node not in nodes or not param:
+            if (node not in nodes and node not in optional) or not param:
                 raise ProfileError(f"{source}: option {oname}: {t!r} is not NODE.PARAM of a node")
+        enables = str(ospec.get("enables", "") or "")
+        if enables and enables not in optional:
+            raise ProfileError(
+                f"{source}: option {oname}: enables {enables!r}, not an optional node"
+            )
+        for t in targets:
+            if t.partition(".")[0] in optional and t.partition(".")[0] != enables:
+                raise ProfileError(f"{source}: option {oname}: sets {t!r} of an optional node "
+                                   "it does not enable")  # fmt: skip
         if ospec.get("type", "str") not in ("str", "float", "int"):
             raise ProfileError(f"{source}: option {oname}: type must be str, float or int")
         options[str(oname)] = OptionSpec(
@@ -217,6 +238,8 @@ def parse_profile(data: Any, source: str = "") -> Profile:
             type=str(ospec.get("type", "str")),
             split=str(ospec.get("split", "")),
             choices=[str(c) for c in ospec.get("choices") or []],
+            enables=enables,
+            const=None if ospec.get("const") is None else str(ospec["const"]),
         )
     arguments = [str(a) for a in data.get("arguments") or []]
     container = str(data.get("container", "") or "")
@@ -235,6 +258,7 @@ def parse_profile(data: Any, source: str = "") -> Profile:
         namespace=str(data.get("namespace", "") or ""),
         use_sim_time=bool(data.get("use_sim_time", False)),
         nodes=nodes,
+        optional=optional,
         source=source,
     )
 
@@ -271,7 +295,7 @@ def bind_arguments(profile: Profile, values: dict[str, str]) -> Profile:
                 raise ProfileError(f"profile {profile.name}: unknown argument in {v!r}")
         return v
 
-    for spec in prof.nodes.values():
+    for spec in [*prof.nodes.values(), *prof.optional.values()]:
         spec.set = bind(spec.set)
         spec.parameters = bind(spec.parameters)
         spec.args = bind(spec.args)
@@ -292,15 +316,21 @@ def apply_overrides(
     without: list[str] = (),
     only: list[str] = (),
     isolate: bool = False,
+    enable: list[str] = (),
 ) -> Profile:
     """A copy of ``profile`` with command-line overrides applied.
 
     ``sets``: ``node.param=value`` (value parsed as YAML, so 10 is an int, 1.5 a float,
     [1, 2] a list), or ``*.param=value`` for every node. ``remaps``: ``node:from:=to``.
     ``without``: node names to leave out; ``only``: keep just these nodes.
-    ``isolate``: every node in a process of its own (no containers).
+    ``isolate``: every node in a process of its own (no containers). ``enable``: optional
+    nodes to start (added first, so that ``sets`` reach them).
     """
     prof = copy.deepcopy(profile)
+    for name in enable:
+        if name not in prof.optional:
+            raise ProfileError(f"no optional node {name!r} in profile {prof.name}")
+        prof.nodes[name] = prof.optional.pop(name)
     if isolate:
         prof.container = ""
         for spec in prof.nodes.values():

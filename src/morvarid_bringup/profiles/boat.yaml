@@ -74,3 +74,21 @@ nodes:
     on_exit: restart          # not critical: a restarted recorder adds a split to the bag
     max_restarts: 5
     restart_delay: 0.1
+  foxglove:
+    package: morvarid_foxglove
+    executable: foxglove_node
+    parameters: [morvarid_foxglove/config/foxglove.yaml]
+    # started by --foxglove [PORT] only: the live graph for Foxglove / Lichtblick,
+    # read-only, on loopback; a process of its own and not critical to control
+    optional: true
+    container: ""
+    on_exit: restart
+    max_restarts: 5
+    restart_delay: 1.0
+options:
+  foxglove:
+    set: [foxglove.port]
+    enables: foxglove
+    const: 8765
+    type: int
+    help: serve the live graph to Foxglove/Lichtblick on ws://127.0.0.1:PORT (read-only; PORT default 8765)

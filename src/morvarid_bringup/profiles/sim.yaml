@@ -92,7 +92,25 @@ nodes:
     on_exit: restart          # not critical (with --isolated: a new split after a restart)
     max_restarts: 5
     restart_delay: 0.1
+  foxglove:
+    package: morvarid_foxglove
+    executable: foxglove_node
+    parameters: [morvarid_foxglove/config/foxglove.yaml]
+    # started by --foxglove [PORT] only: the live graph for Foxglove / Lichtblick,
+    # read-only, on loopback; a process of its own and not critical to control
+    optional: true
+    container: ""
+    set: {simulated: true}
+    on_exit: restart
+    max_restarts: 5
+    restart_delay: 1.0
 options:
+  foxglove:
+    set: [foxglove.port]
+    enables: foxglove
+    const: 8765
+    type: int
+    help: serve the live graph to Foxglove/Lichtblick on ws://127.0.0.1:PORT (read-only; PORT default 8765)
   mission:
     set: [planner.mission_file]
     help: mission YAML (a path, or a name in morvarid_guidance/config/missions/)

@@ -237,3 +237,33 @@ def test_only_the_sim_profile_labels_its_shore_link_telemetry_simulated(tmp_path
         prof = load_profile(name)
         labels[name] = node_parameters(prof.nodes["shore_link"], prof, tmp_path)["simulated"]
     assert labels == {"sim": True, "boat": False}
+
+
+@pytest.mark.parametrize("name", ["sim", "boat"])
+def test_the_foxglove_node_starts_only_with_the_foxglove_option(tmp_path, name):
+    plain = _cli_profile(tmp_path, ["launch", name])
+    assert "foxglove" not in plain.nodes and "foxglove" in plain.optional
+    bare = _cli_profile(tmp_path, ["launch", name, "--foxglove"])
+    spec = bare.nodes["foxglove"]
+    params = node_parameters(spec, bare, tmp_path)
+    assert (spec.executable, spec.on_exit, bare.container_of("foxglove")) == (
+        "foxglove_node", "restart", "")  # fmt: skip
+    assert params["port"] == 8765 and params["address"] == "127.0.0.1"
+    assert params["simulated"] is (name == "sim")  # simulated data says so
+    given = _cli_profile(tmp_path, ["launch", name, "--foxglove", "9001", "--speedup", "2"]
+                         if name == "sim" else ["launch", name, "--foxglove", "9001"])  # fmt: skip
+    assert node_parameters(given.nodes["foxglove"], given, tmp_path)["port"] == 9001
+
+
+def test_an_option_may_enable_only_an_optional_node():
+    data = dict(BASE, nodes=dict(BASE["nodes"], c={"package": "p", "executable": "e",
+                                                   "optional": True}))  # fmt: skip
+    prof = parse_profile(dict(data, options={"c": {"set": ["c.port"], "enables": "c"}}))
+    assert list(prof.nodes) == ["a", "b"] and list(prof.optional) == ["c"]
+    assert list(apply_overrides(prof, ["c.port=1"], enable=["c"]).nodes) == ["a", "b", "c"]
+    with pytest.raises(ProfileError, match="not an optional node"):
+        parse_profile(dict(data, options={"x": {"set": ["a.p"], "enables": "a"}}))
+    with pytest.raises(ProfileError, match="does not enable"):
+        parse_profile(dict(data, options={"x": {"set": ["c.port"]}}))
+    with pytest.raises(ProfileError, match="no optional node"):
+        apply_overrides(prof, enable=["a"])
