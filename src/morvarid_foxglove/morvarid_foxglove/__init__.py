@@ -1,0 +1,1 @@
+"""Morvarid live graph for Foxglove / Lichtblick (read-only, loopback)."""
