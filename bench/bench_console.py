@@ -9,11 +9,14 @@ Each page's ``onTelemetry`` records ``[seq, Date.now()]`` after it has updated t
 ``time.time()`` just before ``ShoreServer.broadcast_telemetry`` (one machine, one
 clock). The console's CPU is its process's user+system time over the window.
 
-Printed: median and p99 latency, messages seen, console CPU (% of one core), for the
-baseline of one page and for ``--pages`` pages, and the ratio of the two; the issue's
-targets are median <= 100 ms, p99 <= 300 ms and < 10 % of a core at 10 Hz, 20 pages.
+Printed: the load average before and after, median and p99 latency, messages seen,
+console CPU (% of one core), for the baseline of one page (``--baseline-seconds``) and
+for ``--pages`` pages (``--seconds``), the ratio of the two and the verdict against the
+issue's targets: median <= 100 ms, p99 <= 300 ms and < 10 % of a core at 10 Hz, 20
+pages. Chromium runs with its background throttling off: each of the 20 watchers has
+their page in front of them, none is a hidden tab. About 80 s in all (load 1-2).
 
-    .venv/bin/python bench/bench_console.py [--pages 20] [--seconds 30] [--rate 10]
+    .venv/bin/python bench/bench_console.py [--pages 20] [--seconds 20] [--baseline-seconds 10] [--rate 10]
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -29,6 +33,10 @@ import psutil
 from morvarid_console.testing import ConsoleProcess, FakeBoat, browser, wait_js
 
 SECRET = b"bench-console-secret-0123456789"
+# no deprioritising of pages chromium takes for background ones (each watcher has theirs
+# in front of them)
+THROTTLING_OFF = ["--disable-background-timer-throttling", "--disable-renderer-backgrounding",
+                  "--disable-backgrounding-occluded-windows"]  # fmt: skip
 
 
 def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, str]:
@@ -43,6 +51,7 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
         contexts.append(ctx)
         opened.append(page)
         url = con.next_login(url)
+    print(f"  {pages} page(s) open, waiting for their first updates", file=sys.stderr, flush=True)
     for p in opened:
         wait_js(p, "window.morvarid.domUpdates.length > 10", 60)
     for p in opened:
@@ -83,7 +92,8 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pages", type=int, default=20)
-    ap.add_argument("--seconds", type=float, default=30.0)
+    ap.add_argument("--seconds", type=float, default=20.0, help="s measured with --pages pages")
+    ap.add_argument("--baseline-seconds", type=float, default=10.0, help="s with one page")
     ap.add_argument("--rate", type=float, default=10.0)
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench-console-"))
@@ -93,18 +103,24 @@ def main() -> int:
     boat = FakeBoat(SECRET, rate=args.rate)
     con = ConsoleProcess(f"127.0.0.1:{boat.port}", "--secret-file", str(secret),
                          "--listen", "127.0.0.1:0", log=tmp / "console.log")  # fmt: skip
+    load0 = os.getloadavg()
+    t0 = time.monotonic()
     try:
         url = con.wait_login()
         rows = []
-        with browser() as b:
-            for n in (1, args.pages):
-                row, url = measure(b, boat, con, url, n, args.seconds)
+        with browser(THROTTLING_OFF) as b:
+            for n, secs in ((1, args.baseline_seconds), (args.pages, args.seconds)):
+                row, url = measure(b, boat, con, url, n, secs)
                 rows.append(row)
     finally:
         con.stop()
         boat.stop()
+    load1 = os.getloadavg()
     print(f"console telemetry latency, shore link publish -> page DOM update, {args.rate:g} Hz, "
-          f"loopback, {args.seconds:g} s each (simulated telemetry):")  # fmt: skip
+          f"loopback, {args.baseline_seconds:g} s with 1 page, {args.seconds:g} s with "
+          f"{args.pages} (simulated telemetry; {time.monotonic() - t0:.0f} s in all):")  # fmt: skip
+    print(f"  load average (1, 5, 15 min) before {_load(load0)}, after {_load(load1)} "
+          f"on {os.cpu_count()} cores")  # fmt: skip
     for r in rows:
         print(
             f"  {r['pages']:3d} page(s): median {r['median']:6.1f} ms  p99 {r['p99']:6.1f} ms  "
@@ -120,8 +136,16 @@ def main() -> int:
         f"p99 {many['p99'] / one['p99']:.2f}, CPU {many['cpu'] / max(one['cpu'], 1e-9):.2f}"
     )
     ok = many["median"] <= 100 and many["p99"] <= 300 and many["cpu"] < 10
-    print(f"  targets (median <= 100 ms, p99 <= 300 ms, CPU < 10 %): {'met' if ok else 'NOT met'}")
+    print(
+        f"  verdict at {many['pages']} pages: median {many['median']:.1f} ms (<= 100), "
+        f"p99 {many['p99']:.1f} ms (<= 300), CPU {many['cpu']:.1f} % (< 10): "
+        f"{'targets MET' if ok else 'targets NOT met'} (load average {load1[0]:.2f})"
+    )
     return 0
+
+
+def _load(avg) -> str:
+    return "/".join(f"{x:.2f}" for x in avg)
 
 
 if __name__ == "__main__":

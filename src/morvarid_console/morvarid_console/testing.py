@@ -75,11 +75,11 @@ class ConsoleProcess:
 
 
 @contextmanager
-def browser():
+def browser(args=()):
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", *args])
         try:
             yield b
         finally:
