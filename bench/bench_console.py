@@ -4,10 +4,12 @@ A ``FakeBoat`` (the shore link's real ``ShoreServer``, telemetry messages built 
 ``telemetry_message`` at ``--rate`` Hz from a thread, simulated values, no ROS) stands
 for the boat; ``morvarid console`` runs as a subprocess on loopback; Debian's chromium
 (Playwright, ``executable_path``) opens each page in a browser context of its own (a login each).
-Each page's ``onTelemetry`` records ``[seq, Date.now()]`` after it has updated the DOM
-(``window.morvarid.domUpdates``); the latency of a message is that time minus the
+Each page's ``onTelemetry`` records ``[seq, Date.now(), ms spent]`` after it has updated
+the DOM (``window.morvarid.domUpdates``); the latency of a message is that time minus the
 ``time.time()`` just before ``ShoreServer.broadcast_telemetry`` (one machine, one
-clock). The console's CPU is its process's user+system time over the window.
+clock); the ms spent is the page's own time in that update (JS and DOM writes), the
+rest of the latency is waiting (sockets, the renderer's main thread, the CPU). The
+console's CPU is its process's user+system time over the window.
 
 Printed: the load average before and after, median and p99 latency, messages seen,
 console CPU (% of one core), for the baseline of one page (``--baseline-seconds``) and
@@ -44,16 +46,21 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
     ``pages`` people watching: the pages of one window but the front one are throttled
     by chromium (they stopped updating in a first try)."""
     contexts, opened = [], []
+    t_open = time.monotonic()
     for _ in range(pages):
         ctx = b.new_context()
         page = ctx.new_page()
-        page.goto(url)
+        # on to the next login once this one is redeemed (the console prints the next
+        # token): the pages load side by side, not one after the other
+        page.goto(url, wait_until="commit", timeout=120_000)
         contexts.append(ctx)
         opened.append(page)
-        url = con.next_login(url)
-    print(f"  {pages} page(s) open, waiting for their first updates", file=sys.stderr, flush=True)
+        url = con.next_login(url, timeout=60)
     for p in opened:
-        wait_js(p, "window.morvarid.domUpdates.length > 10", 60)
+        p.wait_for_load_state("load", timeout=120_000)
+        wait_js(p, "window.morvarid.domUpdates.length > 10", 120)
+    print(f"  {pages} page(s) open and updating after {time.monotonic() - t_open:.0f} s",
+          file=sys.stderr, flush=True)  # fmt: skip
     for p in opened:
         p.evaluate("() => { window.morvarid.domUpdates.length = 0; }")
     proc = psutil.Process(con.proc.pid)
@@ -63,19 +70,21 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
     c1, t1 = proc.cpu_times(), time.monotonic()
     seq1 = boat.seq
     closed = sum(p.evaluate("() => window.morvarid.reconnects || 0") for p in opened)
-    lat = []
+    lat, cost = [], []  # latency; the page's own time in its update (JS + DOM writes)
     per_page = []
     for p in opened:
         ups = p.evaluate("() => window.morvarid.domUpdates")
         per_page.append(len(ups))
-        for seq, t_dom in ups:
+        for seq, t_dom, spent in ups:
             if seq0 < seq <= seq1 and seq in boat.published:
                 lat.append(t_dom - 1000.0 * boat.published[seq])
+                cost.append(spent)
     status = opened[0].evaluate("async () => (await fetch('/status')).json()")
     for ctx in contexts:
         ctx.close()
     cpu = (c1.user - c0.user + c1.system - c0.system) / (t1 - t0)
     lat.sort() if lat else lat.append(float("nan"))
+    cost.sort() if cost else cost.append(float("nan"))
     return {
         "status": status,
         "pages": pages,
@@ -84,6 +93,8 @@ def measure(b, boat, con, url: str, pages: int, seconds: float) -> tuple[dict, s
         "median": statistics.median(lat),
         "p99": lat[min(len(lat) - 1, int(0.99 * len(lat)))],
         "cpu": 100.0 * cpu,
+        "cost": statistics.median(cost),
+        "cost99": cost[min(len(cost) - 1, int(0.99 * len(cost)))],
         "per_page": per_page,
         "closed": closed,
     }, url
@@ -125,7 +136,8 @@ def main() -> int:
         print(
             f"  {r['pages']:3d} page(s): median {r['median']:6.1f} ms  p99 {r['p99']:6.1f} ms  "
             f"({r['seen']} updates of {r['sent']} messages x {r['pages']} pages)  "
-            f"console CPU {r['cpu']:4.1f} % of a core"
+            f"console CPU {r['cpu']:4.1f} % of a core; the page's own update "
+            f"{r['cost']:.2f} ms median, {r['cost99']:.2f} ms p99"
         )
     print("  updates per page:", [r["per_page"] for r in rows])
     print("  WebSocket reconnects of the pages:", [r["closed"] for r in rows])

@@ -6,7 +6,7 @@
   const state = {
     page: null, you: false, holder: null, link: null, path: null, tel: null,
     trail: [], req: 0, picking: 0, alerts: {}, history: [],
-    domUpdates: [],   // [telemetry seq, Date.now()] of each DOM update (bench_console.py)
+    domUpdates: [],   // [telemetry seq, Date.now(), ms spent] of each DOM update (bench_console.py)
   };
   window.morvarid = state;
 
@@ -152,6 +152,7 @@
   }
   let heading = null;
   function onTelemetry(t) {
+    const t0 = performance.now();
     state.tel = t;
     show("t-lat", fmt(t.lat, 7, "°"));
     show("t-lon", fmt(t.lon, 7, "°"));
@@ -205,7 +206,7 @@
     drawObstacles(t.obstacles);
     highlightActive();
     checkAlerts();
-    state.domUpdates.push([t.seq, Date.now()]);
+    state.domUpdates.push([t.seq, Date.now(), performance.now() - t0]);
     if (state.domUpdates.length > 5000) state.domUpdates.splice(0, 1000);
   }
 
