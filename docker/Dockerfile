@@ -25,7 +25,7 @@ ENV DEBIAN_FRONTEND=noninteractive \
 ARG MORVARID_PIP_KEYS="python3-rosbags-pip mcap-ros2-support"
 # gsw (TEOS-10, morvarid_bathy) has no rosdep key at all (test/data/rosdep_keys.yaml
 # no_rosdep_key): it is installed here only, as is playwright (the console's browser tests).
-ARG MORVARID_PIP_PACKAGES="rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0 gsw==3.6.23 playwright==1.65.2"
+ARG MORVARID_PIP_PACKAGES="rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0 gsw==3.6.23 playwright==1.65.2 foxglove-sdk==0.30.3 protobuf==7.37.1"
 
 WORKDIR /opt/morvarid_ws
 COPY src/ src/

@@ -14,11 +14,11 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <!-- foxglove-sdk from PyPI (requirements.lock): no rosdep key -->
+  <!-- foxglove-sdk, and protobuf for the tests, from PyPI: no rosdep key
+       (src/morvarid_bringup/test/data/rosdep_keys.yaml, no_rosdep_key) -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-aiohttp</test_depend>
-  <test_depend>python3-protobuf</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

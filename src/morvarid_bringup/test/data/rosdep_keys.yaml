@@ -159,6 +159,22 @@ no_rosdep_key:
     looked_for: >-
       not looked up in rosdep/python.yaml when it was added (the console's browser tests
       only; it drives Debian's chromium, never a browser it downloads).
+  foxglove-sdk:
+    pip: [foxglove-sdk]
+    imports: [foxglove]
+    used_by: [morvarid_foxglove]
+    looked_for: >-
+      not looked up in rosdep/python.yaml when it was added (2026-12-22); the SDK ships
+      only on PyPI (an abi3 manylinux wheel), and foxglove_bridge, the ROS package built
+      on it, is C++.
+  protobuf:
+    pip: [protobuf]
+    imports: [google]
+    used_by: [morvarid_foxglove]
+    looked_for: >-
+      not looked up in rosdep/python.yaml when it was added (2026-12-22); Debian has
+      python3-protobuf, so a verified python3-protobuf key may replace this entry
+      (morvarid_foxglove's tests decode the SDK's protobuf messages with it).
 
 # ROS 2 Jazzy packages released in jazzy/distribution.yaml: rosdep resolves them to
 # ros-jazzy-<name with dashes>. The PyPI wheels this venv uses provide the same ones.
