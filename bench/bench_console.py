@@ -16,7 +16,8 @@ console CPU (% of one core), for the baseline of one page (``--baseline-seconds`
 for ``--pages`` pages (``--seconds``), the ratio of the two and the verdict against the
 issue's targets: median <= 100 ms, p99 <= 300 ms and < 10 % of a core at 10 Hz, 20
 pages. Chromium runs with its background throttling off: each of the 20 watchers has
-their page in front of them, none is a hidden tab. 30 s of measuring plus the start and the pages opening (printed at the end).
+their page in front of them, none is a hidden tab. 30 s of measuring plus the start and
+the pages opening (the total is printed).
 
     .venv/bin/python bench/bench_console.py [--pages 20] [--seconds 20] [--baseline-seconds 10] [--rate 10]
 """
