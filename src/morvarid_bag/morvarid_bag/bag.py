@@ -18,12 +18,14 @@ import importlib
 import json
 import os
 import re
+import struct
 import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+from mcap.records import MessageIndex as _MessageIndex
 from morvarid_common import contract
 
 METADATA_FILE = "metadata.yaml"
@@ -344,6 +346,9 @@ def _custom_from_mcap_records(records: dict[str, dict]) -> dict:
 # ---------------------------------------------------------------------------------------
 # Writer
 # ---------------------------------------------------------------------------------------
+_MESSAGE = struct.Struct("<BQHIQQ")  # an MCAP Message record's opcode, length, header
+
+
 class _McapFile:
     """One open ``.mcap`` of a bag, with its own ids and statistics."""
 
@@ -579,6 +584,80 @@ class BagWriter:
             r.end_ns = max(r.end_ns, log_ns)
         r.count += 1
         rec.count += 1
+
+    def write_many(self, entries) -> None:
+        """Append serialised messages ``[(topic, log_ns, data), ...]`` in their order.
+
+        The same file, byte for byte, as ``write()`` for each (test_bag_write_many), but
+        without the ``mcap`` writer's per-message record objects (8 us a message; the
+        ingest writes millions): the message records go straight into mcap's chunk
+        builder with one precompiled struct, and mcap closes the chunks. mcap 1.6 has no
+        batch API, so this uses its writer's private chunk builder and statistics
+        (pinned in requirements.lock). A writer that splits files takes ``write()``.
+        """
+        if self.closed:
+            raise BagError("bag is closed")
+        if self.split_size or self.split_duration_ns:
+            for topic, log_ns, data in entries:
+                self.write(topic, log_ns, data)
+            return
+        f = self._file
+        w = f.writer
+        cb = w._Writer__chunk_builder  # noqa: SLF001 - see the docstring
+        stats = w._Writer__statistics  # noqa: SLF001
+        finalize = w._Writer__maybe_finalize_chunk  # noqa: SLF001
+        buf = cb.record_writer._buffer  # noqa: SLF001
+        indices = cb.message_indices
+        counts = stats.channel_message_counts
+        channels = f.channels
+        topics = self.topics
+        interval = self.chunk_interval_ns
+        limit = w._Writer__chunk_size  # noqa: SLF001
+        r = f.record
+        pack = _MESSAGE.pack
+        for topic, log_ns, data in entries:
+            rec = topics.get(topic)
+            if rec is None:
+                raise BagError(f"topic {topic!r} was not added")
+            if f.chunk_first_ns is not None and log_ns - f.chunk_first_ns >= interval:
+                self.flush()
+                buf = cb.record_writer._buffer  # noqa: SLF001 - a new one after a chunk
+            ch = channels[topic]
+            if stats.message_count == 0:
+                stats.message_start_time = log_ns
+            elif log_ns < stats.message_start_time:
+                stats.message_start_time = log_ns
+            if log_ns > stats.message_end_time:
+                stats.message_end_time = log_ns
+            counts[ch] += 1
+            stats.message_count += 1
+            if cb.num_messages == 0:
+                cb.message_start_time = log_ns
+            elif log_ns < cb.message_start_time:
+                cb.message_start_time = log_ns
+            if log_ns > cb.message_end_time:
+                cb.message_end_time = log_ns
+            index = indices.get(ch)
+            if index is None:
+                index = indices[ch] = _MessageIndex(channel_id=ch, records=[])
+            index.records.append((log_ns, buf.tell()))
+            cb.num_messages += 1
+            buf.write(pack(5, 22 + len(data), ch, rec.count & 0xFFFFFFFF, log_ns, log_ns))
+            buf.write(data)
+            if buf.tell() > limit:
+                finalize()
+                buf = cb.record_writer._buffer  # noqa: SLF001
+            if f.chunk_first_ns is None:
+                f.chunk_first_ns = log_ns
+            f.pending += 1
+            if r.count == 0:
+                r.start_ns = r.end_ns = log_ns
+            elif log_ns < r.start_ns:
+                r.start_ns = log_ns
+            elif log_ns > r.end_ns:
+                r.end_ns = log_ns
+            r.count += 1
+            rec.count += 1
 
     def flush(self) -> None:
         """Close the pending chunk and hand everything written so far to the OS."""

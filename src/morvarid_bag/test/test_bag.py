@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from morvarid_common import contract
 
 from morvarid_bag import bag, repair, synthetic
 
@@ -281,3 +282,52 @@ def test_types_missing_from_rosbags_come_from_the_installed_msg_files(tmp_path):
     with bag.BagReader(tmp_path / "g") as r:
         ((_, t, raw),) = list(r.messages())
         assert t == 5 * 10**9 and r.decode("/goals", raw).header.frame_id == "map"
+
+
+def _write_both(tmp_path, kw, entries):
+    paths = []
+    for name, many in (("one", False), ("many", True)):
+        w = bag.BagWriter(tmp_path / name / "bag", **kw)
+        for t in (contract.GNSS_NMEA, contract.GNSS_FIX):
+            w.add_topic(t, "std_msgs/msg/String", [bag.default_qos(t)])
+        if many:
+            half = len(entries) // 2
+            w.write_many(entries[:half])
+            w.write_many(entries[half:])
+        else:
+            for topic, ns, data in entries:
+                w.write(topic, ns, data)
+        w.close()
+        paths.append(tmp_path / name / "bag")
+    return paths
+
+
+def test_bag_write_many_is_write_byte_for_byte(tmp_path):
+    """write_many (the ingest's batch path) writes the very file write() writes: across
+    size-closed chunks, time-closed chunks, times out of order, and a split writer."""
+    import random
+
+    rnd = random.Random(3)
+    topics = (contract.GNSS_NMEA, contract.GNSS_FIX)
+    entries = [
+        (
+            rnd.choice(topics),
+            10**9 + i * 7_000_000 - rnd.randrange(3) * 5_000_000,
+            bytes(rnd.randrange(256) for _ in range(rnd.randrange(1, 300))),
+        )  # fmt: skip
+        for i in range(3000)
+    ]
+    for kw in ({"chunk_size": 4096, "chunk_interval": 1e9}, {"chunk_interval": 0.5},
+               {"split_size": 20000, "chunk_interval": 0.5}):  # fmt: skip
+        sub = tmp_path / str(len(list(tmp_path.iterdir())))
+        sub.mkdir()
+        one, many = _write_both(sub, kw, entries)
+        files = sorted(p.name for p in one.iterdir())
+        assert files == sorted(p.name for p in many.iterdir())
+        assert len(files) >= 2
+        for name in files:
+            a = (one / name).read_bytes()
+            assert a == (many / name).read_bytes(), (kw, name)
+        with bag.BagReader(many) as r:
+            got = [(c, t, bytes(d)) for c, t, d in r.messages()]
+        assert sorted(got, key=lambda e: e[1]) == sorted(entries, key=lambda e: e[1])

@@ -56,8 +56,6 @@ def sha256_file(path) -> str:
 class LineSplitter:
     """Byte chunks -> physical lines (terminators removed, empty lines dropped)."""
 
-    _SPLIT = re.compile(rb"[\r\n]+")
-
     def __init__(self):
         self._tail = b""
         self.crlf = self.lf = self.cr = 0
@@ -72,7 +70,9 @@ class LineSplitter:
         self.cr -= 1 if data.endswith(b"\r") else 0  # decided with the next chunk
         self._prev_cr = data.endswith(b"\r")
         buf = self._tail + data if self._tail else data
-        parts = self._SPLIT.split(buf)
+        if b"\r" in buf:
+            buf = buf.replace(b"\r", b"\n")  # CR and CRLF: empty lines are dropped below
+        parts = buf.split(b"\n")
         self._tail = parts.pop()
         if len(self._tail) > MAX_LINE:
             self.cut_lines += 1
