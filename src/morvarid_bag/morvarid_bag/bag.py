@@ -24,8 +24,10 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import yaml
-from mcap.records import MessageIndex as _MessageIndex
+from mcap.opcode import Opcode
+from mcap.records import MessageIndex as _McapMessageIndex
 from morvarid_common import contract
 
 METADATA_FILE = "metadata.yaml"
@@ -346,7 +348,19 @@ def _custom_from_mcap_records(records: dict[str, dict]) -> dict:
 # ---------------------------------------------------------------------------------------
 # Writer
 # ---------------------------------------------------------------------------------------
+_MESSAGE_INDEX = Opcode.MESSAGE_INDEX
 _MESSAGE = struct.Struct("<BQHIQQ")  # an MCAP Message record's opcode, length, header
+
+
+class _MessageIndex(_McapMessageIndex):
+    """mcap's MessageIndex, its entries packed in one call (mcap packs two per entry)."""
+
+    def write(self, stream) -> None:
+        stream.start_record(_MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(self.records) * 16)
+        stream.write(np.asarray(self.records, dtype="<u8").tobytes())
+        stream.finish_record()
 
 
 class _McapFile:
@@ -606,50 +620,65 @@ class BagWriter:
         cb = w._Writer__chunk_builder  # noqa: SLF001 - see the docstring
         stats = w._Writer__statistics  # noqa: SLF001
         finalize = w._Writer__maybe_finalize_chunk  # noqa: SLF001
-        buf = cb.record_writer._buffer  # noqa: SLF001
+        limit = w._Writer__chunk_size  # noqa: SLF001
         indices = cb.message_indices
         counts = stats.channel_message_counts
         channels = f.channels
         topics = self.topics
         interval = self.chunk_interval_ns
-        limit = w._Writer__chunk_size  # noqa: SLF001
         r = f.record
         pack = _MESSAGE.pack
+        # the counters live in locals and are put back before mcap closes a chunk
+        buf = cb.record_writer._buffer  # noqa: SLF001
+        pos = buf.tell()
+        n_cb, cb_lo, cb_hi = cb.num_messages, cb.message_start_time, cb.message_end_time
+        n_all, lo, hi = stats.message_count, stats.message_start_time, stats.message_end_time
+        first, pending = f.chunk_first_ns, f.pending
+
+        def put_back():
+            f.pending = pending
+            cb.num_messages, cb.message_start_time, cb.message_end_time = n_cb, cb_lo, cb_hi
+            stats.message_count, stats.message_start_time = n_all, lo
+            stats.message_end_time = hi
+            f.chunk_first_ns = first
+
         for topic, log_ns, data in entries:
             rec = topics.get(topic)
             if rec is None:
+                put_back()
                 raise BagError(f"topic {topic!r} was not added")
-            if f.chunk_first_ns is not None and log_ns - f.chunk_first_ns >= interval:
+            if first is not None and log_ns - first >= interval:
+                put_back()
                 self.flush()
                 buf = cb.record_writer._buffer  # noqa: SLF001 - a new one after a chunk
+                pos, n_cb, cb_lo, cb_hi, first, pending = 0, 0, 0, 0, None, 0
             ch = channels[topic]
-            if stats.message_count == 0:
-                stats.message_start_time = log_ns
-            elif log_ns < stats.message_start_time:
-                stats.message_start_time = log_ns
-            if log_ns > stats.message_end_time:
-                stats.message_end_time = log_ns
+            if n_all == 0 or log_ns < lo:
+                lo = log_ns
+            if log_ns > hi:
+                hi = log_ns
             counts[ch] += 1
-            stats.message_count += 1
-            if cb.num_messages == 0:
-                cb.message_start_time = log_ns
-            elif log_ns < cb.message_start_time:
-                cb.message_start_time = log_ns
-            if log_ns > cb.message_end_time:
-                cb.message_end_time = log_ns
+            n_all += 1
+            if n_cb == 0 or log_ns < cb_lo:
+                cb_lo = log_ns
+            if log_ns > cb_hi:
+                cb_hi = log_ns
             index = indices.get(ch)
             if index is None:
                 index = indices[ch] = _MessageIndex(channel_id=ch, records=[])
-            index.records.append((log_ns, buf.tell()))
-            cb.num_messages += 1
-            buf.write(pack(5, 22 + len(data), ch, rec.count & 0xFFFFFFFF, log_ns, log_ns))
+            index.records.append((log_ns, pos))
+            n_cb += 1
+            n = len(data)
+            buf.write(pack(5, 22 + n, ch, rec.count & 0xFFFFFFFF, log_ns, log_ns))
             buf.write(data)
-            if buf.tell() > limit:
+            pos += 31 + n
+            if pos > limit:
+                put_back()
                 finalize()
                 buf = cb.record_writer._buffer  # noqa: SLF001
-            if f.chunk_first_ns is None:
-                f.chunk_first_ns = log_ns
-            f.pending += 1
+                pos, n_cb, cb_lo, cb_hi = 0, 0, 0, 0
+            if first is None:
+                first = log_ns
             if r.count == 0:
                 r.start_ns = r.end_ns = log_ns
             elif log_ns < r.start_ns:
@@ -658,6 +687,8 @@ class BagWriter:
                 r.end_ns = log_ns
             r.count += 1
             rec.count += 1
+            pending += 1
+        put_back()
 
     def flush(self) -> None:
         """Close the pending chunk and hand everything written so far to the OS."""

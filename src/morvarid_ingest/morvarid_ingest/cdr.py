@@ -17,7 +17,7 @@ import struct
 
 import numpy as np
 
-_HEADER = b"\x00\x01\x00\x00"
+HEADER = b"\x00\x01\x00\x00"  # CDR encapsulation: XCDR1, little endian
 _PRIMITIVE_ARRAYS = {
     "double": np.float64,
     "float": np.float32,
@@ -36,7 +36,7 @@ _PRIMITIVE_ARRAYS = {
 def string_cdr(text: str) -> bytes:
     """std_msgs/msg/String ``data=text`` as CDR bytes (latin-1 text kept byte for byte)."""
     b = text.encode("utf-8", errors="replace")
-    return _HEADER + struct.pack("<I", len(b) + 1) + b + b"\x00"
+    return HEADER + struct.pack("<I", len(b) + 1) + b + b"\x00"
 
 
 def string_from_cdr(raw: bytes) -> str:

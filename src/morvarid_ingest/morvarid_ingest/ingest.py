@@ -26,6 +26,7 @@ import calendar
 import json
 import math
 import re
+import struct
 import sys
 import time
 from collections import Counter
@@ -41,7 +42,7 @@ from morvarid_common.framing import (
     tag_block,
 )
 
-from . import cdr, logfmt
+from . import cdr, logfmt, scan
 from .devices import SONARS, DeviceMap, DeviceMapError
 from .timeline import GnssClock, Timeline
 
@@ -57,6 +58,8 @@ RAW_TOPIC = {
 TIMED = {"GGA": 1, "RMC": 1, "GLL": 5, "ZDA": 1, "GNS": 1, "GST": 1}
 _START = re.compile(rb"[$!\\]")
 _STRING = "std_msgs/msg/String"
+_CDR_HEADER = cdr.HEADER
+_U32 = struct.Struct("<I")
 CHUNK = 1 << 20
 CHUNK_INTERVAL = 1e9  # s of log time: never (see Ingest)
 
@@ -110,15 +113,24 @@ class Settings:
         return dict(self.__dict__)
 
 
-class _Line:
-    __slots__ = ("device", "text", "raw_topic", "rules", "fields")
+class _Kind:
+    """What a sentence head (``$GPGGA``) is: its device, type, topic, rules, counts.
 
-    def __init__(self, device, text, raw_topic, rules=(), fields=None):
-        self.device = device
-        self.text = text
-        self.raw_topic = raw_topic
-        self.rules = rules
-        self.fields = fields
+    One per distinct head, cached, so a line costs one dict look-up, not a device
+    look-up, a DeviceStats and three Counters; the counts are summed in ``summary``."""
+
+    __slots__ = ("dev", "address", "formatter", "talker", "timed", "stats", "raw_topic",
+                 "rules", "tag", "n", "ready")  # fmt: skip
+
+    def __init__(self, dev, address, formatter, talker, timed, stats, raw_topic, rules, tag):
+        self.dev, self.address, self.formatter, self.talker = dev, address, formatter, talker
+        self.timed, self.stats, self.raw_topic, self.rules = timed, stats, raw_topic, rules
+        self.tag = tag
+        self.n = 0
+        self.ready = False  # its raw topic added to the bag
+
+
+_GARBAGE = object()  # a head that is no address
 
 
 class Ingest:
@@ -149,8 +161,8 @@ class Ingest:
 
             self.reparser = Reparser()
         self.clock = GnssClock(self._date_midnight(s.date))
-        self.timeline = Timeline(self._emit, s.gap, s.resync, s.max_pending)
-        self._field_out: list = []
+        self.timeline = Timeline(None, s.gap, s.resync, s.max_pending)
+        self._kinds: dict = {}
         self._tod_prefix_midnight: float | None = None
 
     @staticmethod
@@ -193,14 +205,12 @@ class Ingest:
                 data = stream.read(CHUNK)
                 if not data:
                     break
-                for line in splitter.feed(data):
-                    self._line(line)
+                self._lines(splitter.feed(data))
                 done += len(data)
                 if self.progress is not None:
                     pos = raw.tell() if raw is not None and gz else done
                     self.progress(path.name, min(pos, size), size)
-            for line in splitter.finish():
-                self._line(line)
+            self._lines(splitter.finish())
         info["lines"] = self.glob["lines"] - lines_before
         info["line_endings"] = splitter.endings()
         if sum(1 for v in splitter.endings().values() if v) > 1:
@@ -232,6 +242,50 @@ class Ingest:
             except ValueError:
                 continue
         return None
+
+    def _lines(self, lines: list[bytes]) -> None:
+        """A block of physical lines: the plain valid sentences (``scan``, most of a log)
+        straight to ``_accept``, the others through ``_line``; then the bag writes."""
+        slow = self._line
+        kinds = self._kinds
+        accept = self._accept
+        n_plain = 0
+        for line, plain in zip(lines, scan.plain_lines(lines), strict=True):
+            if not plain:
+                slow(line)
+                continue
+            n_plain += 1
+            text = line.decode("ascii")
+            c = text.find(",")
+            head = text[:c] if c >= 0 else text[:-3]
+            kind = kinds.get(head)
+            if kind is None:
+                kind = self._kind(head)
+            if kind is _GARBAGE:
+                self._reject("unknown", "garbage", text)
+            else:
+                accept(text, kind, c, len(text) - 3, None, None)
+        self.glob["lines"] += n_plain
+        self._drain()
+
+    def _kind(self, head: str):
+        start, address = head[0], head[1:].upper()
+        if not (address.isascii() and address.isalnum() and 2 <= len(address) <= 12):
+            self._kinds[head] = _GARBAGE
+            return _GARBAGE
+        dev = self.devmap.device(address, start)
+        proprietary = address[0] == "P" and not address[1].isdigit()
+        plain = len(address) == 5 and start == "$" and not proprietary
+        formatter = address[2:] if plain else address
+        if dev in SONARS:
+            tag, raw_topic = tag_block(dev.split("_", 1)[1]), contract.SONAR_NMEA
+        else:
+            tag, raw_topic = "", RAW_TOPIC.get(dev)
+        kind = _Kind(dev, address, formatter, address[:2] if plain else "",
+                     formatter in TIMED and dev == "gnss", self._dev(dev), raw_topic,
+                     self.devmap.field_rules(address), tag)  # fmt: skip
+        self._kinds[head] = kind
+        return kind
 
     def _line(self, line: bytes) -> None:
         g = self.glob
@@ -298,15 +352,16 @@ class Ingest:
         if frame.reject is not None:  # over the assembler's 4096 characters
             self._reject("unknown", "too_long", text)
             return
-        start = text[0]
         cs = split_checksum(text)
         payload = cs.payload
         comma = payload.find(",")
-        address = (payload if comma < 0 else payload[:comma]).upper()
-        if not (address.isascii() and address.isalnum() and 2 <= len(address) <= 12):
+        head = text[0] + (payload if comma < 0 else payload[:comma])
+        kind = self._kinds.get(head)
+        if kind is None:
+            kind = self._kind(head)
+        if kind is _GARBAGE:
             self._reject("unknown", "garbage", text)
             return
-        dev = self.devmap.device(address, start)
         if cs.status != "ok":
             if cs.status == "missing" and self.settings.accept_missing_checksum:
                 pass
@@ -314,35 +369,36 @@ class Ingest:
                 reason = {"bad": "bad_checksum", "missing": "no_checksum"}.get(
                     cs.status, "truncated"
                 )
-                self._reject(dev, reason, text)
+                self._reject(kind.dev, reason, text)
                 return
         if not (payload.isascii() and payload.isprintable()):
-            self._reject(dev, "garbage", text)
+            self._reject(kind.dev, "garbage", text)
             return
-        if dev == "ignore":
-            self._dev("ignore").sentences += 1
+        c = comma + 1 if comma >= 0 else -1
+        self._accept(text, kind, c, 1 + len(payload), frame.tag, own_prefix)
+
+    def _accept(self, text: str, kind: _Kind, c: int, star: int, tag, own) -> None:
+        """A checked sentence (``text[c]`` its first comma, -1 if none; ``text[star]``
+        the end of its payload): counted, timed, queued on the time line."""
+        if kind.dev == "ignore":
+            kind.n += 1
             return
-        own = own_prefix
         dup_key = None
-        proprietary = address[0] == "P" and not address[1].isdigit()
-        formatter = (
-            address[2:] if len(address) == 5 and start == "$" and not proprietary else address
-        )
-        if own is None and frame.tag:
-            t_tag, ok = logfmt.tag_time(frame.tag)
+        if own is None and tag:
+            t_tag, ok = logfmt.tag_time(tag)
             self.glob["tag_blocks"] += 1
             if not ok:
                 self.quirks["bad_tag_checksum"] += 1
             own = t_tag
         fields = None
-        if formatter in TIMED and dev == "gnss":
-            fields = payload.split(",")[1:]
-            gnss_t = self._gnss_time(formatter, fields)
+        if kind.timed:
+            fields = text[c + 1 : star].split(",") if c >= 0 else []
+            gnss_t = self._gnss_time(kind.formatter, fields)
             if gnss_t is not None:
-                dup_key = address
+                dup_key = kind.address
                 if own is None:
                     own = gnss_t
-        st = self._dev(dev)
+        st = kind.stats
         if len(text) > NMEA_MAX_LENGTH:
             st.over_82 += 1
             self.quirks["over_82_chars"] += 1
@@ -350,20 +406,11 @@ class Ingest:
             st.repeated_sentences += 1
             self.quirks["repeated_sentences"] += 1
         st.last_text = text
-        st.sentences += 1
-        st.types[formatter] += 1
-        if len(address) == 5 and not proprietary and start == "$":
-            st.talkers[address[:2]] += 1
-        if dev in SONARS:
-            text = tag_block(dev.split("_", 1)[1]) + text
-            raw_topic = contract.SONAR_NMEA
-        else:
-            raw_topic = RAW_TOPIC[dev]
-        rules = self.devmap.field_rules(address)
-        if rules and fields is None:
-            fields = payload.split(",")[1:]
-        item = _Line(dev, text, raw_topic, rules, fields)
-        quirk = self.timeline.add(item, own, dup_key)
+        kind.n += 1
+        if kind.rules and fields is None:
+            fields = text[c + 1 : star].split(",") if c >= 0 else []
+        quirk = self.timeline.add((kind, kind.tag + text if kind.tag else text, fields), own,
+                                  dup_key)  # fmt: skip
         if quirk:
             self._quirk(st, quirk)
 
@@ -413,27 +460,40 @@ class Ingest:
         self.quirks[reason] += 1
 
     # -- output ---------------------------------------------------------------------
-    def _emit(self, t: float, item: _Line) -> None:
-        ns = int(round(t * 1e9))
-        self._topic(item.raw_topic, _STRING)
-        self.writer.write(item.raw_topic, ns, cdr.string_cdr(item.text))
-        st = self.devices[item.device]
-        st.last_t = t
-        if self.reparser is None:
+    def _drain(self) -> None:
+        """The lines the time line has placed -> raw (and parsed) messages -> the bag."""
+        placed = self.timeline.placed
+        if not placed:
             return
-        dev = "sonar" if item.device in SONARS else item.device
-        if dev in ("gnss", "compass", "imu", "sonar"):
-            for topic, msg in self.reparser.feed(dev, item.text, t):
-                self._write_msg(topic, msg, ns)
-        for rule in item.rules:
-            if rule.applies(item.fields):
-                for topic, msg in self._field_messages(rule, item.fields, t):
-                    self._write_msg(topic, msg, ns)
+        self.timeline.placed = []
+        out: list = []
+        add = out.append
+        reparser = self.reparser
+        pack = _U32.pack
+        for t, (kind, text, fields) in placed:
+            ns = int(round(t * 1e9))
+            if not kind.ready:
+                self._topic(kind.raw_topic, _STRING)
+                kind.ready = True
+            b = text.encode("utf-8", errors="replace")
+            add((kind.raw_topic, ns, _CDR_HEADER + pack(len(b) + 1) + b + b"\x00"))
+            kind.stats.last_t = t
+            if reparser is None:
+                continue
+            dev = "sonar" if kind.dev in SONARS else kind.dev
+            if dev in ("gnss", "compass", "imu", "sonar"):
+                for topic, msg in reparser.feed(dev, text, t):
+                    self._write_msg(topic, msg, ns, add)
+            for rule in kind.rules:
+                if rule.applies(fields):
+                    for topic, msg in self._field_messages(rule, fields, t):
+                        self._write_msg(topic, msg, ns, add)
+        self.writer.write_many(out)
 
-    def _write_msg(self, topic: str, msg, ns: int) -> None:
+    def _write_msg(self, topic: str, msg, ns: int, add) -> None:
         msgtype = cdr._msgtype_of(msg)
         self._topic(topic, msgtype)
-        self.writer.write(topic, ns, cdr.ros_to_cdr(msg, msgtype))
+        add((topic, ns, cdr.ros_to_cdr(msg, msgtype)))
         if topic == contract.GNSS_FIX and msg.status.status >= 0:
             self.fixes += 1
             if self.datum is None and math.isfinite(msg.latitude):
@@ -444,7 +504,22 @@ class Ingest:
 
         return fieldmap.messages(rule, fields, t, self.reparser)
 
+    def _merge_kinds(self) -> None:
+        """The per-head counts -> each device's sentences, types and talkers."""
+        for st in self.devices.values():
+            st.sentences, st.types, st.talkers = 0, Counter(), Counter()
+        for kind in self._kinds.values():
+            if kind is _GARBAGE or not kind.n:
+                continue
+            st = kind.stats
+            st.sentences += kind.n
+            if kind.dev != "ignore":
+                st.types[kind.formatter] += kind.n
+                if kind.talker:
+                    st.talkers[kind.talker] += kind.n
+
     def summary(self) -> dict:
+        self._merge_kinds()
         rep = {}
         if self.reparser is not None:
             for key, core in self.reparser.cores.items():
@@ -480,6 +555,7 @@ class Ingest:
 
     def close(self) -> dict:
         self.timeline.finish()
+        self._drain()
         if not self.timeline.first_epoch or self.timeline.first_epoch == self.timeline.start:
             if not any(k.startswith("prefix_") for k in self.glob) and self.clock.last is None:
                 self.quirks["no_time"] += 1

@@ -34,17 +34,19 @@ EPS = 1e-6
 
 
 class Timeline:
-    """``add(item, own, dup_key)`` -> items placed so far via ``emit(t, item)``."""
+    """``add(item, own, dup_key)`` -> items placed so far via ``emit(t, item)``, or, with
+    ``emit=None``, appended as ``(t, item)`` to ``placed`` (the caller takes them)."""
 
     def __init__(
         self,
-        emit: Callable,
+        emit: Callable | None,
         gap: float = 2.0,
         resync: float = 10.0,
         max_pending: int = 20000,
         start: float = 1.0,
     ):
         self.emit = emit
+        self.placed: list = []
         self.gap = float(gap)
         self.resync = float(resync)
         self.max_pending = int(max_pending)
@@ -67,7 +69,10 @@ class Timeline:
         if self.last_t is not None and t <= self.last_t:
             t = self.last_t + EPS
         self.last_t = t
-        self.emit(t, item)
+        if self.emit is None:
+            self.placed.append((t, item))
+        else:
+            self.emit(t, item)
 
     def _flush(self, until: float | None) -> None:
         """Place the pending lines of the current epoch, up to ``until``."""
@@ -77,8 +82,19 @@ class Timeline:
         e = self.epoch
         span = None if until is None else until - e
         step = span / len(items) if span is not None and 0 < span <= self.gap else 1e-3
-        for k, item in enumerate(items):
-            self._place(e + k * step, item)
+        if self.emit is not None:
+            for k, item in enumerate(items):
+                self._place(e + k * step, item)
+        else:  # the ingest's batch path: _place inlined
+            last = self.last_t
+            add = self.placed.append
+            for k, item in enumerate(items):
+                t = e + k * step
+                if last is not None and t <= last:
+                    t = last + EPS
+                last = t
+                add((t, item))
+            self.last_t = last
         if until is None:
             self.epoch = self.last_t
 
