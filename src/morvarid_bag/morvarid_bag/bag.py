@@ -34,6 +34,7 @@ METADATA_FILE = "metadata.yaml"
 ROS_DISTRO = "jazzy"
 ROSBAG2_VERSION = 9
 SOURCE_KEY = "morvarid.source"
+DATUM_KEY = "morvarid.datum"  # custom_data: the map datum LAT,LON a field bag was ingested in
 CUSTOM_RECORD = "morvarid"
 RESUME_RECORD = "morvarid.resume"  # in the first file a restarted recorder writes
 GAPS_KEY = "morvarid.gaps"  # custom_data: JSON list of the recording's gaps (restarts)
@@ -329,6 +330,29 @@ def read_metadata(bag_dir) -> dict:
         return doc["rosbag2_bagfile_information"]
     except Exception as exc:
         raise BagError(f"{path}: not a rosbag2 metadata file ({exc})") from exc
+
+
+def parse_datum(custom: dict) -> tuple[float, float, float] | None:
+    """The ``morvarid.datum`` label (``LAT,LON``: what ``morvarid ingest`` chose) of a
+    bag's custom_data as (lat, lon, 0.0), or None when it has none (or a bad one)."""
+    v = custom.get(DATUM_KEY)
+    if not v:
+        return None
+    try:
+        lat, lon = (float(p) for p in str(v).split(",")[:2])
+    except ValueError:
+        return None
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+        return None
+    return lat, lon, 0.0
+
+
+def bag_datum(path) -> tuple[float, float, float] | None:
+    """``parse_datum`` of the bag at ``path`` (a directory or one of its files)."""
+    try:
+        return parse_datum(read_metadata(bag_dir(path)).get("custom_data") or {})
+    except BagError:
+        return None
 
 
 def _custom_from_mcap_records(records: dict[str, dict]) -> dict:

@@ -78,6 +78,30 @@ def profile_options(profile) -> argparse.ArgumentParser:
     return p
 
 
+def bag_datum_sets(profile, values: dict, sets: list[str], out=None) -> list[str]:
+    """``--set ekf.datum_*`` from the bag's ``morvarid.datum`` (a field bag's, written by
+    ``morvarid ingest``) for a profile that plays a bag into an EKF; a datum given with
+    ``--set`` wins (it is applied after these). Says which datum the EKF gets."""
+    if "bag" not in values or "ekf" not in profile.nodes:
+        return []
+    from morvarid_bag import bag as bagmod
+
+    out = out or sys.stdout
+    datum = bagmod.bag_datum(values["bag"])
+    given = [s for s in sets if s.split("=", 1)[0] in ("ekf.datum_lat", "ekf.datum_lon")]
+    if given:
+        where = "the bag's " + (f"{datum[0]:.7f},{datum[1]:.7f}" if datum else "none")
+        print(f"morvarid launch: EKF datum from --set ({', '.join(given)}; {where})", file=out)
+        return []
+    if datum is None:
+        print("morvarid launch: EKF datum from its parameter file (the bag has no "
+              f"{bagmod.DATUM_KEY})", file=out)  # fmt: skip
+        return []
+    print(f"morvarid launch: EKF datum {datum[0]:.7f},{datum[1]:.7f} from the bag's "
+          f"{bagmod.DATUM_KEY}", file=out)  # fmt: skip
+    return [f"ekf.datum_lat={datum[0]!r}", f"ekf.datum_lon={datum[1]!r}"]
+
+
 def load_launch_profile(args: argparse.Namespace, extra: list[str]):
     """The profile with its own options and the command-line overrides applied."""
     from .profiles import ProfileError, apply_overrides, bind_arguments, load_profile
@@ -106,7 +130,7 @@ def load_launch_profile(args: argparse.Namespace, extra: list[str]):
             sets += opt.to_sets(value)
     return apply_overrides(
         profile,
-        sets + args.sets,
+        bag_datum_sets(profile, values, sets + args.sets) + sets + args.sets,
         args.remaps,
         args.without,
         args.only,

@@ -50,6 +50,13 @@ ekf:
     init_current_sigma: 0.3  # initial water current sigma per axis, m/s
     init_thrust_bias_sigma: [0.05, 0.05, 0.05]  # initial thrust-line bias sigma: k_u (gain), k_v (sin of the misalignment), k_r (m)
     init_sync_s: 0.5  # heading/velocity older than this is not used to init, s
+    init_heading_from_cog: true  # with no compass heading ever received, start from the course over ground once init_cog_samples GNSS courses (gnss/vel, or fixes init_cog_distance apart) at init_cog_min_speed or more agree within init_cog_spread_deg
+    init_cog_min_speed: 0.5  # speed over ground for a course to count, m/s
+    init_cog_distance: 5.0  # fixes at least this far apart give a course, m
+    init_cog_samples: 3  # agreeing courses needed to start from the course
+    init_cog_spread_deg: 20.0  # largest course difference from their mean, deg
+    init_cog_window_s: 10.0  # courses older than this are not used, s
+    init_cog_sigma_deg: 30.0  # heading sigma of a start from the course (drift, leeway, current), deg
     gate_gnss: 13.82  # chi-square gate of GNSS position (2 dof)
     gate_gnss_vel: 13.82  # chi-square gate of GNSS velocity (2 dof)
     gate_compass: 10.83  # chi-square gate of compass heading (1 dof)

@@ -134,6 +134,20 @@ class EkfConfig:
         "initial thrust-line bias sigma: k_u (gain), k_v (sin of the misalignment), k_r (m)",
     )
     init_sync_s: float = param(0.5, "heading/velocity older than this is not used to init, s")
+    init_heading_from_cog: bool = param(
+        True,
+        "with no compass heading ever received, start from the course over ground once "
+        "init_cog_samples GNSS courses (gnss/vel, or fixes init_cog_distance apart) at "
+        "init_cog_min_speed or more agree within init_cog_spread_deg",
+    )
+    init_cog_min_speed: float = param(0.5, "speed over ground for a course to count, m/s")
+    init_cog_distance: float = param(5.0, "fixes at least this far apart give a course, m")
+    init_cog_samples: int = param(3, "agreeing courses needed to start from the course")
+    init_cog_spread_deg: float = param(20.0, "largest course difference from their mean, deg")
+    init_cog_window_s: float = param(10.0, "courses older than this are not used, s")
+    init_cog_sigma_deg: float = param(
+        30.0, "heading sigma of a start from the course (drift, leeway, current), deg"
+    )
     # ---------------------------------------------------------------- gating
     gate_gnss: float = param(13.82, "chi-square gate of GNSS position (2 dof)")
     gate_gnss_vel: float = param(13.82, "chi-square gate of GNSS velocity (2 dof)")
@@ -179,6 +193,11 @@ class EkfConfig:
             "init_yaw_rate_sigma",
             "init_current_sigma",
             "init_sync_s",
+            "init_cog_min_speed",
+            "init_cog_distance",
+            "init_cog_spread_deg",
+            "init_cog_window_s",
+            "init_cog_sigma_deg",
             "gate_gnss",
             "gate_gnss_vel",
             "gate_compass",
@@ -231,7 +250,7 @@ class EkfConfig:
         v = list(self.q_thrust_bias)
         if len(v) != 3 or not all(math.isfinite(x) and x >= 0 for x in v):
             raise ValueError(f"q_thrust_bias must be 3 finite numbers >= 0, got {v}")
-        for name in ("gnss_reinit_after", "compass_reinit_after"):
+        for name in ("gnss_reinit_after", "compass_reinit_after", "init_cog_samples"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1")
         if not -90.0 <= self.datum_lat <= 90.0 or not -180.0 <= self.datum_lon <= 180.0:

@@ -100,6 +100,7 @@ class EkfNode(Node):
         cfg = self.cfg
         self.est = Estimator(cfg)
         self._datum = (cfg.datum_lat, cfg.datum_lon, cfg.datum_alt)
+        self.get_logger().info(f"map datum {cfg.datum_lat:.7f}, {cfg.datum_lon:.7f}")
         self._port = 0.0
         self._stbd = 0.0
         self.future_rejected = 0
@@ -169,6 +170,8 @@ class EkfNode(Node):
         ):
             cov = np.array([[c[0], c[1]], [c[3], c[4]]])
         outcome = self.est.process(GnssFix(t, e, n, cov))
+        if outcome == INITIALIZED:
+            self.get_logger().info(f"started, heading from the {self.est.init_source}")
         if self.node_cfg.publish_on_gnss and outcome in _FIX_TAKEN:
             # the state just after the update (state_at does not predict backwards: at
             # the fix time in order, at the filter time after a re-filter)
@@ -319,8 +322,15 @@ class EkfNode(Node):
             P = est.P
             values["position_std_m"] = f"{math.sqrt(P[X, X] + P[Y, Y]):.3f}"
             values["heading_std_deg"] = f"{math.degrees(math.sqrt(P[PSI, PSI])):.3f}"
+            values["started_from"] = est.init_source
         if not est.initialized:
-            level, message = WARN, "waiting for a GNSS fix and a heading"
+            level, message = (
+                WARN,
+                (
+                    "waiting for a GNSS fix and a heading"
+                    + (" (or a course over ground)" if self.cfg.init_heading_from_cog else "")
+                ),
+            )
         elif len(stale) == len(SENSORS):
             level, message = ERROR, "no sensor data: dead reckoning on the model alone"
         elif "gnss" in stale:

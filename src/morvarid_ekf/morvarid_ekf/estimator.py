@@ -148,6 +148,7 @@ class Estimator:
         self.out_of_order_rejected = 0
         self.resets = 0
         self.inits = 0
+        self.init_source = ""  # what the last start took its heading from
         self._seq = 0
         self._clear()
 
@@ -161,6 +162,8 @@ class Estimator:
         self._cmd = (0.0, 0.0)
         self._latest: dict[str, tuple] = {}
         self._pending_fix: GnssFix | None = None
+        self._courses: list[tuple[float, float]] = []  # (t, course) before the start
+        self._anchor: GnssFix | None = None  # the fix the next track course starts at
 
     def reset(self) -> None:
         """Back to uninitialised (the next fix and heading start the filter again)."""
@@ -274,8 +277,13 @@ class Estimator:
             head = self._latest.get("compass")
             if head is not None and abs(head.t - ev.t) <= self.cfg.init_sync_s:
                 return self._initialize(ev, head)
+            head = self._course_heading(ev)
+            if head is not None:
+                return self._initialize(ev, head, "course over ground")
             self._pending_fix = ev
             return STORED
+        if kind == "gnss_vel" and math.hypot(ev.ve, ev.vn) >= self.cfg.init_cog_min_speed:
+            self._courses.append((float(ev.t), math.atan2(ev.vn, ev.ve)))
         self._latest[kind] = ev
         if kind == "compass":
             fix = self._pending_fix
@@ -283,8 +291,37 @@ class Estimator:
                 return self._initialize(fix, ev)
         return STORED
 
-    def _initialize(self, fix: GnssFix, head: Heading) -> str:
+    def _course_heading(self, fix: GnssFix) -> Heading | None:
+        """A start heading from the course over ground (no compass ever received): the
+        circular mean of the last ``init_cog_samples`` courses (gnss/vel at speed, and
+        the track between fixes ``init_cog_distance`` apart) when they agree; its
+        variance ``init_cog_sigma_deg``^2 says the heading is a guess (course is not
+        heading: drift, leeway, current). docs/design/ekf.md (start from the course)."""
+        cfg = self.cfg
+        if not cfg.init_heading_from_cog or self.stats["compass"].received:
+            return None
+        a = self._anchor
+        if a is None or fix.t <= a.t:
+            self._anchor = fix
+        else:
+            d = math.hypot(fix.e - a.e, fix.n - a.n)
+            if d >= cfg.init_cog_distance:
+                if d / (fix.t - a.t) >= cfg.init_cog_min_speed:
+                    self._courses.append((float(fix.t), math.atan2(fix.n - a.n, fix.e - a.e)))
+                self._anchor = fix
+        recent = [c for tc, c in self._courses if 0.0 <= fix.t - tc <= cfg.init_cog_window_s]
+        self._courses = self._courses[-4 * cfg.init_cog_samples :]
+        if len(recent) < cfg.init_cog_samples:
+            return None
+        last = recent[-cfg.init_cog_samples :]
+        mean = math.atan2(sum(math.sin(c) for c in last), sum(math.cos(c) for c in last))
+        if max(abs(wrap(c - mean)) for c in last) > math.radians(cfg.init_cog_spread_deg):
+            return None
+        return Heading(float(fix.t), mean, math.radians(cfg.init_cog_sigma_deg) ** 2)
+
+    def _initialize(self, fix: GnssFix, head: Heading, source: str = "compass") -> str:
         cfg, ekf = self.cfg, self.ekf
+        self.init_source = source
         x, P = ekf.default_prior()
         t0 = float(fix.t)
         var_h = cfg.compass_sigma**2 if head.var is None else head.var
@@ -315,6 +352,7 @@ class Estimator:
         self.inits += 1
         self._pending_fix = None
         self._latest = {}
+        self._courses, self._anchor = [], None
         self._log = []
         self._times = []
         self._append(t0, fix, ("gnss", INITIALIZED))

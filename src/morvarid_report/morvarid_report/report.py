@@ -252,9 +252,13 @@ def load_run(path, min_line_length: float = 50.0, max_turn_deg: float = 10.0) ->
         lines = stats.lines_from_path(path_points)
     est = _odom_rows(odom["odom"])
     if est is None and fallback is not None:  # no EKF in the bag: the GNSS antenna's track
-        t, x, y, course, speed, _ = fallback
+        t, x, y, course, speed, datum = fallback
         est = Track(t, x, y, course, speed, np.zeros_like(t), np.zeros_like(t))
-        custom["morvarid.report.track"] = "gnss/fix (no odometry/filtered in the bag)"
+        where = "the bag's morvarid.datum" if bagmod.parse_datum(custom) else "its first fix"
+        custom["morvarid.report.track"] = (
+            f"gnss/fix (no odometry/filtered in the bag; map datum {datum[0]:.7f},"
+            f"{datum[1]:.7f} from {where})"
+        )
     if not lines and plan is None and est is not None:
         lines = tracklines.find_lines(est.t, est.x, est.y, min_line_length, max_turn_deg)
         custom["morvarid.report.lines"] = "the track (best-fit straight runs)"

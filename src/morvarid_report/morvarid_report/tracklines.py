@@ -21,8 +21,6 @@ import math
 
 import numpy as np
 
-DATUM_KEY = "morvarid.datum"
-
 
 def _wrap(a):
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
@@ -74,11 +72,9 @@ def _fit(index, pts, cls):
 
 
 def bag_datum(custom: dict):
-    v = custom.get(DATUM_KEY)
-    if not v:
-        return None
-    lat, lon = (float(p) for p in str(v).split(",")[:2])
-    return lat, lon, 0.0
+    from morvarid_bag import bag as bagmod
+
+    return bagmod.parse_datum(custom)
 
 
 def _fixes(reader):
