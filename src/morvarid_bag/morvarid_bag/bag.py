@@ -338,8 +338,8 @@ def parse_datum(custom: dict) -> tuple[float, float, float] | None:
     v = custom.get(DATUM_KEY)
     if not v:
         return None
-    try:
-        lat, lon = (float(p) for p in str(v).split(",")[:2])
+    try:  # LAT,LON; LAT;LON in a replay's recording (its recorder's list splits at ",")
+        lat, lon = (float(p) for p in re.split(r"[,;]", str(v))[:2])
     except ValueError:
         return None
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):

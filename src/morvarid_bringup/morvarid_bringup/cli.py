@@ -88,18 +88,29 @@ def bag_datum_sets(profile, values: dict, sets: list[str], out=None) -> list[str
 
     out = out or sys.stdout
     datum = bagmod.bag_datum(values["bag"])
-    given = [s for s in sets if s.split("=", 1)[0] in ("ekf.datum_lat", "ekf.datum_lon")]
+    given = {k: v for k, _, v in (s.partition("=") for s in sets)
+             if k in ("ekf.datum_lat", "ekf.datum_lon")}  # fmt: skip
     if given:
         where = "the bag's " + (f"{datum[0]:.7f},{datum[1]:.7f}" if datum else "none")
         print(f"morvarid launch: EKF datum from --set ({', '.join(given)}; {where})", file=out)
-        return []
-    if datum is None:
+        if len(given) < 2:
+            return []
+        datum = (float(given["ekf.datum_lat"]), float(given["ekf.datum_lon"]))
+        extra = []
+    elif datum is None:
         print("morvarid launch: EKF datum from its parameter file (the bag has no "
               f"{bagmod.DATUM_KEY})", file=out)  # fmt: skip
         return []
-    print(f"morvarid launch: EKF datum {datum[0]:.7f},{datum[1]:.7f} from the bag's "
-          f"{bagmod.DATUM_KEY}", file=out)  # fmt: skip
-    return [f"ekf.datum_lat={datum[0]!r}", f"ekf.datum_lon={datum[1]!r}"]
+    else:
+        print(f"morvarid launch: EKF datum {datum[0]:.7f},{datum[1]:.7f} from the bag's "
+              f"{bagmod.DATUM_KEY}", file=out)  # fmt: skip
+        extra = [f"ekf.datum_lat={datum[0]!r}", f"ekf.datum_lon={datum[1]!r}"]
+    rec = profile.nodes.get("recorder")
+    if rec is not None:  # the re-run's recording says its map datum too (report, bathy)
+        label = f"{bagmod.DATUM_KEY}={datum[0]!r};{datum[1]!r}"
+        custom = str(rec.set.get("custom_data") or "")
+        extra.append(f"recorder.custom_data={custom + ',' if custom else ''}{label}")
+    return extra
 
 
 def load_launch_profile(args: argparse.Namespace, extra: list[str]):

@@ -57,6 +57,7 @@ ekf:
     init_cog_spread_deg: 20.0  # largest course difference from their mean, deg
     init_cog_window_s: 10.0  # courses older than this are not used, s
     init_cog_sigma_deg: 30.0  # heading sigma of a start from the course (drift, leeway, current), deg
+    cog_heading_sigma_deg: 10.0  # after a start from the course, while no compass heading ever came: each GNSS velocity at init_cog_min_speed or more also updates the heading with its course at this sigma, deg (0 = only the start)
     gate_gnss: 13.82  # chi-square gate of GNSS position (2 dof)
     gate_gnss_vel: 13.82  # chi-square gate of GNSS velocity (2 dof)
     gate_compass: 10.83  # chi-square gate of compass heading (1 dof)

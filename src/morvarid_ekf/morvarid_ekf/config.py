@@ -148,6 +148,12 @@ class EkfConfig:
     init_cog_sigma_deg: float = param(
         30.0, "heading sigma of a start from the course (drift, leeway, current), deg"
     )
+    cog_heading_sigma_deg: float = param(
+        10.0,
+        "after a start from the course, while no compass heading ever came: each GNSS "
+        "velocity at init_cog_min_speed or more also updates the heading with its course "
+        "at this sigma, deg (0 = only the start)",
+    )
     # ---------------------------------------------------------------- gating
     gate_gnss: float = param(13.82, "chi-square gate of GNSS position (2 dof)")
     gate_gnss_vel: float = param(13.82, "chi-square gate of GNSS velocity (2 dof)")
@@ -228,6 +234,7 @@ class EkfConfig:
             "thruster_time_constant",
             "thruster_deadband",
             "gnss_vel_min_speed",
+            "cog_heading_sigma_deg",
         )
         for name in nonneg:
             v = getattr(self, name)

@@ -87,6 +87,7 @@ ACCEPTED, REJECTED, REINIT, SKIPPED, STORED, INITIALIZED = (
     "initialized",
 )
 OUT_OF_ORDER_REJECTED, BAD_INPUT = "out_of_order_rejected", "bad_input"
+COURSE = "course over ground"  # init_source of a start without a compass
 
 
 @dataclass
@@ -279,7 +280,7 @@ class Estimator:
                 return self._initialize(ev, head)
             head = self._course_heading(ev)
             if head is not None:
-                return self._initialize(ev, head, "course over ground")
+                return self._initialize(ev, head, COURSE)
             self._pending_fix = ev
             return STORED
         if kind == "gnss_vel" and math.hypot(ev.ve, ev.vn) >= self.cfg.init_cog_min_speed:
@@ -394,7 +395,17 @@ class Estimator:
         if kind == "gnss_vel":
             if math.hypot(ev.ve, ev.vn) < cfg.gnss_vel_min_speed:
                 return (kind, SKIPPED)
-            return self._gated(kind, ekf.update_gnss_velocity(ev.ve, ev.vn, ev.cov), ev)
+            out = self._gated(kind, ekf.update_gnss_velocity(ev.ve, ev.vn, ev.cov), ev)
+            if (
+                cfg.cog_heading_sigma_deg > 0
+                and self.init_source == COURSE
+                and not self.stats["compass"].received
+                and math.hypot(ev.ve, ev.vn) >= cfg.init_cog_min_speed
+            ):  # still no compass: the course holds the heading, loosely
+                ekf.update_heading(
+                    math.atan2(ev.vn, ev.ve), math.radians(cfg.cog_heading_sigma_deg) ** 2
+                )
+            return out
         res = ekf.update_imu(ev.yaw_rate, ev.ax, ev.ay, ev.var_rate, ev.var_accel)
         return self._gated(kind, res, ev)
 

@@ -76,3 +76,34 @@ def test_line_finder_on_a_lawnmower_track():
     assert [round(math.degrees(ln.heading)) % 360 for ln in lines] == [0, 180, 0, 180]
     assert all(195 < ln.length < 210 for ln in lines)  # into the turns' first metres
     assert [round(ln.start[1]) for ln in lines] == [0, 20, 40, 60]
+
+
+def test_replay_takes_the_field_bags_datum_unless_set(field_bag, tmp_path):
+    import io
+
+    from morvarid_bag import bag as bagmod
+    from morvarid_bringup import cli
+    from morvarid_bringup.profiles import apply_overrides, bind_arguments, load_profile
+
+    lat, lon, _ = bagmod.bag_datum(field_bag)
+    assert 44.43 < lat < 44.44 and -71.68 < lon < -71.67  # the first fix, on the river
+    prof = bind_arguments(load_profile("replay"), {"bag": str(field_bag)})
+    out = io.StringIO()
+    sets = cli.bag_datum_sets(prof, {"bag": str(field_bag)}, [], out)
+    assert "from the bag's morvarid.datum" in out.getvalue()
+    p = apply_overrides(prof, sets)
+    assert (p.nodes["ekf"].set["datum_lat"], p.nodes["ekf"].set["datum_lon"]) == (lat, lon)
+    custom = p.nodes["recorder"].set["custom_data"]
+    assert custom.startswith("morvarid.replay_of=") and f"morvarid.datum={lat!r};{lon!r}" in custom
+    given = ["ekf.datum_lat=10.5", "ekf.datum_lon=20.25"]  # a --set wins
+    out = io.StringIO()
+    p = apply_overrides(prof, cli.bag_datum_sets(prof, {"bag": str(field_bag)}, given, out) + given)
+    assert "from --set" in out.getvalue()
+    assert (p.nodes["ekf"].set["datum_lat"], p.nodes["ekf"].set["datum_lon"]) == (10.5, 20.25)
+    assert "morvarid.datum=10.5;20.25" in p.nodes["recorder"].set["custom_data"]
+    sim = tmp_path / "sim"  # a bag without a datum: the EKF's parameter file's
+    w = bagmod.BagWriter(sim)
+    w.close()
+    out = io.StringIO()
+    assert cli.bag_datum_sets(prof, {"bag": str(sim)}, [], out) == []
+    assert "from its parameter file" in out.getvalue()
