@@ -11,7 +11,7 @@ from morvarid_common import contract
 from morvarid_common.framing import with_checksum
 
 from morvarid_bag import bag as bagmod
-from morvarid_ingest import cdr, ingest
+from morvarid_ingest import cdr, ingest, scan
 
 RAW = (contract.GNSS_NMEA, contract.COMPASS_NMEA, contract.IMU_RAW, contract.SONAR_NMEA,
        contract.FIELD_NMEA)  # fmt: skip
@@ -85,3 +85,55 @@ def test_every_valid_sentence_kept_exactly_once(kinds, rnd, junk, ends):
     summary, bag = ingest_bytes(data)
     kept = kept_texts(bag)
     assert all(kept[s] == 1 for s in sentences)
+
+
+def _bag_messages(bag) -> list:
+    with bagmod.BagReader(bag) as r:
+        return [(t, n, bytes(raw)) for t, n, raw in r.messages()]
+
+
+_variant = st.sampled_from(["ok", "lower_hex", "bad_checksum", "no_checksum", "prefix",
+                            "glued", "cut", "ctrl", "tag", "space"])  # fmt: skip
+
+
+def _variant_line(s: str, v: str, i: int) -> bytes:
+    if v == "lower_hex":
+        return (s[:-2] + s[-2:].lower()).encode()
+    if v == "bad_checksum":
+        return (s[:-2] + ("00" if s[-2:] != "00" else "11")).encode()
+    if v == "no_checksum":
+        return s[:-3].encode()
+    if v == "prefix":
+        return f"12:00:{i % 60:02d}.5 {s}".encode()
+    if v == "glued":
+        return (s + s).encode()
+    if v == "cut":
+        return s[: max(2, len(s) // 2)].encode()
+    if v == "ctrl":
+        return (s[:5] + "\x07" + s[5:]).encode()
+    if v == "tag":
+        return ("\\c:1529064000*00\\" + s).encode()
+    if v == "space":
+        return (s + " ").encode()
+    return s.encode()
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.integers(0, 6), _variant), min_size=1, max_size=60),
+       st.lists(garbage, max_size=10))  # fmt: skip
+def test_the_fast_path_changes_nothing(items, junk):
+    """Lines the block scan (scan.plain_lines) sends straight on give the same bag and
+    summary, message for message, as the one-line-at-a-time path for every line."""
+    lines = [_variant_line(_sentence(k, i), v, i) for i, (k, v) in enumerate(items)] + junk
+    data = b"\r\n".join(lines) + b"\n"
+    fast_summary, fast_bag = ingest_bytes(data)
+    real = scan.plain_lines
+    try:
+        scan.plain_lines = lambda block: [False] * len(block)
+        slow_summary, slow_bag = ingest_bytes(data)
+    finally:
+        scan.plain_lines = real
+    for s in (fast_summary, slow_summary):
+        s.pop("inputs")
+    assert fast_summary == slow_summary
+    assert _bag_messages(fast_bag) == _bag_messages(slow_bag)
