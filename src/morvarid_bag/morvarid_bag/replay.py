@@ -353,6 +353,30 @@ class Reparser:
         _, outputs = core.feed(data.encode("ascii", errors="replace"), t)
         return [m for o in outputs for m in self._convert(device, key, o, t)]
 
+    def feed_sentence(self, device: str, text: str, t: float) -> list:
+        """``feed`` for one already framed sentence (the ingest's: checksum-checked, one
+        line, the sonar's TAG block first): straight to the driver's decoder and mapper
+        (``DriverCore.handle``), without framing it again; the same outputs and counts."""
+        from morvarid_drivers.framing import Frame
+
+        key = device
+        if device == "sonar":
+            m = _TAG.match(text)
+            name = m.group(1) if m else None
+            if name is None or f"sonar:{name}" not in self.cores:
+                self.unrouted += 1
+                return []
+            key = f"sonar:{name}"
+            end = text.find("\\", m.end())
+            if end < 0:
+                return self.feed(device, text, t)  # not closed: as the assembler sees it
+            text = text[end + 1 :]
+        core = self.cores[key]
+        if core.stats.first_t is None:
+            core.stats.first_t = t
+        frame = Frame(text, "too_long" if len(text) > core.assembler.max_length else None)
+        return [m for o in core.handle(frame, t) for m in self._convert(device, key, o, t)]
+
     def _convert(self, device: str, key: str, out, t: float) -> list:
         c = self.cfg[device]
         frame = self.sonar_frames[key.split(":", 1)[1]] if device == "sonar" else c.frame_id

@@ -5,10 +5,12 @@ the 4-byte encapsulation header ``00 01 00 00``, the uint32 length including the
 the bytes and the NUL (the raw sentence topics are most of an ingested bag; building a
 typestore object per line would cost more than the parsing).
 
-``ros_to_cdr(msg, msgtype)``: a ROS Python message (what ``morvarid_drivers.ros_convert``
-builds, the messages the live drivers publish) -> rosbags' typestore object, field by
-field from the message's own ``get_fields_and_field_types()``, -> CDR with rosbags.
-rclpy's ``serialize_message`` would need rclpy; this keeps the package rclpy-free.
+``ros_to_cdr(msg)``: a ROS Python message (what ``morvarid_drivers.ros_convert`` builds,
+the messages the live drivers publish) -> CDR, packed field by field from the message's
+own ``get_fields_and_field_types()`` with a plan made once per class; held byte for
+byte to rosbags' ``serialize_cdr`` of the same message (``ros_to_cdr_typestore``, via
+its typestore object: ten times the cost). rclpy's ``serialize_message`` would need
+rclpy; this keeps the package rclpy-free.
 """
 
 from __future__ import annotations
@@ -90,8 +92,80 @@ def to_typestore(msg, store):
     return store.types[msgtype](**values)
 
 
-def ros_to_cdr(msg, msgtype: str) -> bytes:
+def ros_to_cdr_typestore(msg, msgtype: str) -> bytes:
+    """``ros_to_cdr`` through rosbags' typestore (the reference the tests hold it to)."""
     from morvarid_bag import bag as bagmod
 
     store = bagmod.typestore()
     return bytes(store.serialize_cdr(to_typestore(msg, store), msgtype))
+
+
+# ---- direct CDR: a plan per message class, the values packed by struct --------------
+_PRIM = {"double": "d", "float": "f", "int8": "b", "uint8": "B", "octet": "B", "char": "B",
+         "boolean": "?", "int16": "h", "uint16": "H", "int32": "i", "uint32": "I",
+         "int64": "q", "uint64": "Q"}  # fmt: skip
+_CDR_PLANS: dict = {}  # class -> [(field, kind, fmt or None, size, count)]
+
+
+def _cdr_plan(cls):
+    plan = _CDR_PLANS.get(cls)
+    if plan is not None:
+        return plan
+    plan = []
+    for name, typ in cls.get_fields_and_field_types().items():
+        base, count = typ, None
+        if typ.startswith("sequence<"):
+            base, count = typ[9:].split(">")[0].split(",")[0], -1
+        elif typ.endswith("]"):
+            base, n = typ[:-1].split("[")
+            count = int(n) if n else -1
+        if base in _PRIM:
+            fmt = _PRIM[base]
+            plan.append((name, "prim", fmt, struct.calcsize(fmt), count))
+        elif base == "string" or base.startswith("string<"):
+            plan.append((name, "string", None, 4, count))
+        else:
+            plan.append((name, "msg", None, 0, count))
+    _CDR_PLANS[cls] = plan
+    return plan
+
+
+def _pad(buf: bytearray, size: int) -> None:
+    k = -len(buf) % size
+    if k:
+        buf += b"\x00" * k
+
+
+def _put(buf: bytearray, msg) -> None:
+    for name, kind, fmt, size, count in _cdr_plan(type(msg)):
+        v = getattr(msg, name)
+        if count == -1:  # a sequence: its length first
+            _pad(buf, 4)
+            buf += struct.pack("<I", len(v))
+        if kind == "prim":
+            if count is None:
+                _pad(buf, size)
+                buf += struct.pack("<" + fmt, v)
+            elif len(v):
+                _pad(buf, size)
+                buf += (
+                    np.asarray(v, dtype="<" + fmt).tobytes() if fmt != "?" else bytes(map(bool, v))
+                )
+        elif kind == "string":
+            for text in [v] if count is None else v:
+                b = text.encode("utf-8")
+                _pad(buf, 4)
+                buf += struct.pack("<I", len(b) + 1) + b + b"\x00"
+        else:
+            for sub in [v] if count is None else v:
+                _put(buf, sub)
+
+
+def ros_to_cdr(msg, msgtype: str | None = None) -> bytes:
+    """A ROS Python message -> CDR (XCDR1, little endian), packed directly from its
+    fields (each aligned to its size from the start after the 4-byte header): what
+    rosbags' ``serialize_cdr`` writes, byte for byte (test_ingest_cdr), at a tenth of
+    the cost of building its typestore object first (``msgtype`` is not needed)."""
+    buf = bytearray()
+    _put(buf, msg)
+    return HEADER + bytes(buf)

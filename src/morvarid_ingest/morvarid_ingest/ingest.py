@@ -482,7 +482,7 @@ class Ingest:
                 continue
             dev = "sonar" if kind.dev in SONARS else kind.dev
             if dev in ("gnss", "compass", "imu", "sonar"):
-                for topic, msg in reparser.feed(dev, text, t):
+                for topic, msg in reparser.feed_sentence(dev, text, t):
                     self._write_msg(topic, msg, ns, add)
             for rule in kind.rules:
                 if rule.applies(fields):
@@ -493,7 +493,7 @@ class Ingest:
     def _write_msg(self, topic: str, msg, ns: int, add) -> None:
         msgtype = cdr._msgtype_of(msg)
         self._topic(topic, msgtype)
-        add((topic, ns, cdr.ros_to_cdr(msg, msgtype)))
+        add((topic, ns, cdr.ros_to_cdr(msg)))
         if topic == contract.GNSS_FIX and msg.status.status >= 0:
             self.fixes += 1
             if self.datum is None and math.isfinite(msg.latitude):
