@@ -4,6 +4,7 @@ made-up values of every message type the ingest writes (NaN, extremes, long stri
 
 from pathlib import Path
 
+import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -44,7 +45,7 @@ def test_direct_cdr_equals_rosbags_on_made_up_messages(a, b, sec, nsec, text, co
     from geometry_msgs.msg import TwistWithCovarianceStamped
     from sensor_msgs.msg import Imu, NavSatFix, Range, Temperature, TimeReference
 
-    f32 = float(__import__("numpy").float32(a)) if abs(a) < 3e38 or a != a else 0.0
+    f32 = float(np.float32(a)) if abs(a) < 3e38 or a != a else 0.0  # Range's float32
     msgs = []
     m = NavSatFix()
     m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id = sec, nsec, text
@@ -77,8 +78,9 @@ def test_direct_cdr_equals_rosbags_on_made_up_messages(a, b, sec, nsec, text, co
 def test_feed_sentence_is_feed_on_the_real_logs(tmp_path, monkeypatch):
     """The ingest's re-parse of its checked sentences (Reparser.feed_sentence: no second
     framing) gives the bag and the summary that Reparser.feed gives."""
-    from morvarid_bag import bag as bagmod
     from morvarid_bag.replay import Reparser
+
+    from morvarid_bag import bag as bagmod
 
     def run(name, log):
         ing = ingest.Ingest(tmp_path / name)
