@@ -10,13 +10,15 @@ Generates a SIMULATED NMEA log once (``--mb`` MB: a 5 Hz GNSS with GGA/RMC/GSA/G
   tenth of the file (memory flat: the peaks stay level);
 - full ingest (raw + the drivers' parsed topics) over the first ``--parse-mb`` MB.
 
-Prints lines/s of each, the ratios to the baseline, and the target (50,000 lines/s on
-one core). The log and the bags are deleted afterwards.
+Prints lines/s of each, the ratios to the baseline, the target (50,000 lines/s on one
+core) and the load average before and after (the machine is shared: compare the ratios).
+The process is pinned to one CPU. The log and the bags are deleted afterwards.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import shutil
 import sys
@@ -102,6 +104,10 @@ def main(argv=None) -> int:
     ap.add_argument("--parse-mb", type=float, default=10.0, help="MB ingested with parsing")
     ap.add_argument("--log", type=Path, help="an already generated log to use (not deleted)")
     args = ap.parse_args(argv)
+    if hasattr(os, "sched_setaffinity"):  # one core, as the target says
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[-1]})
+    print("load average (1, 5, 15 min) at the start: "
+          + " ".join(f"{v:.2f}" for v in os.getloadavg()))  # fmt: skip
     tmp = Path(tempfile.mkdtemp(prefix="bench-ingest-"))
     try:
         log = args.log or tmp / "sim.log"
@@ -131,6 +137,8 @@ def main(argv=None) -> int:
               f" = {full:,.0f} lines/s (ratio to baseline {full / base:.4f}; target "
               f"{TARGET:,}: {full / TARGET:.2f}x)")  # fmt: skip
         print(f"peak RSS at the end: {peak_rss_mb():.0f} MB")
+        print("load average (1, 5, 15 min) at the end: "
+              + " ".join(f"{v:.2f}" for v in os.getloadavg()))  # fmt: skip
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return 0

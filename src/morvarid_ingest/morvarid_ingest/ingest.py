@@ -211,6 +211,9 @@ class Ingest:
                     pos = raw.tell() if raw is not None and gz else done
                     self.progress(path.name, min(pos, size), size)
             self._lines(splitter.finish())
+            if getattr(stream, "error", ""):  # a cut or corrupt gzip: what it held is in
+                info["gzip_error"] = stream.error
+                self.quirks["bad_gzip"] += 1
         info["lines"] = self.glob["lines"] - lines_before
         info["line_endings"] = splitter.endings()
         if sum(1 for v in splitter.endings().values() if v) > 1:
@@ -250,11 +253,15 @@ class Ingest:
         kinds = self._kinds
         accept = self._accept
         n_plain = 0
-        for line, plain in zip(lines, scan.plain_lines(lines), strict=True):
-            if not plain:
+        for line, k in zip(lines, scan.plain_lines(lines), strict=True):
+            if k < 0:
                 slow(line)
                 continue
             n_plain += 1
+            own = None
+            if k:
+                own = self._prefix(line[:k])
+                line = line[k:]
             text = line.decode("ascii")
             c = text.find(",")
             head = text[:c] if c >= 0 else text[:-3]
@@ -264,7 +271,7 @@ class Ingest:
             if kind is _GARBAGE:
                 self._reject("unknown", "garbage", text)
             else:
-                accept(text, kind, c, len(text) - 3, None, None)
+                accept(text, kind, c, len(text) - 3, None, own)
         self.glob["lines"] += n_plain
         self._drain()
 
@@ -299,15 +306,7 @@ class Ingest:
                 self.assembler.junk_bytes += len(line)
             return
         k = m.start()
-        own_prefix = None
-        if k:
-            p = logfmt.parse_prefix(line[:k])
-            if p is None:
-                self.assembler.junk_bytes += k
-                g["unreadable_prefix"] += 1
-            else:
-                own_prefix = self._prefix_time(p)
-                g[f"prefix_{p[0]}"] += 1
+        own_prefix = self._prefix(line[:k]) if k else None
         rest = line[k:]
         if rest.count(b"$") + rest.count(b"!") == 1 and b"\\" not in rest and b"\x00" not in rest:
             # one sentence on the line (the common case): no need for the assembler
@@ -323,6 +322,16 @@ class Ingest:
             self.quirks["glued_sentences"] += len(frames) - 1
         for frame in frames:
             self._frame(frame, own_prefix)
+
+    def _prefix(self, prefix: bytes) -> float | None:
+        """The time of a line's logger prefix (None, counted, when unreadable)."""
+        p = logfmt.parse_prefix(prefix)
+        if p is None:
+            self.assembler.junk_bytes += len(prefix)
+            self.glob["unreadable_prefix"] += 1
+            return None
+        self.glob[f"prefix_{p[0]}"] += 1
+        return self._prefix_time(p)
 
     def _prefix_time(self, p) -> float | None:
         kind, v = p

@@ -17,9 +17,9 @@ reads the ``c:`` field (UNIX time, seconds, or milliseconds when > 1e11) of an N
 from __future__ import annotations
 
 import calendar
-import gzip
 import hashlib
 import re
+import zlib
 from pathlib import Path
 
 from morvarid_common.framing import nmea_checksum
@@ -35,13 +35,61 @@ _CLOCK = re.compile(rb"^\s*\[?(\d{1,2}):(\d{2}):(\d{2}(?:\.\d*)?)\]?\s*[;,]?\s*$
 _EPOCH = re.compile(rb"^\s*\[?(\d{9,13}(?:\.\d*)?)\]?\s*[;,]?\s*$")
 
 
+class GzipLog:
+    """A gzip log read as a stream that keeps what a cut or corrupt file still holds.
+
+    ``gzip.GzipFile.read`` raises on a file cut short (a logger killed mid-write) and
+    loses the block it was decompressing; this decompresses with ``zlib`` (gzip
+    members one after another, as ``cat a.gz b.gz`` makes them) and, on a cut or a bad
+    block, returns what came before it and sets ``error`` (the ingest counts it)."""
+
+    def __init__(self, f):
+        self.fileobj = f
+        self.error = ""
+        self._z = zlib.decompressobj(wbits=31)
+        self._done = False
+
+    def read(self, size: int) -> bytes:
+        out = []
+        n = 0
+        while n < size and not self._done:
+            comp = self.fileobj.read(1 << 16)
+            try:
+                if not comp:
+                    self._done = True
+                    if not self._z.eof:
+                        self.error = "gzip file cut short (no end-of-stream marker)"
+                    break
+                data = self._z.decompress(comp)
+                while self._z.eof and self._z.unused_data:  # the next member
+                    rest = self._z.unused_data
+                    self._z = zlib.decompressobj(wbits=31)
+                    data += self._z.decompress(rest)
+            except zlib.error as exc:
+                self._done = True
+                self.error = f"corrupt gzip data: {exc}"
+                break
+            out.append(data)
+            n += len(data)
+        return b"".join(out)
+
+    def close(self) -> None:
+        self.fileobj.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def open_log(path):
     """(binary stream, is_gzip) of a log file; gzip is recognised by its magic bytes."""
     f = open(path, "rb")  # noqa: SIM115 - the caller closes it
     magic = f.read(2)
     f.seek(0)
     if magic == GZIP_MAGIC:
-        return gzip.GzipFile(fileobj=f, mode="rb"), True
+        return GzipLog(f), True
     return f, False
 
 

@@ -107,7 +107,7 @@ class Timeline:
             if own is None:
                 self.before_first.append(item)
                 if len(self.before_first) >= self.max_pending:
-                    self._start_at(self.start)
+                    self._start_at(self.start, forward=True)
                 return None
             self._start_at(own)
             self._epoch_keys = {dup_key} if dup_key else set()
@@ -152,18 +152,27 @@ class Timeline:
             return "reset"
         return "backward_run"
 
-    def _start_at(self, t: float) -> None:
+    def _start_at(self, t: float, forward: bool = False) -> None:
+        """The first epoch: the lines before it placed 1 ms apart before it (closer
+        when that would go below 0 s), or, ``forward`` (a log with no time yet: the
+        lines from ``t`` on), after it."""
         early = self.before_first
         self.before_first = []
         n = len(early)
-        for k, item in enumerate(early):
-            self._place(t - (n - k) * 1e-3, item)
-        self.epoch = t
         self.first_epoch = t
+        if forward:
+            for k, item in enumerate(early):
+                self._place(t + k * 1e-3, item)
+            t = self.last_t if self.last_t is not None else t
+        else:
+            step = 1e-3 if t - n * 1e-3 >= 0 else max(t, 0.0) / (n + 1)
+            for k, item in enumerate(early):
+                self._place(max(t - (n - k) * step, 0.0), item)
+        self.epoch = t
 
     def finish(self) -> None:
         if self.epoch is None:
-            self._start_at(self.start)
+            self._start_at(self.start, forward=True)
         self._flush(None)
 
 

@@ -129,7 +129,7 @@ def test_the_fast_path_changes_nothing(items, junk):
     fast_summary, fast_bag = ingest_bytes(data)
     real = scan.plain_lines
     try:
-        scan.plain_lines = lambda block: [False] * len(block)
+        scan.plain_lines = lambda block: [-1] * len(block)
         slow_summary, slow_bag = ingest_bytes(data)
     finally:
         scan.plain_lines = real
@@ -137,3 +137,26 @@ def test_the_fast_path_changes_nothing(items, junk):
         s.pop("inputs")
     assert fast_summary == slow_summary
     assert _bag_messages(fast_bag) == _bag_messages(slow_bag)
+
+
+def test_a_cut_or_multi_member_gzip_keeps_what_it_holds():
+    import gzip
+
+    block = "".join(_sentence(2, i) + "\r\n" for i in range(2000)).encode()
+    summary, bag = ingest_bytes(gzip.compress(block) + gzip.compress(block), "two.log.gz")
+    assert summary["devices"]["compass"]["sentences"] == 4000  # `cat a.gz b.gz`
+    assert "bad_gzip" not in summary["quirks"]
+    whole = gzip.compress(block)
+    summary, bag = ingest_bytes(whole[: len(whole) // 2], "cut.log.gz")  # logger killed
+    assert 100 < summary["devices"]["compass"]["sentences"] < 2000  # the part before the cut
+    assert summary["quirks"]["bad_gzip"] == 1 and "cut short" in summary["inputs"][0]["gzip_error"]
+
+
+def test_a_long_log_without_any_time_starts_at_1_s_and_goes_forward():
+    data = "".join(_sentence(2, i) + "\n" for i in range(25000)).encode()  # > max_pending
+    summary, bag = ingest_bytes(data)
+    assert summary["quirks"]["no_time"] == 1
+    with bagmod.BagReader(bag) as r:
+        times = [t for _, t, _ in r.messages([r.find(contract.COMPASS_NMEA)])]
+    assert len(times) == 25000 and times[0] == 1_000_000_000
+    assert all(b > a for a, b in zip(times, times[1:], strict=False))
