@@ -107,3 +107,20 @@ def test_replay_takes_the_field_bags_datum_unless_set(field_bag, tmp_path):
     out = io.StringIO()
     assert cli.bag_datum_sets(prof, {"bag": str(sim)}, [], out) == []
     assert "from its parameter file" in out.getvalue()
+
+
+@pytest.mark.parametrize(
+    "log", ["gpsd/pypilot.log", "signalk/n2kd-183-merrimac.log", "signalk/nais300-merrimac.log"]
+)
+def test_report_and_bathy_on_the_real_logs_without_positions(log, tmp_path, capsys):
+    """The other real recordings carry no position (an autopilot's heading and attitude,
+    a gateway's heading, wind and depth, an AIS transponder): report and bathy say so
+    and end with an error code, they do not crash."""
+    out = tmp_path / "bag"
+    ing = ingest.Ingest(out)
+    ing.add_file(HUMMINBIRD.parent.parent / log)
+    assert ing.close()["fixes"] == 0
+    assert report.main([str(out)]) == 1
+    assert bathy.main([str(out), "--out", str(tmp_path / "bathy")]) == 1
+    err = capsys.readouterr().err
+    assert "odometry" in err or "gnss/fix" in err or "sounding" in err, err
