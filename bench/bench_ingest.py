@@ -3,14 +3,15 @@
 Generates a SIMULATED NMEA log once (``--mb`` MB: a 5 Hz GNSS with GGA/RMC/GSA/GSV, a
 10 Hz HDT compass, a DPT sounder, some garbage; made-up values), then measures on it:
 
-- baseline: plain line splitting of the whole file (``bytes.splitlines`` per 1 MiB
-  read), lines/s;
+- baseline: plain line splitting of the whole file (``bytes.split`` per 1 MiB read),
+  lines/s;
 - ingest without the parsed topics (``Settings(parse=False)``: framing, checks, device,
   time line, raw topics to MCAP) over the whole file, with the peak RSS printed at every
   tenth of the file (memory flat: the peaks stay level);
 - full ingest (raw + the drivers' parsed topics) over the first ``--parse-mb`` MB.
 
-Prints lines/s of each, the ratios to the baseline, the target (50,000 lines/s on one
+Prints lines/s of each (by the wall clock and per CPU second), the ratios to the
+baseline, the target (50,000 lines/s on one
 core) and the load average before and after (the machine is shared: compare the ratios).
 The process is pinned to one CPU. The log and the bags are deleted afterwards.
 """
@@ -65,8 +66,8 @@ def generate(path: Path, mb: float) -> int:
     return n
 
 
-def baseline(path: Path) -> tuple[int, float]:
-    t = time.perf_counter()
+def baseline(path: Path) -> tuple[int, float, float]:
+    t, c = time.perf_counter(), time.process_time()
     n = 0
     tail = b""
     with open(path, "rb") as f:
@@ -77,7 +78,7 @@ def baseline(path: Path) -> tuple[int, float]:
             parts = (tail + data).split(b"\n")
             tail = parts.pop()
             n += len(parts)
-    return n + (1 if tail else 0), time.perf_counter() - t
+    return n + (1 if tail else 0), time.perf_counter() - t, time.process_time() - c
 
 
 def peak_rss_mb() -> float:
@@ -92,10 +93,22 @@ def run_ingest(path: Path, out: Path, parse: bool, rss: list | None) -> tuple[in
             rss.append(peak_rss_mb())
 
     ing = ingest.Ingest(out, ingest.Settings(parse=parse), progress=progress)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     ing.add_file(path)
     summ = ing.close()
-    return summ["lines"], time.perf_counter() - t
+    return summ["lines"], time.perf_counter() - t, time.process_time() - c
+
+
+def rates(name: str, n: int, wall: float, cpu: float, base: tuple | None) -> tuple:
+    """Print lines/s by the wall clock and per CPU second (the shared machine's load
+    stretches the first), with the ratios to the baseline's and to the target."""
+    w, c = n / wall, n / cpu
+    text = f"{name}: {n} lines in {wall:.1f} s wall, {cpu:.1f} s CPU = {w:,.0f} lines/s wall, {c:,.0f} lines/s CPU"
+    if base is not None:
+        text += f" (ratio to baseline {w / base[0]:.4f} wall, {c / base[1]:.4f} CPU;"
+        text += f" target {TARGET:,}: {w / TARGET:.2f}x wall, {c / TARGET:.2f}x CPU)"
+    print(text, flush=True)
+    return w, c
 
 
 def main(argv=None) -> int:
@@ -115,15 +128,12 @@ def main(argv=None) -> int:
         n = generate(log, args.mb) if args.log is None else sum(1 for _ in open(log, "rb"))
         print(f"SIMULATED log: {log.stat().st_size / 1e6:.0f} MB, {n} lines "
               f"(generated in {time.perf_counter() - t:.0f} s)")  # fmt: skip
-        nb, tb = baseline(log)
-        base = nb / tb
-        print(f"baseline (plain line splitting): {nb} lines in {tb:.2f} s = {base:,.0f} lines/s")
+        nb, tb, cb = baseline(log)
+        base = rates("baseline (plain line splitting)", nb, tb, cb, None)
         rss: list = []
         r0 = peak_rss_mb()
-        nr, tr = run_ingest(log, tmp / "raw", False, rss)
-        raw = nr / tr
-        print(f"ingest, raw topics only: {nr} lines in {tr:.1f} s = {raw:,.0f} lines/s "
-              f"(ratio to baseline {raw / base:.4f}; target {TARGET:,}: {raw / TARGET:.2f}x)")  # fmt: skip
+        nr, tr, cr = run_ingest(log, tmp / "raw", False, rss)
+        rates("ingest, raw topics only, the whole log", nr, tr, cr, base)
         print("peak RSS (MB) before and at each tenth of the log: "
               + " ".join(f"{v:.0f}" for v in [r0, *rss]))  # fmt: skip
         head = tmp / "head.log"
@@ -131,11 +141,8 @@ def main(argv=None) -> int:
             dst.write(src.read(int(args.parse_mb * 1e6)))
             dst.write(src.readline())
         shutil.rmtree(tmp / "raw")
-        npar, tp = run_ingest(head, tmp / "parsed", True, None)
-        full = npar / tp
-        print(f"ingest with parsed topics (first {args.parse_mb:g} MB): {npar} lines in {tp:.1f} s"
-              f" = {full:,.0f} lines/s (ratio to baseline {full / base:.4f}; target "
-              f"{TARGET:,}: {full / TARGET:.2f}x)")  # fmt: skip
+        npar, tp, cp = run_ingest(head, tmp / "parsed", True, None)
+        rates(f"ingest with parsed topics, first {args.parse_mb:g} MB", npar, tp, cp, base)
         print(f"peak RSS at the end: {peak_rss_mb():.0f} MB")
         print("load average (1, 5, 15 min) at the end: "
               + " ".join(f"{v:.2f}" for v in os.getloadavg()))  # fmt: skip
