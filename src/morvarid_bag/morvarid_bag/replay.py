@@ -339,15 +339,21 @@ class Reparser:
             self.sonar_frames[name] = sc.frame_id(i)
         self.unrouted = 0
 
+    def _route(self, device: str, text: str):
+        """(core key, the TAG match or None); key None (counted) for a sonar sentence
+        whose TAG block names no configured sounder."""
+        if device != "sonar":
+            return device, None
+        m = _TAG.match(text)
+        if m is None or f"sonar:{m.group(1)}" not in self.cores:
+            self.unrouted += 1
+            return None, None
+        return f"sonar:{m.group(1)}", m
+
     def feed(self, device: str, text: str, t: float) -> list:
-        key = device
-        if device == "sonar":
-            m = _TAG.match(text)
-            name = m.group(1) if m else None
-            if name is None or f"sonar:{name}" not in self.cores:
-                self.unrouted += 1
-                return []
-            key = f"sonar:{name}"
+        key, _ = self._route(device, text)
+        if key is None:
+            return []
         core = self.cores[key]
         data = text if text.endswith(("\r", "\n")) else text + "\r\n"
         _, outputs = core.feed(data.encode("ascii", errors="replace"), t)
@@ -359,14 +365,10 @@ class Reparser:
         (``DriverCore.handle``), without framing it again; the same outputs and counts."""
         from morvarid_drivers.framing import Frame
 
-        key = device
-        if device == "sonar":
-            m = _TAG.match(text)
-            name = m.group(1) if m else None
-            if name is None or f"sonar:{name}" not in self.cores:
-                self.unrouted += 1
-                return []
-            key = f"sonar:{name}"
+        key, m = self._route(device, text)
+        if key is None:
+            return []
+        if m is not None:
             end = text.find("\\", m.end())
             if end < 0:
                 return self.feed(device, text, t)  # not closed: as the assembler sees it
