@@ -20,6 +20,8 @@
   <test_depend>morvarid_report</test_depend>
   <test_depend>morvarid_bringup</test_depend>
   <test_depend>python3-pynmea2</test_depend>
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>sensor_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
