@@ -18,18 +18,23 @@ import importlib
 import json
 import os
 import re
+import struct
 import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import yaml
+from mcap.opcode import Opcode
+from mcap.records import MessageIndex as _McapMessageIndex
 from morvarid_common import contract
 
 METADATA_FILE = "metadata.yaml"
 ROS_DISTRO = "jazzy"
 ROSBAG2_VERSION = 9
 SOURCE_KEY = "morvarid.source"
+DATUM_KEY = "morvarid.datum"  # custom_data: the map datum LAT,LON a field bag was ingested in
 CUSTOM_RECORD = "morvarid"
 RESUME_RECORD = "morvarid.resume"  # in the first file a restarted recorder writes
 GAPS_KEY = "morvarid.gaps"  # custom_data: JSON list of the recording's gaps (restarts)
@@ -327,6 +332,29 @@ def read_metadata(bag_dir) -> dict:
         raise BagError(f"{path}: not a rosbag2 metadata file ({exc})") from exc
 
 
+def parse_datum(custom: dict) -> tuple[float, float, float] | None:
+    """The ``morvarid.datum`` label (``LAT,LON``: what ``morvarid ingest`` chose) of a
+    bag's custom_data as (lat, lon, 0.0), or None when it has none (or a bad one)."""
+    v = custom.get(DATUM_KEY)
+    if not v:
+        return None
+    try:  # LAT,LON; LAT;LON in a replay's recording (its recorder's list splits at ",")
+        lat, lon = (float(p) for p in re.split(r"[,;]", str(v))[:2])
+    except ValueError:
+        return None
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+        return None
+    return lat, lon, 0.0
+
+
+def bag_datum(path) -> tuple[float, float, float] | None:
+    """``parse_datum`` of the bag at ``path`` (a directory or one of its files)."""
+    try:
+        return parse_datum(read_metadata(bag_dir(path)).get("custom_data") or {})
+    except BagError:
+        return None
+
+
 def _custom_from_mcap_records(records: dict[str, dict]) -> dict:
     custom = {}
     ser = records.get("rosbag2", {}).get("serialized_metadata")
@@ -344,6 +372,21 @@ def _custom_from_mcap_records(records: dict[str, dict]) -> dict:
 # ---------------------------------------------------------------------------------------
 # Writer
 # ---------------------------------------------------------------------------------------
+_MESSAGE_INDEX = Opcode.MESSAGE_INDEX
+_MESSAGE = struct.Struct("<BQHIQQ")  # an MCAP Message record's opcode, length, header
+
+
+class _MessageIndex(_McapMessageIndex):
+    """mcap's MessageIndex, its entries packed in one call (mcap packs two per entry)."""
+
+    def write(self, stream) -> None:
+        stream.start_record(_MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(self.records) * 16)
+        stream.write(np.asarray(self.records, dtype="<u8").tobytes())
+        stream.finish_record()
+
+
 class _McapFile:
     """One open ``.mcap`` of a bag, with its own ids and statistics."""
 
@@ -579,6 +622,97 @@ class BagWriter:
             r.end_ns = max(r.end_ns, log_ns)
         r.count += 1
         rec.count += 1
+
+    def write_many(self, entries) -> None:
+        """Append serialised messages ``[(topic, log_ns, data), ...]`` in their order.
+
+        The same file, byte for byte, as ``write()`` for each (test_bag_write_many), but
+        without the ``mcap`` writer's per-message record objects (8 us a message; the
+        ingest writes millions): the message records go straight into mcap's chunk
+        builder with one precompiled struct, and mcap closes the chunks. mcap 1.6 has no
+        batch API, so this uses its writer's private chunk builder and statistics
+        (pinned in requirements.lock). A writer that splits files takes ``write()``.
+        """
+        if self.closed:
+            raise BagError("bag is closed")
+        if self.split_size or self.split_duration_ns:
+            for topic, log_ns, data in entries:
+                self.write(topic, log_ns, data)
+            return
+        f = self._file
+        w = f.writer
+        cb = w._Writer__chunk_builder  # noqa: SLF001 - see the docstring
+        stats = w._Writer__statistics  # noqa: SLF001
+        finalize = w._Writer__maybe_finalize_chunk  # noqa: SLF001
+        limit = w._Writer__chunk_size  # noqa: SLF001
+        indices = cb.message_indices
+        counts = stats.channel_message_counts
+        channels = f.channels
+        topics = self.topics
+        interval = self.chunk_interval_ns
+        r = f.record
+        pack = _MESSAGE.pack
+        # the counters live in locals and are put back before mcap closes a chunk
+        buf = cb.record_writer._buffer  # noqa: SLF001
+        pos = buf.tell()
+        n_cb, cb_lo, cb_hi = cb.num_messages, cb.message_start_time, cb.message_end_time
+        n_all, lo, hi = stats.message_count, stats.message_start_time, stats.message_end_time
+        first, pending = f.chunk_first_ns, f.pending
+
+        def put_back():
+            f.pending = pending
+            cb.num_messages, cb.message_start_time, cb.message_end_time = n_cb, cb_lo, cb_hi
+            stats.message_count, stats.message_start_time = n_all, lo
+            stats.message_end_time = hi
+            f.chunk_first_ns = first
+
+        for topic, log_ns, data in entries:
+            rec = topics.get(topic)
+            if rec is None:
+                put_back()
+                raise BagError(f"topic {topic!r} was not added")
+            if first is not None and log_ns - first >= interval:
+                put_back()
+                self.flush()
+                buf = cb.record_writer._buffer  # noqa: SLF001 - a new one after a chunk
+                pos, n_cb, cb_lo, cb_hi, first, pending = 0, 0, 0, 0, None, 0
+            ch = channels[topic]
+            if n_all == 0 or log_ns < lo:
+                lo = log_ns
+            if log_ns > hi:
+                hi = log_ns
+            counts[ch] += 1
+            n_all += 1
+            if n_cb == 0 or log_ns < cb_lo:
+                cb_lo = log_ns
+            if log_ns > cb_hi:
+                cb_hi = log_ns
+            index = indices.get(ch)
+            if index is None:
+                index = indices[ch] = _MessageIndex(channel_id=ch, records=[])
+            index.records.append((log_ns, pos))
+            n_cb += 1
+            n = len(data)
+            buf.write(pack(5, 22 + n, ch, rec.count & 0xFFFFFFFF, log_ns, log_ns))
+            buf.write(data)
+            pos += 31 + n
+            if pos > limit:
+                put_back()
+                finalize()
+                buf = cb.record_writer._buffer  # noqa: SLF001
+                pos, n_cb, cb_lo, cb_hi = 0, 0, 0, 0
+            if first is None:
+                first = log_ns
+            if r.count == 0:
+                r.start_ns = r.end_ns = log_ns
+            elif log_ns < r.start_ns:
+                r.start_ns = log_ns
+            elif log_ns > r.end_ns:
+                r.end_ns = log_ns
+            r.count += 1
+            rec.count += 1
+            pending += 1
+        put_back()
 
     def flush(self) -> None:
         """Close the pending chunk and hand everything written so far to the OS."""

@@ -16,9 +16,9 @@ times are read by ``morvarid_common.framing.tag_time``.
 from __future__ import annotations
 
 import calendar
-import gzip
 import hashlib
 import re
+import zlib
 from pathlib import Path
 
 GZIP_MAGIC = b"\x1f\x8b"
@@ -32,13 +32,61 @@ _CLOCK = re.compile(rb"^\s*\[?(\d{1,2}):(\d{2}):(\d{2}(?:\.\d*)?)\]?\s*[;,]?\s*$
 _EPOCH = re.compile(rb"^\s*\[?(\d{9,13}(?:\.\d*)?)\]?\s*[;,]?\s*$")
 
 
+class GzipLog:
+    """A gzip log read as a stream that keeps what a cut or corrupt file still holds.
+
+    ``gzip.GzipFile.read`` raises on a file cut short (a logger killed mid-write) and
+    loses the block it was decompressing; this decompresses with ``zlib`` (gzip
+    members one after another, as ``cat a.gz b.gz`` makes them) and, on a cut or a bad
+    block, returns what came before it and sets ``error`` (the ingest counts it)."""
+
+    def __init__(self, f):
+        self.fileobj = f
+        self.error = ""
+        self._z = zlib.decompressobj(wbits=31)
+        self._done = False
+
+    def read(self, size: int) -> bytes:
+        out = []
+        n = 0
+        while n < size and not self._done:
+            comp = self.fileobj.read(1 << 16)
+            try:
+                if not comp:
+                    self._done = True
+                    if not self._z.eof:
+                        self.error = "gzip file cut short (no end-of-stream marker)"
+                    break
+                data = self._z.decompress(comp)
+                while self._z.eof and self._z.unused_data:  # the next member
+                    rest = self._z.unused_data
+                    self._z = zlib.decompressobj(wbits=31)
+                    data += self._z.decompress(rest)
+            except zlib.error as exc:
+                self._done = True
+                self.error = f"corrupt gzip data: {exc}"
+                break
+            out.append(data)
+            n += len(data)
+        return b"".join(out)
+
+    def close(self) -> None:
+        self.fileobj.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def open_log(path):
     """(binary stream, is_gzip) of a log file; gzip is recognised by its magic bytes."""
     f = open(path, "rb")  # noqa: SIM115 - the caller closes it
     magic = f.read(2)
     f.seek(0)
     if magic == GZIP_MAGIC:
-        return gzip.GzipFile(fileobj=f, mode="rb"), True
+        return GzipLog(f), True
     return f, False
 
 
@@ -52,8 +100,6 @@ def sha256_file(path) -> str:
 
 class LineSplitter:
     """Byte chunks -> physical lines (terminators removed, empty lines dropped)."""
-
-    _SPLIT = re.compile(rb"[\r\n]+")
 
     def __init__(self):
         self._tail = b""
@@ -69,7 +115,9 @@ class LineSplitter:
         self.cr -= 1 if data.endswith(b"\r") else 0  # decided with the next chunk
         self._prev_cr = data.endswith(b"\r")
         buf = self._tail + data if self._tail else data
-        parts = self._SPLIT.split(buf)
+        if b"\r" in buf:
+            buf = buf.replace(b"\r", b"\n")  # CR and CRLF: empty lines are dropped below
+        parts = buf.split(b"\n")
         self._tail = parts.pop()
         if len(self._tail) > MAX_LINE:
             self.cut_lines += 1

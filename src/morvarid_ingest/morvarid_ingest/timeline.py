@@ -34,17 +34,19 @@ EPS = 1e-6
 
 
 class Timeline:
-    """``add(item, own, dup_key)`` -> items placed so far via ``emit(t, item)``."""
+    """``add(item, own, dup_key)`` -> items placed so far via ``emit(t, item)``, or, with
+    ``emit=None``, appended as ``(t, item)`` to ``placed`` (the caller takes them)."""
 
     def __init__(
         self,
-        emit: Callable,
+        emit: Callable | None,
         gap: float = 2.0,
         resync: float = 10.0,
         max_pending: int = 20000,
         start: float = 1.0,
     ):
         self.emit = emit
+        self.placed: list = []
         self.gap = float(gap)
         self.resync = float(resync)
         self.max_pending = int(max_pending)
@@ -67,7 +69,10 @@ class Timeline:
         if self.last_t is not None and t <= self.last_t:
             t = self.last_t + EPS
         self.last_t = t
-        self.emit(t, item)
+        if self.emit is None:
+            self.placed.append((t, item))
+        else:
+            self.emit(t, item)
 
     def _flush(self, until: float | None) -> None:
         """Place the pending lines of the current epoch, up to ``until``."""
@@ -77,8 +82,19 @@ class Timeline:
         e = self.epoch
         span = None if until is None else until - e
         step = span / len(items) if span is not None and 0 < span <= self.gap else 1e-3
-        for k, item in enumerate(items):
-            self._place(e + k * step, item)
+        if self.emit is not None:
+            for k, item in enumerate(items):
+                self._place(e + k * step, item)
+        else:  # the ingest's batch path: _place inlined
+            last = self.last_t
+            add = self.placed.append
+            for k, item in enumerate(items):
+                t = e + k * step
+                if last is not None and t <= last:
+                    t = last + EPS
+                last = t
+                add((t, item))
+            self.last_t = last
         if until is None:
             self.epoch = self.last_t
 
@@ -91,7 +107,7 @@ class Timeline:
             if own is None:
                 self.before_first.append(item)
                 if len(self.before_first) >= self.max_pending:
-                    self._start_at(self.start)
+                    self._start_at(self.start, forward=True)
                 return None
             self._start_at(own)
             self._epoch_keys = {dup_key} if dup_key else set()
@@ -136,18 +152,27 @@ class Timeline:
             return "reset"
         return "backward_run"
 
-    def _start_at(self, t: float) -> None:
+    def _start_at(self, t: float, forward: bool = False) -> None:
+        """The first epoch: the lines before it placed 1 ms apart before it (closer
+        when that would go below 0 s), or, ``forward`` (a log with no time yet: the
+        lines from ``t`` on), after it."""
         early = self.before_first
         self.before_first = []
         n = len(early)
-        for k, item in enumerate(early):
-            self._place(t - (n - k) * 1e-3, item)
-        self.epoch = t
         self.first_epoch = t
+        if forward:
+            for k, item in enumerate(early):
+                self._place(t + k * 1e-3, item)
+            t = self.last_t if self.last_t is not None else t
+        else:
+            step = 1e-3 if t - n * 1e-3 >= 0 else max(t, 0.0) / (n + 1)
+            for k, item in enumerate(early):
+                self._place(max(t - (n - k) * step, 0.0), item)
+        self.epoch = t
 
     def finish(self) -> None:
         if self.epoch is None:
-            self._start_at(self.start)
+            self._start_at(self.start, forward=True)
         self._flush(None)
 
 

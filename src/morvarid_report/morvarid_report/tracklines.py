@@ -11,8 +11,6 @@ import numpy as np
 from morvarid_common.angles import wrap_pi
 from morvarid_common.timeutil import stamp_or_log_time
 
-DATUM_KEY = "morvarid.datum"
-
 
 def find_lines(t, x, y, min_length: float = 50.0, max_turn_deg: float = 10.0, window=5.0):
     """Straight runs of a track as ``stats.SurveyLine`` (see module doc)."""
@@ -60,11 +58,9 @@ def _fit(index, pts, cls):
 
 
 def bag_datum(custom: dict):
-    v = custom.get(DATUM_KEY)
-    if not v:
-        return None
-    lat, lon = (float(p) for p in str(v).split(",")[:2])
-    return lat, lon, 0.0
+    from morvarid_bag import bag as bagmod
+
+    return bagmod.parse_datum(custom)
 
 
 def _fixes(reader):
