@@ -165,12 +165,11 @@ class LiveBathy:
             c=tr.set_sound_speed, draft=bud.draft, squat=bud.squat, heave=bud.heave,
             water_level=wl.sigma,
         )  # fmt: skip
-        pos = uncertainty.position_sigma(var_x, var_y, cov_xy, bud.horizontal_position)
         syaw = math.sqrt(var_yaw) if math.isfinite(var_yaw) and var_yaw > 0 else bud.heading
         sig_h, _ = uncertainty.horizontal_sigma(
-            below, pos_sigma=pos, lever_horizontal=math.hypot(lx, ly), sigma_yaw=syaw,
-            lever_sigma=bud.lever_arm, speed=speed, sigma_latency=bud.latency,
-            beam_width_deg=tr.beam_width_deg,
+            var_x=var_x, var_y=var_y, cov_xy=cov_xy, fallback=bud.horizontal_position,
+            yaw=yaw, lever_x=lx, lever_y=ly, sigma_yaw=syaw, lever_sigma=bud.lever_arm,
+            speed=speed, sigma_latency=bud.latency,
         )  # fmt: skip
         tvu, thu = float(uncertainty.tvu95(sig_v)), float(uncertainty.thu95(sig_h))
         if not tr.min_range <= below <= tr.max_range:

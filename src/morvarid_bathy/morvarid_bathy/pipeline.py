@@ -185,11 +185,12 @@ def process(
         sigma_yaw = np.where(
             np.isfinite(var_yaw) & (var_yaw > 0), np.sqrt(np.abs(var_yaw)), bud.heading
         )
-        lever_h = float(np.hypot(*(np.asarray(tr.lever_arm[:2]) - np.asarray(lever_ref[:2]))))
+        lever_b = np.asarray(tr.lever_arm[:2], float) - np.asarray(lever_ref[:2], float)
         sig_h, _ = uncertainty.horizontal_sigma(
-            below, pos_sigma=pos_sig, lever_horizontal=lever_h, sigma_yaw=sigma_yaw,
-            lever_sigma=bud.lever_arm, speed=pose["speed"], sigma_latency=bud.latency,
-            beam_width_deg=tr.beam_width_deg,
+            var_x=pose["var_x"], var_y=pose["var_y"], cov_xy=pose["cov_xy"],
+            fallback=bud.horizontal_position, yaw=pose["yaw"], lever_x=float(lever_b[0]),
+            lever_y=float(lever_b[1]), sigma_yaw=sigma_yaw, lever_sigma=bud.lever_arm,
+            speed=pose["speed"], sigma_latency=bud.latency,
         )  # fmt: skip
         tvu = uncertainty.tvu95(sig_v)
         thu = uncertainty.thu95(sig_h)

@@ -7,15 +7,18 @@ Vertical (1 sigma, independent parts added in quadrature):
   the MTW source, the temperature's own sigma times dc/dT;
 - draft, squat, heave: the budget's a-priori values; water level: its own sigma.
 
-Horizontal (1 sigma per axis):
+Horizontal: one 2x2 covariance per sounding (map frame), the sum of
 
-- position: the EKF's pose covariance (the larger eigenvalue of its x/y block, so an
-  elongated error ellipse is not averaged away); the budget's value when none;
-- heading: |horizontal lever arm| sigma_yaw (the EKF's yaw variance, else the budget);
-- lever-arm measurement: the budget's value;
-- latency: speed sigma_latency;
-- footprint: the shallowest return lies anywhere in the beam's footprint of radius
-  D tan(beam/2); uniform over a disc that is r/2 per axis.
+- position: the EKF's x/y pose covariance (the budget's value per axis when none);
+- heading: sigma_yaw times the lever arm's derivative by yaw (perpendicular to the
+  horizontal lever arm from the odometry's point to the transducer);
+- latency: (speed sigma_latency)^2 along the heading;
+- lever-arm measurement: the budget's value on each axis.
+
+sigma_h is the square root of its larger eigenvalue (an elongated ellipse is not
+averaged away). The sounding is placed at the transducer's nadir: where inside the beam
+footprint the shallowest return came from is not a placement error of that point and
+is not in THU (it is the coverage's footprint radius; docs/bathy.md).
 
 TVU = 1.96 sigma_v and THU = 2.45 sigma_h (``s44``).
 """
@@ -58,19 +61,37 @@ def position_sigma(var_x, var_y, cov_xy, fallback: float):
     return np.where(ok, np.sqrt(np.where(ok, lam, 0.0)), fallback)
 
 
-def horizontal_sigma(depth, *, pos_sigma, lever_horizontal, sigma_yaw, lever_sigma, speed,
-                     sigma_latency, beam_width_deg):  # fmt: skip
-    d = np.asarray(depth, dtype=float)
-    r = np.maximum(d, 0.0) * np.tan(np.radians(beam_width_deg) / 2.0)
+def horizontal_sigma(*, var_x, var_y, cov_xy, fallback, yaw, lever_x, lever_y, sigma_yaw,
+                     lever_sigma, speed, sigma_latency):  # fmt: skip
+    """1-sigma horizontal uncertainty (sqrt of the larger eigenvalue of the summed 2x2
+    covariance) and its parts (1 sigma each). ``lever_x/y``: the body-frame horizontal
+    lever arm from the odometry's point to the transducer."""
+    vx = np.asarray(var_x, dtype=float)
+    vy = np.asarray(var_y, dtype=float)
+    cxy = np.nan_to_num(np.asarray(cov_xy, dtype=float), nan=0.0)
+    have = np.isfinite(vx) & np.isfinite(vy) & (vx + vy > 0)
+    vx = np.where(have, vx, fallback**2)
+    vy = np.where(have, vy, fallback**2)
+    cxy = np.where(have, cxy, 0.0)
+    yaw = np.asarray(yaw, dtype=float)
+    c, s = np.cos(yaw), np.sin(yaw)
+    hx = -s * lever_x - c * lever_y  # d(R(yaw) lever)/d yaw
+    hy = c * lever_x - s * lever_y
+    vyaw = np.asarray(sigma_yaw, dtype=float) ** 2
+    vlat = (np.nan_to_num(np.asarray(speed, float), nan=0.0) * float(sigma_latency)) ** 2
+    vlev = float(lever_sigma) ** 2
+    sxx = vx + vyaw * hx * hx + vlat * c * c + vlev
+    syy = vy + vyaw * hy * hy + vlat * s * s + vlev
+    sxy = cxy + vyaw * hx * hy + vlat * c * s
+    lam = 0.5 * (sxx + syy) + np.sqrt(np.maximum(0.25 * (sxx - syy) ** 2 + sxy * sxy, 0.0))
+    shape = np.broadcast(sxx, syy).shape
     parts = {
-        "position": np.asarray(pos_sigma, float),
-        "heading": float(lever_horizontal) * np.asarray(sigma_yaw, float),
-        "lever_arm": np.full(d.shape, float(lever_sigma)),
-        "latency": np.nan_to_num(np.asarray(speed, float), nan=0.0) * float(sigma_latency),
-        "footprint": r / 2.0,
+        "position": np.broadcast_to(position_sigma(vx, vy, cxy, fallback), shape),
+        "heading": np.broadcast_to(np.sqrt(vyaw) * float(np.hypot(lever_x, lever_y)), shape),
+        "latency": np.broadcast_to(np.sqrt(vlat), shape),
+        "lever_arm": np.full(shape, float(lever_sigma)),
     }
-    total = np.sqrt(sum(np.broadcast_to(p, d.shape) ** 2 for p in parts.values()))
-    return total, parts
+    return np.sqrt(lam), parts
 
 
 def tvu95(sigma_v):

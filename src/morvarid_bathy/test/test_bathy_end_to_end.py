@@ -99,3 +99,31 @@ def test_corrected_soundings_are_unbiased_and_within_special_order(case, tmp_pat
     # the profile's harmonic mean is the constant speed of the cast
     assert np.allclose(s.columns["sound_speed_mean"], WATER_C)
     assert soundspeed.SoundSpeedProfile.read_csv(prof).speed_at(3.0) == WATER_C
+
+
+def test_thu_holds_95_percent_of_the_placement_errors_over_20_surveys():
+    """THU against the true transducer position: the pose handed to the chain errs by a
+    Gauss-Markov walk drawn at its own covariance (0.3 m per axis), so 2.45 sigma of the
+    summed covariance must hold 93-97 % of the horizontal errors. 20 surveys of about
+    100 independent pose errors each (a single one scatters by +-2 %)."""
+    v = vessel.load(vessel.default_path())
+    geo = georef.Geodesy(*DATUM)
+    inside, shares = 0, []
+    total = 0
+    for seed in range(1, 21):
+        data, truth = synthetic.SyntheticSurvey(seed=seed, position_sigma=0.3).make(v)
+        s = pipeline.process(data, v, geo)
+        c = s.columns
+        k = np.concatenate([np.full(len(truth[n]["t"]), i) for i, n in enumerate(v.names)])
+        o = np.lexsort((k, np.concatenate([truth[n]["t"] for n in v.names])))
+        tx = np.concatenate([truth[n]["x"] for n in v.names])[o]
+        ty = np.concatenate([truth[n]["y"] for n in v.names])[o]
+        ok = s.clean
+        dh = np.hypot(c["east_map"][ok] - tx[ok], c["north_map"][ok] - ty[ok])
+        hit = dh <= c["thu95"][ok]
+        inside += int(hit.sum())
+        total += int(ok.sum())
+        shares.append(hit.mean())
+    share = inside / total
+    print(f"THU share over 20 surveys {share:.4f} (per survey {min(shares):.3f}-{max(shares):.3f})")
+    assert 0.93 <= share <= 0.97, share

@@ -60,9 +60,11 @@ def test_reported_tvu_is_calibrated_and_thu_holds_the_errors(run):
     assert np.mean(np.abs(dz) <= s44.order("Special").tvu(c["depth"][ok])) >= 0.95
     dh = np.hypot(c["east_map"][ok] - tr["x"][ok], c["north_map"][ok] - tr["y"][ok])
     share_thu = np.mean(dh <= c["thu95"][ok])
-    # conservative: the footprint part (a uniform disc) is larger than the simulated
-    # sounder's shallowest-return offset (README)
-    assert share_thu >= 0.95, share_thu
+    # the placed nadir against the true transducer: the pose error (a 5 s Gauss-Markov
+    # walk drawn at the covariance handed to the chain) is all of it; one survey holds
+    # about 100 independent pose errors, so its share scatters by +-2 %: the 93-97 %
+    # calibration is shown over 20 surveys (test_bathy_end_to_end)
+    assert 0.91 <= share_thu <= 0.99, share_thu
     print(f"TVU share {share_tvu:.3f}, THU share {share_thu:.3f}")
 
 

@@ -61,11 +61,18 @@ def test_reported_tvu_and_thu_hold_95_percent_of_errors_drawn_from_their_budget(
     err_v = sum(p * rng.standard_normal(n) for p in parts.values())
     inside = np.mean(np.abs(err_v) <= uncertainty.tvu95(sig_v))
     assert 0.945 < inside < 0.955
+    # horizontal: a circular pose error of 0.7 m per axis, the heading error across the
+    # 0.6 m lever arm, the latency along the heading, the lever-arm survey on both axes
+    yaw = rng.uniform(-np.pi, np.pi, n)
     sig_h, hparts = uncertainty.horizontal_sigma(
-        d, pos_sigma=np.full(n, 0.7), lever_horizontal=0.6, sigma_yaw=np.full(n, 0.01),
-        lever_sigma=0.02, speed=np.full(n, 1.1), sigma_latency=0.01, beam_width_deg=8.0,
+        var_x=np.full(n, 0.49), var_y=np.full(n, 0.49), cov_xy=np.zeros(n), fallback=1.0,
+        yaw=yaw, lever_x=0.0, lever_y=0.6, sigma_yaw=np.full(n, 0.01), lever_sigma=0.02,
+        speed=np.full(n, 1.1), sigma_latency=0.01,
     )  # fmt: skip
-    ex = sum(np.broadcast_to(p, d.shape) * rng.standard_normal(n) for p in hparts.values())
-    ey = sum(np.broadcast_to(p, d.shape) * rng.standard_normal(n) for p in hparts.values())
+    w = rng.standard_normal((5, n))
+    hx, hy = -np.cos(yaw) * 0.6, -np.sin(yaw) * 0.6  # d(R(yaw) lever)/d yaw
+    ex = 0.7 * w[0] + 0.01 * w[2] * hx + 0.011 * w[3] * np.cos(yaw) + 0.02 * w[4]
+    ey = 0.7 * w[1] + 0.01 * w[2] * hy + 0.011 * w[3] * np.sin(yaw) + 0.02 * rng.standard_normal(n)
+    assert hparts["heading"][0] == pytest.approx(0.006)
     inside_h = np.mean(np.hypot(ex, ey) <= uncertainty.thu95(sig_h))
     assert 0.945 < inside_h < 0.955
