@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import argparse
 import heapq
-import re
 from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 from morvarid_common import contract
+from morvarid_common.framing import parse_tag_block
 
 from . import bag as bagmod
 
@@ -285,9 +285,6 @@ class Pacer:
         return (int(log_ns) - self.start_ns) / (self.rate * 1e9)
 
 
-_TAG = re.compile(r"^\\s:([^*\\,]+)")
-
-
 class Reparser:
     """Recorded raw sentences -> the drivers' ROS messages, through the drivers' code.
 
@@ -342,8 +339,8 @@ class Reparser:
     def feed(self, device: str, text: str, t: float) -> list:
         key = device
         if device == "sonar":
-            m = _TAG.match(text)
-            name = m.group(1) if m else None
+            tag = parse_tag_block(text)
+            name = tag.source if tag else None
             if name is None or f"sonar:{name}" not in self.cores:
                 self.unrouted += 1
                 return []

@@ -200,3 +200,33 @@ def tag_block(source: str) -> str:
     """An NMEA 4.10 TAG block naming the sentence's source (``\\s:<source>*hh\\``)."""
     body = f"s:{source}"
     return f"\\{body}*{nmea_checksum(body):02X}\\"
+
+
+class TagBlock(NamedTuple):
+    fields: dict  # TAG code -> value (``s`` the source)
+    sentence: str  # what follows the block
+
+    @property
+    def source(self) -> str | None:
+        return self.fields.get("s")
+
+
+def parse_tag_block(text: str) -> TagBlock | None:
+    """The reader of ``tag_block``: ``\\<code>:<value>[,...]*hh\\<sentence>`` -> its
+    fields and the sentence; None when ``text`` does not start with one or its checksum
+    is wrong."""
+    if not text.startswith("\\"):
+        return None
+    end = text.find("\\", 1)
+    if end < 0:
+        return None
+    body, star, cs = text[1:end].rpartition("*")
+    if not star or len(cs) != 2:
+        return None
+    try:
+        if int(cs, 16) != nmea_checksum(body):
+            return None
+    except ValueError:
+        return None
+    fields = dict(f.split(":", 1) for f in body.split(",") if ":" in f)
+    return TagBlock(fields, text[end + 1 :])

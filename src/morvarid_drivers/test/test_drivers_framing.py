@@ -176,3 +176,18 @@ def test_frames_do_not_depend_on_chunking(seed):
 )
 def test_split_checksum(text, status):
     assert split_checksum(text).status == status
+
+
+def test_tag_block_reads_back_what_it_writes():
+    from morvarid_common.framing import parse_tag_block
+
+    sentence = "$SDDBT,19.7,f,6.0,M,3.3,F*05"
+    tag = parse_tag_block(tag_block("stbd") + sentence)
+    assert tag.source == "stbd" and tag.sentence == sentence
+    both = parse_tag_block(
+        r"\s:port,c:1700000000*" + "%02X" % nmea_checksum("s:port,c:1700000000") + "\\x"
+    )
+    assert both.fields == {"s": "port", "c": "1700000000"} and both.sentence == "x"
+    assert parse_tag_block(sentence) is None  # no block
+    assert parse_tag_block(r"\s:port*00\$SDDBT") is None  # wrong checksum
+    assert parse_tag_block(r"\s:port*4") is None  # unterminated

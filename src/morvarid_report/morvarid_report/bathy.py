@@ -16,12 +16,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
 from pathlib import Path
 
 import numpy as np
-import yaml
 from morvarid_bathy import (
     calibrate,
     coverage,
@@ -43,6 +41,7 @@ from morvarid_bathy.georef import (
     yaw_from_quaternion,
 )
 from morvarid_common import contract as C
+from morvarid_common.framing import parse_tag_block
 
 from morvarid_bag import bag as bagmod
 
@@ -152,9 +151,6 @@ def load_survey(path, vcfg: vessel.VesselConfig, datum=None) -> pipeline.SurveyD
     )  # fmt: skip
 
 
-_TAG = re.compile(r"^\\s:([^*\\]+)\*[0-9A-Fa-f]{2}\\(.*)$")
-
-
 def _nmea_pings(reader, topic: str, vcfg: vessel.VesselConfig, notes: list) -> dict:
     """Depths below the transducer from the raw DBT/DPT sentences of ``sonar/nmea``
     (each prefixed by sonar_node with a TAG block naming its sounder), parsed by the
@@ -173,10 +169,10 @@ def _nmea_pings(reader, topic: str, vcfg: vessel.VesselConfig, notes: list) -> d
     bad = 0
     for _, log_ns, raw in reader.messages([topic]):
         text = reader.decode(topic, raw).data.strip()
-        m = _TAG.match(text)
-        if not m or m.group(1) not in mappers:
+        tag = parse_tag_block(text)
+        if tag is None or tag.source not in mappers:
             continue
-        name, body = m.group(1), m.group(2)
+        name, body = tag.source, tag.sentence
         try:
             s = decoder.decode(body)
             if s.kind == "DPT" and s.get("offset") is not None:
@@ -202,11 +198,8 @@ def _nmea_pings(reader, topic: str, vcfg: vessel.VesselConfig, notes: list) -> d
 
 
 def default_datum() -> tuple[float, float, float]:
-    from morvarid_common.paths import config_file
-
-    doc = yaml.safe_load(config_file("morvarid_ekf", "ekf.yaml").read_text())
-    p = doc["ekf"]["ros__parameters"]
-    return float(p["datum_lat"]), float(p["datum_lon"]), float(p.get("datum_alt", 0.0))
+    """The graph's datum (lat, lon, alt): its one home, ``contract.DEFAULT_DATUM``."""
+    return tuple(float(v) for v in C.DEFAULT_DATUM)
 
 
 def merge(parts: list[pipeline.Soundings], sources: list[str]) -> pipeline.Soundings:
