@@ -184,9 +184,7 @@ def test_tag_block_reads_back_what_it_writes():
     sentence = "$SDDBT,19.7,f,6.0,M,3.3,F*05"
     tag = parse_tag_block(tag_block("stbd") + sentence)
     assert tag.source == "stbd" and tag.sentence == sentence
-    both = parse_tag_block(
-        r"\s:port,c:1700000000*" + "%02X" % nmea_checksum("s:port,c:1700000000") + "\\x"
-    )
+    both = parse_tag_block(f"\\s:port,c:1700000000*{nmea_checksum('s:port,c:1700000000'):02X}\\x")
     assert both.fields == {"s": "port", "c": "1700000000"} and both.sentence == "x"
     assert parse_tag_block(sentence) is None  # no block
     assert parse_tag_block(r"\s:port*00\$SDDBT") is None  # wrong checksum
