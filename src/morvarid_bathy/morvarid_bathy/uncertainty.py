@@ -18,7 +18,7 @@ Horizontal: one 2x2 covariance per sounding (map frame), the sum of
 sigma_h is the square root of its larger eigenvalue (an elongated ellipse is not
 averaged away). The sounding is placed at the transducer's nadir: where inside the beam
 footprint the shallowest return came from is not a placement error of that point and
-is not in THU (it is the coverage's footprint radius; docs/bathy.md).
+is not in THU (it is the coverage's footprint radius; the package README).
 
 TVU = 1.96 sigma_v and THU = 2.45 sigma_h (``s44``).
 """

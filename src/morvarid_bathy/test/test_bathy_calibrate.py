@@ -19,6 +19,8 @@ def test_a_5_cm_draft_error_is_recovered_within_1_cm_with_its_uncertainty():
     ys = [t.lever_arm[1] for t in v.transducers]
     cal = calibrate.draft_errors(s, ys)
     port = cal["port"]
+    print(f"draft correction port {100 * port['draft_correction_m']:.2f} +- "
+          f"{100 * port['sigma_m']:.2f} cm (injected 5 cm)")  # fmt: skip
     assert port["draft_correction_m"] == pytest.approx(0.05, abs=0.01)
     assert 0 < port["sigma_m"] < 0.01
     assert abs(port["draft_correction_m"] - 0.05) < 3 * port["sigma_m"] + 0.003
@@ -42,6 +44,8 @@ def test_a_150_ms_latency_is_recovered_within_20_ms_from_reciprocal_lines():
     cal = calibrate.latency_from_reciprocal_lines(s)
     # the correction to add to the vessel file's latency (the simulator's 50 ms)
     file_latency = v.transducer("center").latency
+    print(f"latency {1000 * (cal['latency_correction_s'] + file_latency):.1f} +- "
+          f"{1000 * cal['sigma_s']:.1f} ms (injected 150 ms)")  # fmt: skip
     assert cal["latency_correction_s"] + file_latency == pytest.approx(0.15, abs=0.02)
     assert 0 < cal["sigma_s"] < 0.02  # optimistic: it takes the nodes as independent
     with pytest.raises(ValueError):

@@ -94,8 +94,11 @@ def test_corrected_soundings_are_unbiased_and_within_special_order(case, tmp_pat
     for name in vc.names:
         assert abs(e[name]["dz"].mean()) <= 0.01, name
         assert abs(np.mean(e[name]["along"])) < 0.03, name
-    assert np.mean(np.abs(dz) <= s44.order("Special").tvu(depth)) >= 0.95
-    assert np.mean(np.abs(dz) <= tvu) >= 0.95
+    special = np.mean(np.abs(dz) <= s44.order("Special").tvu(depth))
+    print(f"corrected: bias {100 * dz.mean():+.2f} cm, within Special Order TVU {special:.3f}, "
+          f"inside their own TVU {np.mean(np.abs(dz) <= tvu):.3f}")  # fmt: skip
+    assert special >= 0.95
+    assert 0.93 <= np.mean(np.abs(dz) <= tvu) <= 0.97  # TVU calibrated (THU: the test below)
     # the profile's harmonic mean is the constant speed of the cast
     assert np.allclose(s.columns["sound_speed_mean"], WATER_C)
     assert soundspeed.SoundSpeedProfile.read_csv(prof).speed_at(3.0) == WATER_C

@@ -79,7 +79,9 @@ def test_grid_nodes_and_cube_uncertainty_against_the_seabed(run):
     g = gridmod.weighted_grid(x, y, z, tvu, spec)
     m = g.count >= 5
     err = (g.depth - truth)[m]
-    assert np.mean(np.abs(err) <= s44.order("Special").tvu(g.depth[m])) >= 0.95
+    special = np.mean(np.abs(err) <= s44.order("Special").tvu(g.depth[m]))
+    print(f"nodes with >= 5 soundings: {m.sum()}, {special:.3f} within Special Order TVU")
+    assert special >= 0.95
     cg, _ = cube.cube_grid(x, y, z, tvu, thu, spec)
     m = cg.count >= 1
     inside = np.mean(np.abs(cg.depth - truth)[m] <= cg.uncertainty[m])
