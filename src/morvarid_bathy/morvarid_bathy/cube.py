@@ -25,11 +25,14 @@ single-beam soundings of this boat:
 4. Disambiguation: the hypothesis with the most soundings (CUBE's "number of samples"
    rule); the node reports its mean, its 95 % uncertainty, the number of hypotheses and
    the chosen one's share of the node's soundings (its strength). The uncertainty is
-   1.96 sqrt(max(posterior variance, the hypothesis's sample variance)): the Kalman
-   posterior falls as 1/n and holds neither the soundings' common errors nor the depth
-   change across the capture disc (single-beam soundings lie on one side of most
-   nodes), which the sample spread does; 1.96 times the posterior alone held 53 % of
-   the node errors on a simulated survey, the sample variance 94.5 % (README).
+   1.96 sqrt(max(posterior, sample variance) + (g . c)^2): the Kalman posterior falls as
+   1/n and holds neither the soundings' common errors nor the depth change across the
+   capture disc, which the sample spread does; and the weighted mean is the depth at the
+   soundings' weighted centroid c (offset from the node: single-beam soundings lie on
+   one side of most nodes), which differs from the node's by g . c to first order, g the
+   grid's local depth gradient (central differences of the neighbour nodes). On a
+   simulated graph run: posterior alone 74 %, with the sample variance 92.4 %, with the
+   centroid term 95.4 % (README).
 
 Not implemented: CUBE's intervention monitor (the Bayes-factor run-length test that
 spawns a hypothesis on a slow change; the gate spawns them on jumps) and the other
@@ -71,29 +74,29 @@ class _Node:
     __slots__ = ("queue", "hyp")
 
     def __init__(self):
-        self.queue: list[tuple[float, float]] = []  # (depth, variance) sorted by depth
-        # [mean, variance, count, mean of the offered variances, Welford M2, plain mean]
+        # (depth, variance, east, north offset from the node) sorted by depth
+        self.queue: list[tuple[float, float, float, float]] = []
+        # [mean, variance, count, mean of the offered variances, Welford M2, plain mean,
+        #  sum 1/v, sum dx/v, sum dy/v]
         self.hyp: list[list[float]] = []
 
-    def offer(self, z: float, v: float, qlen: int, gate: float) -> None:
-        bisect.insort(self.queue, (z, v))
+    def offer(self, z: float, v: float, dx: float, dy: float, qlen: int, gate: float) -> None:
+        bisect.insort(self.queue, (z, v, dx, dy))
         if len(self.queue) >= qlen:  # full: release the median
-            z0, v0 = self.queue.pop(len(self.queue) // 2)
-            self.assimilate(z0, v0, gate)
+            self.assimilate(*self.queue.pop(len(self.queue) // 2), gate)
 
     def flush(self, gate: float) -> None:
         while self.queue:
-            z0, v0 = self.queue.pop(len(self.queue) // 2)
-            self.assimilate(z0, v0, gate)
+            self.assimilate(*self.queue.pop(len(self.queue) // 2), gate)
 
-    def assimilate(self, z: float, v: float, gate: float) -> None:
+    def assimilate(self, z: float, v: float, dx: float, dy: float, gate: float) -> None:
         best, best_d = None, math.inf
         for h in self.hyp:
             d = abs(z - h[0]) / math.sqrt(v + h[1])
             if d < best_d:
                 best, best_d = h, d
         if best is None or best_d > gate:
-            self.hyp.append([z, v, 1.0, v, 0.0, z])
+            self.hyp.append([z, v, 1.0, v, 0.0, z, 1.0 / v, dx / v, dy / v])
             return
         k = best[1] / (best[1] + v)
         best[0] += k * (z - best[0])
@@ -103,14 +106,37 @@ class _Node:
         d = z - best[5]
         best[5] += d / best[2]
         best[4] += d * (z - best[5])
+        best[6] += 1.0 / v
+        best[7] += dx / v
+        best[8] += dy / v
 
 
 def _node_variance(h) -> float:
     """The hypothesis's sample variance (its offered variance with one sounding), never
-    below the Kalman posterior: see the module docstring, step 4."""
+    below the Kalman posterior: see the module docstring, step 4 (the centroid term is
+    added once the grid's gradient is known)."""
     n = h[2]
     sample = h[4] / (n - 1) if n > 1 else h[3]
     return max(h[1], sample)
+
+
+def _gradient(d: np.ndarray, res: float) -> tuple[np.ndarray, np.ndarray]:
+    """East and North depth gradient of a grid (rows North to South): central
+    differences where both neighbours have a depth, one-sided where one has, else 0."""
+
+    def diff(a):  # along axis 1, toward increasing index
+        out = np.full(a.shape, np.nan)
+        out[:, 1:-1] = (a[:, 2:] - a[:, :-2]) / (2 * res)
+        one = (a[:, 1:] - a[:, :-1]) / res
+        fwd = np.full(a.shape, np.nan)
+        fwd[:, :-1] = one
+        bwd = np.full(a.shape, np.nan)
+        bwd[:, 1:] = one
+        for cand in (fwd, bwd):
+            out = np.where(np.isfinite(out), out, cand)
+        return np.where(np.isfinite(out), out, 0.0)
+
+    return diff(d), -diff(d.T).T  # rows run South: North is -row
 
 
 def cube_grid(x, y, z, tvu95, thu95, spec: GridSpec, cfg: CubeConfig | None = None):
@@ -151,7 +177,8 @@ def cube_grid(x, y, z, tvu95, thu95, spec: GridSpec, cfg: CubeConfig | None = No
                 node = nodes.get(key)
                 if node is None:
                     node = nodes[key] = _Node()
-                node.offer(float(z[i]), float(v), cfg.queue_length, cfg.gate)
+                node.offer(float(z[i]), float(v), float(x[i] - nx), float(y[i] - ny),
+                           cfg.queue_length, cfg.gate)  # fmt: skip
     n = spec.nrows * spec.ncols
     depth = np.full(n, np.nan)
     unc = np.full(n, np.nan)
@@ -160,13 +187,17 @@ def cube_grid(x, y, z, tvu95, thu95, spec: GridSpec, cfg: CubeConfig | None = No
     strength = np.full(n, np.nan)
     spread = np.full(n, np.nan)
     shoal = np.full(n, np.nan)
+    var_n = np.full(n, np.nan)
+    cen_x = np.zeros(n)
+    cen_y = np.zeros(n)
     for key in sorted(nodes):
         node = nodes[key]
         node.flush(cfg.gate)
         total = sum(h[2] for h in node.hyp)
         best = max(node.hyp, key=lambda h: (h[2], -h[1]))
         depth[key] = best[0]
-        unc[key] = s44.K_VERTICAL_95 * math.sqrt(_node_variance(best))
+        var_n[key] = _node_variance(best)
+        cen_x[key], cen_y[key] = best[7] / best[6], best[8] / best[6]
         count[key] = int(total)
         nhyp[key] = len(node.hyp)
         strength[key] = best[2] / total
@@ -174,6 +205,9 @@ def cube_grid(x, y, z, tvu95, thu95, spec: GridSpec, cfg: CubeConfig | None = No
         spread[key] = max(means) - min(means)
         shoal[key] = min(means)
     shape = (spec.nrows, spec.ncols)
+    gx, gy = _gradient(depth.reshape(shape), res)
+    offset = gx.ravel() * cen_x + gy.ravel() * cen_y  # mean's depth at its centroid - node's
+    unc = s44.K_VERTICAL_95 * np.sqrt(var_n + offset * offset)
     g = Grid(
         spec=spec,
         depth=depth.reshape(shape),

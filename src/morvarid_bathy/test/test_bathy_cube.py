@@ -51,3 +51,26 @@ def test_cube_is_deterministic_and_validates_its_settings():
     assert np.array_equal(a.depth, b.depth, equal_nan=True)
     with pytest.raises(ValueError):
         cube.CubeConfig(queue_length=4).validate()
+
+
+def test_soundings_on_one_side_of_a_node_on_a_slope_widen_its_uncertainty():
+    """Single-beam lines at y = 2, 6.5 and 8.5 m on a 10 % North slope, a 2 m grid with
+    node rows at y = 9, 7, 5, 3, 1: the y = 5 nodes see only the line 1.5 m North of
+    them, so their mean is that line's depth (0.15 m deeper than theirs). The
+    uncertainty holds it through the grid's gradient times the soundings' centroid
+    offset; without that term it is the soundings' 1 cm spread."""
+    n = 400
+    x = np.linspace(0.0, 20.0, n)
+    rng = np.random.default_rng(3)
+    ys = np.concatenate([np.full(n, v) for v in (2.0, 6.5, 8.5)])
+    xs = np.concatenate([x, x, x])
+    zs = 6.0 + 0.1 * ys + rng.normal(0.0, 0.01, len(ys))
+    spec = grid.GridSpec(x0=0.0, y1=10.0, resolution=2.0, ncols=10, nrows=5)
+    tvu = np.full(len(ys), 0.04)
+    g, _ = cube.cube_grid(xs, ys, zs, tvu, np.full(len(ys), 0.1), spec)
+    row = 2  # node centres at y = 5
+    assert spec.node_centres()[1][row] == 5.0
+    err = np.abs(g.depth[row] - (6.0 + 0.1 * 5.0))
+    assert np.all(np.isfinite(err))
+    assert np.all(err > 0.1)  # the mean is the depth under the line, not the node's
+    assert np.all(err <= g.uncertainty[row])
