@@ -337,18 +337,25 @@ class Reparser:
         self.unrouted = 0
 
     def feed(self, device: str, text: str, t: float) -> list:
+        key, outputs = self.outputs(device, text, t)
+        return [m for o in outputs for m in self._convert(device, key, o, t)]
+
+    def outputs(self, device: str, text: str, t: float) -> tuple[str | None, list]:
+        """The driver's own outputs for one recorded line (before the ROS messages):
+        ``(core key, [sonar.Depth, gnss fix, ...])``; a sonar line is routed by its TAG
+        block's source."""
         key = device
         if device == "sonar":
             tag = parse_tag_block(text)
             name = tag.source if tag else None
             if name is None or f"sonar:{name}" not in self.cores:
                 self.unrouted += 1
-                return []
+                return None, []
             key = f"sonar:{name}"
         core = self.cores[key]
         data = text if text.endswith(("\r", "\n")) else text + "\r\n"
         _, outputs = core.feed(data.encode("ascii", errors="replace"), t)
-        return [m for o in outputs for m in self._convert(device, key, o, t)]
+        return key, list(outputs)
 
     def _convert(self, device: str, key: str, out, t: float) -> list:
         c = self.cfg[device]

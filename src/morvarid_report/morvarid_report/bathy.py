@@ -41,7 +41,6 @@ from morvarid_bathy.georef import (
     yaw_from_quaternion,
 )
 from morvarid_common import contract as C
-from morvarid_common.framing import parse_tag_block
 
 from morvarid_bag import bag as bagmod
 
@@ -151,37 +150,37 @@ def load_survey(path, vcfg: vessel.VesselConfig, datum=None) -> pipeline.SurveyD
     )  # fmt: skip
 
 
+_NO_DPT_OFFSET = -1000.0  # m: no sounder reports this DPT offset
+
+
 def _nmea_pings(reader, topic: str, vcfg: vessel.VesselConfig, notes: list) -> dict:
     """Depths below the transducer from the raw DBT/DPT sentences of ``sonar/nmea``
-    (each prefixed by sonar_node with a TAG block naming its sounder), parsed by the
-    driver's own rules (``morvarid_drivers.sonar``: DPT preferred, DBT when no DPT).
-    The String messages carry no stamp: the bag's log time is the receive time."""
-    from morvarid_drivers.nmea import NoData, Rejected, SentenceDecoder
+    (each prefixed by sonar_node with a TAG block naming its sounder), through the
+    replay's ``Reparser``: the drivers' own code (``morvarid_drivers.sonar``: DPT
+    preferred, DBT when no DPT), the one mapping a replay uses too. The String messages
+    carry no stamp: the bag's log time is the receive time."""
+    from morvarid_bag.replay import Reparser
 
     from morvarid_drivers import sonar
 
-    names = vcfg.names
-    cfg = sonar.SonarConfig(names=names, ports=["bag"] * len(names), offsets=[0.0] * len(names))
-    mappers = {n: sonar.SonarMapper(cfg, n, 0.0) for n in names}
-    decoder = SentenceDecoder(sonar.SUPPORTED, accept_missing_checksum=False)
+    names = list(vcfg.names)
+    k = len(names)
+    # the depth below the transducer is the chain's input; a DPT's own offset field (the
+    # driver's use_dpt_offset) is kept to check it against the draft, the configured
+    # offset marking the sentences without one
+    rp = Reparser({"sonar": {"names": names, "ports": ["bag"] * k,
+                             "offsets": [_NO_DPT_OFFSET] * k, "use_dpt_offset": True}})  # fmt: skip
     out: dict[str, list] = {n: [] for n in names}
     dpt_offsets: dict[str, list] = {n: [] for n in names}
-    bad = 0
     for _, log_ns, raw in reader.messages([topic]):
         text = reader.decode(topic, raw).data.strip()
-        tag = parse_tag_block(text)
-        if tag is None or tag.source not in mappers:
-            continue
-        name, body = tag.source, tag.sentence
-        try:
-            s = decoder.decode(body)
-            if s.kind == "DPT" and s.get("offset") is not None:
-                dpt_offsets[name].append(float(s.get("offset")))
-            for d in mappers[name].handle(s, log_ns * 1e-9):
-                if isinstance(d, sonar.Depth):
-                    out[name].append((log_ns * 1e-9, d.below_transducer))
-        except (Rejected, NoData, ValueError):
-            bad += 1
+        for d in rp.outputs("sonar", text, log_ns * 1e-9)[1]:
+            if isinstance(d, sonar.Depth):
+                out[d.name].append((log_ns * 1e-9, d.below_transducer))
+                if d.source == "DPT" and d.offset != _NO_DPT_OFFSET:
+                    dpt_offsets[d.name].append(d.offset)
+    cores = [rp.cores[f"sonar:{n}"].stats for n in names]
+    bad = sum(c.rejected_total + sum(c.no_data.values()) for c in cores)
     notes.append("depths from the raw sonar/nmea DBT/DPT sentences (stamped at the bag's log time)")
     if bad:
         notes.append(f"sonar/nmea: {bad} sentences without a usable depth (no bottom or bad)")

@@ -75,3 +75,37 @@ def test_bathy_reads_the_raw_sonar_sentences_when_the_depth_topics_are_absent(tm
     # SDDBT ... 12.0 M: 12.0 m below the transducer, + the 0.3 m draft once
     assert abs(rep["soundings"]["depth_m"]["median"] - 12.3) < 1e-6
     assert any("sonar/nmea" in n for n in rep["notes"])
+
+
+def test_raw_sonar_sentences_go_through_the_replay_reparser_and_check_the_dpt_offset():
+    """``sonar/nmea`` lines (TAG block + DBT/DPT) give depths below the transducer by the
+    drivers' own mapping; a DPT offset of 0 against the vessel file's 0.3 m draft is
+    noted; a DPT without a bottom is counted, not a crash. (A small in-memory reader
+    stands in for the bag: the String messages of one topic.)"""
+    from types import SimpleNamespace
+
+    from morvarid_bathy import vessel
+    from morvarid_common.framing import tag_block, with_checksum
+
+    lines = [
+        tag_block("port") + with_checksum("SDDPT,5.50,0.0"),
+        tag_block("center") + with_checksum("SDDBT,19.0,f,5.79,M,3.2,F"),
+        tag_block("stbd") + with_checksum("SDDPT,,0.3"),
+        tag_block("nobody") + with_checksum("SDDBT,19.0,f,5.79,M,3.2,F"),
+    ]
+
+    class Reader:
+        def messages(self, topics):
+            for i, text in enumerate(lines):
+                yield topics[0], (i + 1) * 10**9, text
+
+        def decode(self, topic, raw):
+            return SimpleNamespace(data=raw)
+
+    notes = []
+    got = bathy._nmea_pings(Reader(), "sonar/nmea", vessel.load(vessel.default_path()), notes)
+    assert set(got) == {"port", "center"}
+    assert got["port"][1][0] == 5.5 and got["port"][0][0] == 1.0
+    assert got["center"][1][0] == 5.79
+    assert any("port: the sounder's DPT offset 0.00 m differs" in n for n in notes)
+    assert any("1 sentences without a usable depth" in n for n in notes)
