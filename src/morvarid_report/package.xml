@@ -13,7 +13,6 @@
   <exec_depend>morvarid_drivers</exec_depend>
   <exec_depend>morvarid_guidance</exec_depend>
   <exec_depend>morvarid_model</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
