@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import argparse
 import heapq
-import re
 from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 from morvarid_common import contract
+from morvarid_common.framing import split_tag_block
 
 from . import bag as bagmod
 
@@ -285,9 +285,6 @@ class Pacer:
         return (int(log_ns) - self.start_ns) / (self.rate * 1e9)
 
 
-_TAG = re.compile(r"^\\s:([^*\\,]+)")
-
-
 class Reparser:
     """Recorded raw sentences -> the drivers' ROS messages, through the drivers' code.
 
@@ -340,24 +337,31 @@ class Reparser:
         self.unrouted = 0
 
     def _route(self, device: str, text: str):
-        """(core key, the TAG match or None); key None (counted) for a sonar sentence
+        """(core key, the line's TagBlock or None); key None (counted) for a sonar line
         whose TAG block names no configured sounder."""
         if device != "sonar":
             return device, None
-        m = _TAG.match(text)
-        if m is None or f"sonar:{m.group(1)}" not in self.cores:
+        tag = split_tag_block(text)
+        if tag is None or f"sonar:{tag.source}" not in self.cores:
             self.unrouted += 1
             return None, None
-        return f"sonar:{m.group(1)}", m
+        return f"sonar:{tag.source}", tag
 
     def feed(self, device: str, text: str, t: float) -> list:
+        key, outputs = self.outputs(device, text, t)
+        return [m for o in outputs for m in self._convert(device, key, o, t)]
+
+    def outputs(self, device: str, text: str, t: float) -> tuple[str | None, list]:
+        """The driver's own outputs for one recorded line (before the ROS messages):
+        ``(core key, [sonar.Depth, gnss fix, ...])``; a sonar line is routed by its TAG
+        block's source."""
         key, _ = self._route(device, text)
         if key is None:
-            return []
+            return None, []
         core = self.cores[key]
         data = text if text.endswith(("\r", "\n")) else text + "\r\n"
         _, outputs = core.feed(data.encode("ascii", errors="replace"), t)
-        return [m for o in outputs for m in self._convert(device, key, o, t)]
+        return key, list(outputs)
 
     def feed_sentence(self, device: str, text: str, t: float) -> list:
         """``feed`` for one already framed sentence (the ingest's: checksum-checked, one
@@ -365,14 +369,11 @@ class Reparser:
         (``DriverCore.handle``), without framing it again; the same outputs and counts."""
         from morvarid_drivers.framing import Frame
 
-        key, m = self._route(device, text)
+        key, tag = self._route(device, text)
         if key is None:
             return []
-        if m is not None:
-            end = text.find("\\", m.end())
-            if end < 0:
-                return self.feed(device, text, t)  # not closed: as the assembler sees it
-            text = text[end + 1 :]
+        if tag is not None:
+            text = tag.sentence
         core = self.cores[key]
         if core.stats.first_t is None:
             core.stats.first_t = t

@@ -218,3 +218,29 @@ def tag_time(content: str) -> tuple[float | None, bool]:
     except ValueError:
         return None, True
     return (v / 1000.0 if v > 1e11 else v), True
+
+
+class TagBlock(NamedTuple):
+    fields: dict  # TAG code -> value (``s`` the source, ``c`` the time)
+    sentence: str  # what follows the block
+
+    @property
+    def source(self) -> str | None:
+        return self.fields.get("s")
+
+
+def split_tag_block(text: str) -> TagBlock | None:
+    """A recorded line that starts with a TAG block (``\\<code>:<value>[,...]*hh\\``,
+    as ``tag_block`` writes it) -> its fields and the sentence after it; None when it
+    has none, it is not closed, or its checksum is missing or wrong."""
+    if not text.startswith("\\"):
+        return None
+    end = text.find("\\", 1)
+    if end < 0:
+        return None
+    content = text[1:end]
+    star = content.rfind("*")
+    if star < 0 or len(content) - star != 3:
+        return None
+    fields = parse_tag_block(content)
+    return None if fields is None else TagBlock(fields, text[end + 1 :])
