@@ -29,71 +29,23 @@ one row per condition and law (in ``--jobs`` processes).
 from __future__ import annotations
 
 import argparse
-import math
 import multiprocessing as mp
 import time
 
 import numpy as np
-from morvarid_ekf.in_loop import LoopEstimator
-from morvarid_guidance.closed_loop import run_closed_loop
-from morvarid_guidance.line_stats import line_statistics
-from morvarid_guidance.mission import load_mission
-from morvarid_guidance.planner import plan_survey
-from morvarid_guidance.planner_node import resolve_mission_file
-from morvarid_model.environment import EnvironmentParams
-from morvarid_model.thrusters import ThrusterParams
-
-from morvarid_ekf.config import EkfConfig
-
-ALGORITHMS = ("search_ball", "los", "ilos", "alos")
-SKIP_START = 10.0  # m left out at each line start (the report's lead-in)
-
-_PLAN = None
+from morvarid_ekf.scenario import ALGORITHMS, Scenario, run_scenario
 
 
 def plan():
-    global _PLAN
-    if _PLAN is None:
-        _PLAN = plan_survey(load_mission(resolve_mission_file("caspian_field.yaml")))
-    return _PLAN
+    return Scenario().plan()  # the field mission
 
 
 def run_one(job: tuple) -> dict:
-    """One closed-loop run; ``job`` = (alg, current E, current N, misalignment deg, seed,
-    truth_fed). Returns per-line numbers (port-frame stats, fixed-frame means)."""
+    """One closed-loop run (``morvarid_ekf.scenario``); ``job`` = (alg, current E,
+    current N, misalignment deg, seed, truth_fed). Returns per-line numbers."""
     alg, ce, cn, mis, seed, truth_fed = job
-    p = plan()
-    est = None if truth_fed else LoopEstimator(EkfConfig(), seed=seed)
-    c0 = time.perf_counter()
-    r = run_closed_loop(
-        p,
-        alg,
-        env=EnvironmentParams(current_east=ce, current_north=cn, seed=seed),
-        thrusters=ThrusterParams(misalignment=math.radians(mis)),
-        dt=0.02,
-        estimator=est,
-    )
-    wall = time.perf_counter() - c0
-    lines = np.where(r.segment_code == 2, r.line, -1)
-    true = line_statistics(r.xy, p, lines, skip_start=SKIP_START)
-    fixed = line_statistics(r.xy, p, lines, skip_start=SKIP_START, frame="fixed")
-    seen = line_statistics(r.estimates[:, :2], p, lines, skip_start=SKIP_START)
-    on = r.segment_code == 2
-    out = {
-        "job": job,
-        "wall": wall,
-        "done": r.done_time,
-        "true_rmse": [s.rmse for s in true],
-        "true_mean": [s.mean for s in true],
-        "fixed_mean": [s.mean for s in fixed],
-        "est_rmse": [s.rmse for s in seen],
-        "dirs": [s.direction for s in true],
-    }
-    if est is not None:
-        pe = r.estimates[on, :2] - r.xy[on]
-        out["ekf_pos"] = float(math.sqrt(np.mean(np.sum(pe * pe, axis=1))))
-        out["raw_pos"] = est.raw_fix_rms
-    return out
+    sc = Scenario(alg, ce, cn, mis, seed, estimator=not truth_fed)
+    return {"job": job, **run_scenario(sc)}
 
 
 def run_all(jobs: list, n_proc: int) -> list[dict]:
