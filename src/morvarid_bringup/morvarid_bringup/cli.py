@@ -168,6 +168,11 @@ TOOLS = {
         "main",
         "soundings, S-44 uncertainty and depth grids of bags",
     ),
+    "campaign": (
+        "morvarid_campaign.cli",
+        "main",
+        "Monte Carlo sweeps (simulated) and batches over bags, local or on Ray",
+    ),
     "ingest": ("morvarid_ingest.ingest", "main", "field NMEA logs or other boats' bags -> a bag"),
     "rc": (
         "morvarid_sim.rc_cli",

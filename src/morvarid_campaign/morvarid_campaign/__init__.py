@@ -1,0 +1,1 @@
+"""Morvarid campaigns: sweeps of the simulated closed loop and batches over bags."""

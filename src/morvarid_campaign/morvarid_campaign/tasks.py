@@ -1,0 +1,127 @@
+"""What one point runs, in a worker (a pool process or a Ray task): never raises.
+
+``run_point(point, out_dir)`` dispatches on the point's task and returns its record:
+the point's id, index, task, parameters and seed, ``status`` ``ok`` or ``error`` (with
+``error``: the exception type and message, ``traceback``: its last lines), the task's
+metrics (flat scalars) and ``wall_s``. Tasks: ``closed_loop`` (a simulated scenario of
+``morvarid_ekf.scenario``: per-line true cross-track RMSE and the worst and mean line,
+the estimate's RMSE, the fixed-frame mean, the EKF's and raw fixes' position error),
+``report`` (``morvarid report``'s per-line statistics of a bag) and ``bathy``
+(``morvarid bathy`` on bags into ``out_dir/jobs/<id>/``: its report.json's numbers).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+NAN = float("nan")
+
+
+def _num(x: Any) -> float:
+    return NAN if x is None else float(x)
+
+
+def closed_loop(args: dict, _out: Path) -> dict:
+    from morvarid_ekf.scenario import Scenario, run_scenario
+
+    r = run_scenario(Scenario(**args))
+    rmse = [_num(v) for v in r["true_rmse"]]
+    finite = [v for v in rmse if math.isfinite(v)]
+    m = {f"rmse_line{k}": v for k, v in enumerate(rmse)}
+    m["rmse_max"] = max(finite) if finite else NAN
+    m["rmse_mean"] = sum(finite) / len(finite) if finite else NAN
+    est = [v for v in map(_num, r["est_rmse"]) if math.isfinite(v)]
+    m["est_rmse_max"] = max(est) if est else NAN
+    fm = [abs(v) for v in map(_num, r["fixed_mean"]) if math.isfinite(v)]
+    m["fixed_mean_absmax"] = max(fm) if fm else NAN
+    m["ekf_pos_rms"] = _num(r.get("ekf_pos"))
+    m["raw_fix_rms"] = _num(r.get("raw_pos"))
+    m["done_s"] = _num(r["done"])
+    return m
+
+
+def report(args: dict, _out: Path) -> dict:
+    from morvarid_report.report import analyse, load_run
+
+    opts = dict(args.get("options") or {})
+    seg = {k: opts.pop(k) for k in ("min_line_length", "max_turn_deg") if k in opts}
+    (bag,) = args["bags"]
+    rep = analyse(load_run(bag, **seg), **opts)
+    m: dict[str, float] = {"lines": float(len(rep.lines))}
+    for ln in rep.lines:
+        m[f"rmse_line{ln.index}"] = _num(ln.estimate.rmse)
+        if ln.truth is not None:
+            m[f"true_rmse_line{ln.index}"] = _num(ln.truth.rmse)
+    m["rmse_overall"] = _num(rep.overall.rmse)
+    if rep.overall_truth is not None:
+        m["true_rmse_overall"] = _num(rep.overall_truth.rmse)
+    return m
+
+
+def bathy(args: dict, out: Path) -> dict:
+    import json
+
+    from morvarid_report import bathy as cmd
+
+    argv = [*args["bags"], "--out", str(out)]
+    for k, v in sorted((args.get("options") or {}).items()):
+        argv += [f"--{k.replace('_', '-')}", str(v)]
+    code = cmd.run(cmd.build_parser().parse_args(argv))
+    if code != 0:
+        raise RuntimeError(f"morvarid bathy exited {code} (its stderr says why)")
+    rep = json.loads((out / "report.json").read_text())
+    return {k: float(v) for k, v in _flat(rep).items() if isinstance(v, int | float)}
+
+
+def _flat(d: dict, prefix: str = "", depth: int = 2) -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and depth > 0:
+            out.update(_flat(v, key + ".", depth - 1))
+        elif not isinstance(v, bool | dict | list):
+            out[key] = v
+    return out
+
+
+TASKS = {"closed_loop": closed_loop, "report": report, "bathy": bathy}
+
+
+def run_point(point: dict, out_dir: str) -> dict:
+    """Run one point; its record (status ``error`` with the reason if it failed)."""
+    rec = {
+        "id": point["id"],
+        "index": point["index"],
+        "task": point["task"],
+        **point["params"],
+        "seed": point["seed"],
+        "status": "ok",
+        "error": "",
+    }
+    c0 = time.perf_counter()
+    try:
+        fn = TASKS.get(point["task"])
+        if fn is None:
+            raise ValueError(f"unknown task {point['task']!r}")
+        out = Path(out_dir) / "jobs" / point["id"]
+        if point["task"] != "closed_loop":
+            out.mkdir(parents=True, exist_ok=True)
+        rec.update(fn(dict(point["args"]), out))
+    except BaseException as exc:  # noqa: BLE001 - a failing point is recorded, never fatal
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        rec["status"] = "error"
+        rec["error"] = f"{type(exc).__name__}: {exc}"
+        rec["traceback"] = "".join(traceback.format_exception(exc)[-4:])
+    rec["wall_s"] = time.perf_counter() - c0
+    import morvarid_campaign
+
+    rec["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    rec["code"] = str(Path(morvarid_campaign.__file__).parent)
+    return rec
