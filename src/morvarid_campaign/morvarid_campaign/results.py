@@ -58,6 +58,18 @@ def build_table(points: list[Point], records: dict[str, dict]) -> pa.Table:
     return pa.table({c: _column([r.get(c) for r in rows]) for c in cols})
 
 
+def table_digest(table: pa.Table) -> str:
+    """SHA-256 of the table without its timing columns, as CSV (NaN equal to NaN): the
+    same spec gives the same digest on the pool, in one process and on Ray."""
+    import hashlib
+    import io
+
+    keep = [c for c in table.column_names if c not in TIMING_COLUMNS]
+    buf = io.BytesIO()
+    pacsv.write_csv(table.select(keep), buf)
+    return hashlib.sha256(buf.getvalue()).hexdigest()
+
+
 def write_tables(table: pa.Table, out: Path) -> dict[str, str]:
     pq.write_table(table, out / "results.parquet")
     pacsv.write_csv(table, out / "results.csv")
@@ -159,12 +171,14 @@ def summarise(spec: CampaignSpec, table: pa.Table, out: Path, wall: float, label
         "failed": len(failed),
         "failures": [{"id": i, "error": e} for i, e in failed[:50]],
         "wall_s": wall,
+        "table_sha256": table_digest(table),
         "point_wall_s_sum": float(np.nansum(d.get("wall_s", [0.0]))),
         "sensitivity": {},
         "plots": [],
     }
     lines = [f"# Campaign {spec.name} ({label})", ""]
     lines.append(f"{n} points, {n - len(failed)} ok, {len(failed)} failed; {wall:.1f} s wall")
+    lines.append(f"table SHA-256 (without wall_s): `{summary['table_sha256']}`")
     if spec.kind == "sweep":
         (out / "plots").mkdir(exist_ok=True)
         for metric in spec.plots.metrics:

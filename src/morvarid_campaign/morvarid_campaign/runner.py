@@ -14,6 +14,7 @@ third-party requirements, not this checkout; each point is one Ray task (1 CPU).
 from __future__ import annotations
 
 import json
+import logging
 import multiprocessing as mp
 import os
 import sys
@@ -123,8 +124,13 @@ def run_local(points: list[Point], out: Path, workers: int) -> Iterator[dict]:
             running: dict = {}
             while (todo or running) and not suspects:
                 while todo and len(running) < workers:
-                    p = todo.popleft()
-                    running[pool.submit(run_point, p, str(out))] = p
+                    try:
+                        f = pool.submit(run_point, todo[0], str(out))
+                    except BrokenProcessPool:  # a worker died since the last wait
+                        break
+                    running[f] = todo.popleft()
+                if not running:  # broken with nothing in flight: a fresh pool
+                    break
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for f in finished:
                     p = running.pop(f)
@@ -174,25 +180,23 @@ def run_ray(
     points: list[Point], out: Path, address: str, num_cpus: int | None = None
 ) -> Iterator[dict]:
     """Records as points finish, one Ray task each; ``address`` ``auto`` (the local
-    cluster ``ray start`` made, else a new local Ray) or a cluster's address. A Ray the
-    caller already initialised is used as it is, the code shipped per task."""
+    cluster ``ray start`` made, else a new local Ray of ``num_cpus``) or a cluster's
+    address. A Ray the caller initialised is used as it is (and left running): Ray
+    uploads local code only at ``ray.init``, so such a caller passes ``runtime_env()``."""
     import ray
 
-    env = runtime_env()
-    ours = not ray.is_initialized()  # a caller's Ray (a test's) is left running
+    ours = not ray.is_initialized()
     if ours:
         ray.init(
             address=None if address == "auto" else address,
             num_cpus=num_cpus if address == "auto" else None,
             include_dashboard=False,
-            runtime_env=env,
+            runtime_env=runtime_env(),
             log_to_driver=False,
+            logging_level=logging.WARNING,
         )
-        opts: dict = {}
-    else:
-        opts = {"runtime_env": env}
     try:
-        task = ray.remote(num_cpus=1, max_retries=0)(run_point).options(**opts)
+        task = ray.remote(num_cpus=1, max_retries=0)(run_point)
         refs = {task.remote(p.to_dict(), str(out)): p for p in points}
         pending = list(refs)
         while pending:

@@ -1,0 +1,121 @@
+"""The runner: pool = one process, resumable after a stop or a kill, failures recorded.
+
+Points are short truth-fed closed-loop runs (simulated, a fraction of a second each).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pyarrow.parquet as pq
+import yaml
+from morvarid_campaign.cli import main, run_campaign
+from morvarid_campaign.points import Point, expand
+from morvarid_campaign.runner import read_records, run_points
+from morvarid_campaign.spec import spec_from_dict
+
+from morvarid_campaign import tasks
+
+
+def test_pool_and_one_process_give_the_same_table(sweep_spec, tmp_path):
+    a = run_campaign(sweep_spec, tmp_path / "pool", workers=2, progress=False)
+    b = run_campaign(sweep_spec, tmp_path / "serial", workers=0, progress=False)
+    assert a["complete"] and a["ok"] == 16 and a["failed"] == 0
+    assert a["table_sha256"] == b["table_sha256"]
+    t = pq.read_table(tmp_path / "pool" / "results.parquet")
+    assert t.num_rows == 16 and t["index"].to_pylist() == list(range(16))
+    assert {"rmse_line0", "rmse_max", "rmse_mean", "est_rmse_max", "wall_s"} <= set(t.column_names)
+    assert (tmp_path / "pool" / "results.csv").read_text().count("\n") == 17
+    for f in (
+        "summary.md",
+        "summary.json",
+        "plots/heatmap_rmse_max.png",
+        "plots/heatmap_rmse_mean.png",
+    ):
+        assert (tmp_path / "pool" / f).stat().st_size > 0
+    md = (tmp_path / "pool" / "summary.md").read_text()
+    assert "simulated" in md and "| alos | 0.2 |" in md
+    # the current hurts LOS (no integral action) more than ALOS, at both misalignments
+    sens = json.loads((tmp_path / "pool" / "summary.json").read_text())["sensitivity"]["rmse_max"]
+    los, alos = (sens["panels"][k]["mean"] for k in ("los", "alos"))
+    assert los[1][0] > 2 * alos[1][0] and los[1][1] > 2 * alos[1][1]
+
+
+def test_a_stopped_campaign_resumes_to_the_uninterrupted_table(sweep_spec, tmp_path):
+    full = run_campaign(sweep_spec, tmp_path / "full", workers=2, progress=False)
+    out = tmp_path / "resumed"
+    part = run_campaign(sweep_spec, out, workers=2, progress=False, limit=5)
+    assert not part["complete"] and len(read_records(out)) == 5
+    ran = []
+    run_points(expand(sweep_spec), out, workers=2, progress=False, on_record=ran.append)
+    assert len(ran) == 11  # the 5 finished points were not run again
+    again = run_campaign(sweep_spec, out, workers=2, progress=False)
+    assert again["complete"] and again["table_sha256"] == full["table_sha256"]
+
+
+def test_a_killed_campaign_resumes_to_the_uninterrupted_table(sweep_spec, small_sweep, tmp_path):
+    d = small_sweep(replicates=3)
+    spec_file = tmp_path / "spec.yaml"
+    spec_file.write_text(yaml.safe_dump(d))
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "morvarid_campaign", str(spec_file), "--out", str(out)]
+    proc = subprocess.Popen([*cmd, "--workers", "2", "--no-progress"], start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while len(read_records(out)) < 6 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, mid-way
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    done = len(read_records(out))
+    assert 6 <= done < 24, done
+    assert main([str(spec_file), "--out", str(out), "--workers", "2", "--no-progress"]) == 0
+    recs = [json.loads(x) for x in (out / "points.jsonl").read_text().splitlines() if x.strip()]
+    ids = [r["id"] for r in recs if "id" in r]
+    assert len(set(ids)) == 24 and len(ids) <= 24 + 2  # at most the points in flight twice
+    full = run_campaign(spec_from_dict(d), tmp_path / "full", workers=2, progress=False)
+    assert json.loads((out / "summary.json").read_text())["table_sha256"] == full["table_sha256"]
+
+
+def test_failing_points_are_recorded_and_not_fatal(small_sweep, tmp_path):
+    d = small_sweep(replicates=1)
+    d["sweep"]["fixed"].pop("length")
+    d["sweep"]["parameters"]["length"] = [25.0, 5.0]  # 5 m < the 10 m lead-in: refused
+    s = run_campaign(spec_from_dict(d), tmp_path / "o", workers=2, progress=False)
+    assert s["complete"] and s["failed"] == 8 and s["ok"] == 8
+    t = pq.read_table(tmp_path / "o" / "results.parquet").to_pydict()
+    for length, status, err in zip(t["length"], t["status"], t["error"], strict=True):
+        assert (status == "ok") == (length == 25.0)
+        assert length == 25.0 or err.startswith("ValueError: boustrophedon needs")
+    assert "## Failures" in (tmp_path / "o" / "summary.md").read_text()
+
+
+def _die(args, _out):
+    if args["die"]:
+        os._exit(3)  # a worker that dies (a segfault, the OOM killer)
+    return {"value": float(args["x"])}
+
+
+def test_a_dying_worker_fails_only_its_point(tmp_path, monkeypatch):
+    monkeypatch.setitem(tasks.TASKS, "die", _die)  # fork: the workers see it
+    pts = [Point(i, f"p{i}", "die", {"x": i}, {"x": i, "die": i == 3}, i) for i in range(8)]
+    recs = run_points(pts, tmp_path, workers=2, progress=False)
+    assert len(recs) == 8
+    assert recs["p3"]["status"] == "error" and "worker process died" in recs["p3"]["error"]
+    assert all(recs[f"p{i}"]["value"] == i for i in range(8) if i != 3)
+
+
+def test_cli_refuses_a_bad_spec(tmp_path, capsys):
+    f = tmp_path / "bad.yaml"
+    f.write_text("sweep: {mode: grid, parameters: {wind: [1]}}\n")
+    assert main([str(f), "--out", str(tmp_path / "o")]) == 2
+    assert "unknown parameter 'wind'" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
