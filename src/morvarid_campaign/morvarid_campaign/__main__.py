@@ -1,3 +1,5 @@
+"""``python -m morvarid_campaign SPEC --out DIR ...``: the same as ``morvarid campaign``."""
+
 import sys
 
 from .cli import main

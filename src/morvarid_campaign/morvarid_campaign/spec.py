@@ -151,6 +151,11 @@ def _sweep(d: dict, known: dict) -> SweepSpec:
     graph = d.get("graph_sample", 0)
     if not isinstance(graph, int) or graph < 0:
         raise SpecError(f"sweep.graph_sample must be an integer >= 0, got {graph!r}")
+    if graph:
+        raise SpecError(
+            "sweep.graph_sample is not available yet: running points through the full "
+            "graph is bench/bench_guidance_graph.py's (docs/campaigns.md, 'Not yet')"
+        )
     return SweepSpec(mode, copy.deepcopy(params), copy.deepcopy(fixed), replicates, samples, graph)
 
 

@@ -12,6 +12,8 @@ the estimate's RMSE, the fixed-frame mean, the EKF's and raw fixes' position err
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 import socket
@@ -72,9 +74,12 @@ def bathy(args: dict, out: Path) -> dict:
     argv = [*args["bags"], "--out", str(out)]
     for k, v in sorted((args.get("options") or {}).items()):
         argv += [f"--{k.replace('_', '-')}", str(v)]
-    code = cmd.run(cmd.build_parser().parse_args(argv))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = cmd.run(cmd.build_parser().parse_args(argv))
     if code != 0:
-        raise RuntimeError(f"morvarid bathy exited {code} (its stderr says why)")
+        why = " | ".join(ln for ln in err.getvalue().splitlines() if ln.strip())
+        raise RuntimeError(f"morvarid bathy exited {code}: {why}")
     rep = json.loads((out / "report.json").read_text())
     return {k: float(v) for k, v in _flat(rep).items() if isinstance(v, int | float)}
 

@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import yaml
@@ -119,3 +120,30 @@ def test_cli_refuses_a_bad_spec(tmp_path, capsys):
     assert main([str(f), "--out", str(tmp_path / "o")]) == 2
     assert "unknown parameter 'wind'" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_batch_reports_bags_and_records_what_bathy_refuses(tmp_path):
+    from morvarid_report.report import analyse, load_run
+
+    bags = Path(__file__).resolve().parents[3] / "bags"
+    spec = spec_from_dict(
+        {
+            "kind": "batch",
+            "batch": {
+                "jobs": [
+                    {"task": "report", "bag": "sim_caspian_run1"},
+                    {"task": "report", "bag": "no_such_bag"},
+                    {"task": "bathy", "bags": ["sim_caspian_run1"], "options": {"method": "mean"}},
+                ]
+            },
+        },
+        bags,
+    )
+    s = run_campaign(spec, tmp_path, workers=2, progress=False)
+    assert s["complete"] and s["ok"] == 1 and s["failed"] == 2
+    t = pq.read_table(tmp_path / "results.parquet").to_pydict()
+    want = analyse(load_run(bags / "sim_caspian_run1"))
+    assert t["rmse_overall"][0] == want.overall.rmse and t["lines"][0] == len(want.lines)
+    assert t["true_rmse_overall"][0] == want.overall_truth.rmse
+    assert "not a bag directory" in t["error"][1]
+    assert "no sonar" in t["error"][2]  # the bathy command's own reason (these bags have none)

@@ -1,0 +1,97 @@
+"""Benchmark of morvarid_campaign's local process pool: throughput at 1 and 2 workers.
+
+A grid sweep (simulated) of the four guidance laws x 4 currents across the lines x
+``--misalignments`` x ``--replicates`` seeds (256 points by default), each point a short
+closed-loop run (truth-fed, one ``--length`` m line: ~0.1-0.2 s on a quiet core; with
+``--estimator`` the EKF is in the loop, ~1 s), is run by ``morvarid_campaign`` into a
+fresh directory with ``--workers 1`` and then ``2`` (after one point in this process,
+so that imports and compiled code are warm before the pool forks). Prints points/s of
+each, the ratio (target >= 1.8x on 2 free cores), the load average before and after
+(the machine is shared: a ratio measured beside other work is low), and whether the two
+tables are identical (their SHA-256 without the timing column).
+
+    .venv/bin/python bench/bench_campaign.py [--replicates 4] [--length 30] [--estimator]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from morvarid_campaign.cli import run_campaign
+from morvarid_campaign.points import expand
+from morvarid_campaign.spec import spec_from_dict
+from morvarid_campaign.tasks import run_point
+from morvarid_ekf.scenario import ALGORITHMS
+
+TARGET = 1.8
+
+
+def sweep(replicates: int, length: float, estimator: bool, misalignments: int) -> dict:
+    return {
+        "name": "bench_campaign",
+        "seed": 19,
+        "sweep": {
+            "mode": "grid",
+            "replicates": replicates,
+            "parameters": {
+                "algorithm": list(ALGORITHMS),
+                "current_north": [0.0, 0.1, 0.2, 0.3],
+                "misalignment_deg": [float(m) for m in range(misalignments)],
+            },
+            "fixed": {"estimator": estimator, "mission": None, "lines": 1, "length": length},
+        },
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--replicates", type=int, default=4, help="seeds per grid cell")
+    ap.add_argument("--misalignments", type=int, default=4, help="0, 1, ... deg")
+    ap.add_argument("--length", type=float, default=30.0, help="m, the one survey line")
+    ap.add_argument("--estimator", action="store_true", help="the EKF in the loop (~10x slower)")
+    args = ap.parse_args()
+    spec = spec_from_dict(sweep(args.replicates, args.length, args.estimator, args.misalignments))
+    points = expand(spec)
+    print(
+        f"simulated sweep: {len(points)} points (4 laws x 4 currents x {args.misalignments} "
+        f"misalignments x {args.replicates} seeds), one {args.length:g} m line, "
+        f"{'EKF in the loop' if args.estimator else 'truth-fed'}; {os.cpu_count()} CPUs"
+    )
+    warm = run_point(points[0].to_dict(), tempfile.gettempdir())
+    assert warm["status"] == "ok", warm
+    load0 = os.getloadavg()
+    rates, digests = {}, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for workers in (1, 2):
+            c0 = time.perf_counter()
+            s = run_campaign(spec, Path(tmp) / f"w{workers}", workers=workers, progress=False)
+            wall = time.perf_counter() - c0
+            assert s["complete"] and s["failed"] == 0, s["failures"][:3]
+            rates[workers] = len(points) / wall
+            digests[workers] = s["table_sha256"]
+            print(
+                f"  workers {workers}: {wall:6.1f} s wall, {rates[workers]:6.2f} points/s "
+                f"({s['point_wall_s_sum'] / len(points):.3f} s per point in the workers)",
+                flush=True,
+            )
+    load1 = os.getloadavg()
+    ratio = rates[2] / rates[1]
+    print(
+        f"throughput 2 workers / 1 worker: {ratio:.2f}x (target >= {TARGET}x: "
+        f"{'met' if ratio >= TARGET else 'NOT met'}); tables identical: "
+        f"{digests[1] == digests[2]}"
+    )
+    print(
+        "load average (1, 5, 15 min) before "
+        + " ".join(f"{v:.2f}" for v in load0)
+        + ", after "
+        + " ".join(f"{v:.2f}" for v in load1)
+    )
+
+
+if __name__ == "__main__":
+    main()
