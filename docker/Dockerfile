@@ -24,8 +24,9 @@ ENV DEBIAN_FRONTEND=noninteractive \
 # rosdep keys that resolve to pip packages, and those packages pinned to requirements.lock.
 ARG MORVARID_PIP_KEYS="python3-rosbags-pip mcap-ros2-support"
 # gsw (TEOS-10, morvarid_bathy) has no rosdep key at all (test/data/rosdep_keys.yaml
-# no_rosdep_key): it is installed here only, as is playwright (the console's browser tests).
-ARG MORVARID_PIP_PACKAGES="rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0 gsw==3.6.23 playwright==1.65.2"
+# no_rosdep_key): it is installed here only, as are playwright (the console's browser tests),
+# pyarrow and ray (morvarid_campaign).
+ARG MORVARID_PIP_PACKAGES="rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0 gsw==3.6.23 playwright==1.65.2 pyarrow==26.0.1 ray==2.61.0"
 
 WORKDIR /opt/morvarid_ws
 COPY src/ src/

@@ -15,9 +15,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- not in rosdep's keys under these names: pip (requirements.lock) -->
-  <exec_depend>python3-pyarrow</exec_depend>
-  <exec_depend>python3-ray</exec_depend>
+  <!-- pyarrow (the Parquet table) and ray (the Ray backend) are imported too; rosdep has no key
+       for either, so they are pip-installed (requirements.lock; docker/Dockerfile's
+       MORVARID_PIP_PACKAGES; test/data/rosdep_keys.yaml no_rosdep_key) -->
 
   <test_depend>python3-pytest</test_depend>
 

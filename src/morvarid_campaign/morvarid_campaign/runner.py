@@ -187,14 +187,18 @@ def run_ray(
 
     ours = not ray.is_initialized()
     if ours:
-        ray.init(
-            address=None if address == "auto" else address,
-            num_cpus=num_cpus if address == "auto" else None,
-            include_dashboard=False,
-            runtime_env=runtime_env(),
-            log_to_driver=False,
-            logging_level=logging.WARNING,
-        )
+        kw = {
+            "runtime_env": runtime_env(),
+            "log_to_driver": False,
+            "logging_level": logging.WARNING,
+        }
+        if address != "auto":
+            ray.init(address=address, **kw)
+        else:
+            try:  # a new local Ray of num_cpus, unless one `ray start` made is found
+                ray.init(num_cpus=num_cpus, include_dashboard=False, **kw)
+            except ValueError:  # joining an existing cluster: its own CPUs and settings
+                ray.init(**kw)
     try:
         task = ray.remote(num_cpus=1, max_retries=0)(run_point)
         refs = {task.remote(p.to_dict(), str(out)): p for p in points}

@@ -152,6 +152,21 @@ no_rosdep_key:
     looked_for: >-
       no python3-gsw or python3-gsw-pip rule in rosdep/python.yaml; Debian and Ubuntu
       package it as python3-gsw, so a rosdistro pull request could add the key.
+  pyarrow:
+    pip: [pyarrow]
+    imports: [pyarrow]
+    used_by: [morvarid_campaign]
+    looked_for: >-
+      no python3-pyarrow or python3-pyarrow-pip rule in rosdep/python.yaml
+      (ros/rosdistro@000730dc5f916eb05b15d3f183bd1c17bf1b4722: python3-py3exiv2-pip is
+      followed by python3-pyassimp); Debian packages it as python3-pyarrow.
+  ray:
+    pip: [ray]
+    imports: [ray]
+    used_by: [morvarid_campaign]
+    looked_for: >-
+      no python3-ray or python3-ray-pip rule in rosdep/python.yaml (same state:
+      python3-rafcon-pip is followed by python3-rdflib); ray is on PyPI only.
   playwright:
     pip: [playwright]
     imports: [playwright]
