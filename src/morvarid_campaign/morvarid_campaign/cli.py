@@ -42,6 +42,7 @@ def run_campaign(
         json.dumps(spec.to_dict(), indent=2, sort_keys=True, default=list)
     )
     c0 = time.perf_counter()
+    ran: list[str] = []
     records = run_points(
         points,
         out,
@@ -50,12 +51,13 @@ def run_campaign(
         retry_failed=retry_failed,
         progress=progress,
         limit=limit,
+        on_record=lambda r: ran.append(r["id"]),
     )
     wall = time.perf_counter() - c0
     table = build_table(points, records)
     files = write_tables(table, out)
     label = "simulated" if spec.kind == "sweep" else "from the bags (see each bag's source)"
-    summary = summarise(spec, table, out, wall, label)
+    summary = summarise(spec, table, out, wall, label, len(ran))
     summary["files"] = files
     summary["complete"] = table.num_rows == len(points)
     summary["backend"] = f"ray {ray_address}" if ray_address else f"local pool, {workers} workers"
@@ -97,8 +99,9 @@ def main(argv=None) -> int:
         return 2
     print(
         f"{summary['name']} ({summary['label']}): {summary['points']} points in the table, "
-        f"{summary['ok']} ok, {summary['failed']} failed; {summary['wall_s']:.1f} s "
-        f"({summary['backend']}); {args.out}/results.parquet, results.csv, summary.md"
+        f"{summary['ok']} ok, {summary['failed']} failed; {summary['ran']} run now in "
+        f"{summary['wall_s']:.1f} s ({summary['backend']}), the others stored before; "
+        f"{args.out}/results.parquet, results.csv, summary.md"
     )
     for f in summary["failures"][:5]:
         print(f"  failed {f['id']}: {f['error']}", file=sys.stderr)

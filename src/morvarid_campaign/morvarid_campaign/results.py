@@ -126,7 +126,9 @@ def heat_maps(sens: dict, path: Path, title: str) -> Path:
     grids = [np.array(sens["panels"][n]["mean"], float) for n in names]
     finite = np.concatenate([g[np.isfinite(g)] for g in grids]) if grids else np.array([])
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names) + 1.0, 3.4), squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(names), figsize=(3.2 * len(names) + 1.0, 3.4), squeeze=False, layout="constrained"
+    )
     im = None
     for ax, name, g in zip(axes[0], names, grids, strict=True):
         im = ax.imshow(g, origin="lower", cmap="viridis", vmin=vmin, vmax=vmax, aspect="auto")
@@ -157,7 +159,9 @@ def markdown_table(sens: dict) -> str:
     return "\n".join(rows)
 
 
-def summarise(spec: CampaignSpec, table: pa.Table, out: Path, wall: float, label: str) -> dict:
+def summarise(
+    spec: CampaignSpec, table: pa.Table, out: Path, wall: float, label: str, ran: int = 0
+) -> dict:
     """Write plots, summary.md and summary.json; the summary as a dict."""
     d = table.to_pydict()
     n = table.num_rows
@@ -171,13 +175,18 @@ def summarise(spec: CampaignSpec, table: pa.Table, out: Path, wall: float, label
         "failed": len(failed),
         "failures": [{"id": i, "error": e} for i, e in failed[:50]],
         "wall_s": wall,
+        "ran": ran,
         "table_sha256": table_digest(table),
         "point_wall_s_sum": float(np.nansum(d.get("wall_s", [0.0]))),
         "sensitivity": {},
         "plots": [],
     }
     lines = [f"# Campaign {spec.name} ({label})", ""]
-    lines.append(f"{n} points, {n - len(failed)} ok, {len(failed)} failed; {wall:.1f} s wall")
+    lines.append(
+        f"{n} points, {n - len(failed)} ok, {len(failed)} failed; this invocation ran {ran} "
+        f"in {wall:.1f} s wall (the others were stored by an earlier one); the points' own "
+        f"run times add up to {summary['point_wall_s_sum']:.0f} s"
+    )
     lines.append(f"table SHA-256 (without wall_s): `{summary['table_sha256']}`")
     if spec.kind == "sweep":
         (out / "plots").mkdir(exist_ok=True)

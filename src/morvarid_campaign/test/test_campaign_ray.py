@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import json
 
+import pyarrow.parquet as pq
 import pytest
 from morvarid_campaign.cli import run_campaign
 from morvarid_campaign.runner import read_records, runtime_env
+from morvarid_campaign.spec import spec_from_dict
 
 pytestmark = pytest.mark.process
 
@@ -39,10 +41,14 @@ def ray_down():
             ray.shutdown()
 
 
-def test_ray_gives_the_pool_table(sweep_spec, local_ray, tmp_path):
-    on_ray = run_campaign(sweep_spec, tmp_path / "ray", ray_address="auto", progress=False)
+def test_ray_gives_the_pool_table(small_sweep, local_ray, tmp_path):
+    d = small_sweep(replicates=1)
+    del d["sweep"]["fixed"]["estimator"]
+    d["sweep"]["parameters"]["estimator"] = [False, True]  # half with the EKF's seeded sensors
+    spec = spec_from_dict(d)
+    on_ray = run_campaign(spec, tmp_path / "ray", ray_address="auto", progress=False)
     assert local_ray.is_initialized()  # the caller's Ray is left to the caller
-    pool = run_campaign(sweep_spec, tmp_path / "pool", workers=2, progress=False)
+    pool = run_campaign(spec, tmp_path / "pool", workers=2, progress=False)
     assert on_ray["complete"] and on_ray["ok"] == 16
     assert on_ray["table_sha256"] == pool["table_sha256"]
     a = (tmp_path / "ray" / "results.csv").read_text().splitlines()
@@ -52,6 +58,9 @@ def test_ray_gives_the_pool_table(sweep_spec, local_ray, tmp_path):
     codes = {r["code"] for r in read_records(tmp_path / "ray").values()}
     assert all("runtime_resources" in c and "py_modules" in c for c in codes), codes
     assert json.loads((tmp_path / "ray" / "summary.json").read_text())["failed"] == 0
+    t = pq.read_table(tmp_path / "ray" / "results.parquet").to_pydict()
+    ekf = [v for v, e in zip(t["ekf_pos_rms"], t["estimator"], strict=True) if e]
+    assert len(ekf) == 8 and all(0.05 < v < 3.0 for v in ekf)  # the EKF ran, seeded
 
 
 @pytest.mark.slow
