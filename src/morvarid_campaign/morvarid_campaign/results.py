@@ -159,6 +159,21 @@ def markdown_table(sens: dict) -> str:
     return "\n".join(rows)
 
 
+def marginal_table(sens: dict) -> str:
+    """Per law: the metric's mean per y value (over x) and per x value (over y), from
+    the cells (each cell the same number of points in a grid)."""
+    ys = " | ".join(f"{sens['y']} {v:.3g}" for v in sens["ys"])
+    xs = " | ".join(f"{sens['x']} {v:g}" for v in sens["xs"])
+    rows = [f"| law | {ys} | {xs} |", "|---|" + "---|" * (len(sens["ys"]) + len(sens["xs"]))]
+    for name, p in sens["panels"].items():
+        g = np.array(p["mean"], float)
+        by_y = [np.nanmean(r) if np.isfinite(r).any() else np.nan for r in g]
+        by_x = [np.nanmean(c) if np.isfinite(c).any() else np.nan for c in g.T]
+        cells = " | ".join("-" if not math.isfinite(v) else f"{v:.2f}" for v in [*by_y, *by_x])
+        rows.append(f"| {name} | {cells} |")
+    return "\n".join(rows)
+
+
 def summarise(
     spec: CampaignSpec, table: pa.Table, out: Path, wall: float, label: str, ran: int = 0
 ) -> dict:
@@ -204,6 +219,10 @@ def summarise(
                 f"## {metric} (m), mean over replicates ({label})",
                 "",
                 markdown_table(sens),
+                "",
+                f"Marginal means of {metric} (m; {label}):",
+                "",
+                marginal_table(sens),
             ]
     if failed:
         lines += ["", "## Failures", ""] + [f"- `{i}`: {e}" for i, e in failed[:50]]
