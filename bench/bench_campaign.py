@@ -6,9 +6,11 @@ closed-loop run (truth-fed, one ``--length`` m line: ~0.1-0.2 s on a quiet core;
 ``--estimator`` the EKF is in the loop, ~1 s), is run by ``morvarid_campaign`` into a
 fresh directory with ``--workers 1`` and then ``2`` (after one point in this process,
 so that imports and compiled code are warm before the pool forks). Prints points/s of
-each, the ratio (target >= 1.8x on 2 free cores), the load average before and after
-(the machine is shared: a ratio measured beside other work is low), and whether the two
-tables are identical (their SHA-256 without the timing column).
+each, the ratio (target >= 1.8x on 2 free cores), the workers' wall and CPU seconds per point
+(equal CPU per point at 1 and 2 workers: the pool adds no work, and a wall ratio below
+2 is cores taken by other work), the load average before and after (the machine is
+shared: a ratio measured beside other work is low), and whether the two tables are
+identical (their SHA-256 without the timing column).
 
     .venv/bin/python bench/bench_campaign.py [--replicates 4] [--length 30] [--estimator]
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -67,15 +70,19 @@ def main() -> None:
     rates, digests = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         for workers in (1, 2):
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             c0 = time.perf_counter()
             s = run_campaign(spec, Path(tmp) / f"w{workers}", workers=workers, progress=False)
             wall = time.perf_counter() - c0
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)  # the pool's reaped workers
+            cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
             assert s["complete"] and s["failed"] == 0, s["failures"][:3]
             rates[workers] = len(points) / wall
             digests[workers] = s["table_sha256"]
             print(
                 f"  workers {workers}: {wall:6.1f} s wall, {rates[workers]:6.2f} points/s "
-                f"({s['point_wall_s_sum'] / len(points):.3f} s per point in the workers)",
+                f"({s['point_wall_s_sum'] / len(points):.3f} s wall and "
+                f"{cpu / len(points):.3f} s CPU per point in the workers)",
                 flush=True,
             )
     load1 = os.getloadavg()
