@@ -1,6 +1,6 @@
 """A campaign's results: one table (Parquet and CSV), heat maps and a summary.
 
-The table has one row per point, in the points' order: id, index, task, the varied
+The table has one row per point, in the points' order: id, simulated, index, task, the varied
 parameters (and replicate, or the bag), seed, status, error, the task's metrics, and
 ``wall_s`` (the only column that differs between two runs of the same spec: timing).
 Heat maps (matplotlib): a metric (default the mean and the worst line's true cross-track
@@ -26,9 +26,11 @@ from .points import Point
 from .spec import CampaignSpec
 
 HEAD = ("id", "index", "task")
+SIMULATED_TASKS = ("closed_loop",)
 TAIL = ("seed", "status", "error")
 TIMING_COLUMNS = ("wall_s",)
 NOT_TABLE = ("traceback", "worker", "code")  # kept in points.jsonl only
+LABELS = ("simulated", "source")  # the data's label and source, not metrics
 CURRENTS = ("current_north", "current_east", "current_speed")
 BINS = 5
 
@@ -53,9 +55,17 @@ def build_table(points: list[Point], records: dict[str, dict]) -> pa.Table:
     rows = [records[p.id] for p in points if p.id in records]
     params = list(dict.fromkeys(k for p in points for k in p.params))
     fixed = set(HEAD) | set(TAIL) | set(params) | set(NOT_TABLE) | set(TIMING_COLUMNS)
+    fixed |= set(LABELS)
     metrics = sorted({k for r in rows for k in r if k not in fixed}, key=_natural)
-    cols = [*HEAD, *params, *TAIL, *metrics, *TIMING_COLUMNS]
-    return pa.table({c: _column([r.get(c) for r in rows]) for c in cols})
+    source = ["source"] if any("source" in r for r in rows) else []
+    cols = [*HEAD, *source, *params, *TAIL, *metrics, *TIMING_COLUMNS]
+    table = {c: _column([r.get(c) for r in rows]) for c in cols}
+    # the label beside every row: a sweep's points are simulated; a bag's is its own
+    # (None when a failed job never read it)
+    sim = [True if r.get("task") in SIMULATED_TASKS else r.get("simulated") for r in rows]
+    table = {"id": table.pop("id"), "simulated": pa.array(sim, pa.bool_()), **table}
+    label = "simulated" if sim and all(sim) else "see the simulated column"
+    return pa.table(table, metadata={"morvarid.label": label})
 
 
 def table_digest(table: pa.Table) -> str:

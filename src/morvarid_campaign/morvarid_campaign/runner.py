@@ -66,7 +66,14 @@ class RecordStore:
     def __init__(self, out: Path):
         out.mkdir(parents=True, exist_ok=True)
         self.path = out / RECORDS
+        torn = self.path.exists() and self.path.stat().st_size > 0
+        if torn:
+            with self.path.open("rb") as f:
+                f.seek(-1, os.SEEK_END)
+                torn = f.read(1) != b"\n"
         self._f = self.path.open("a")
+        if torn:  # a kill mid-write: end that line so the next record starts its own
+            self._f.write("\n")
 
     def add(self, rec: dict) -> None:
         self._f.write(json.dumps(rec, sort_keys=True) + "\n")

@@ -29,7 +29,7 @@ def _num(x: Any) -> float:
     return NAN if x is None else float(x)
 
 
-def closed_loop(args: dict, _out: Path) -> dict:
+def closed_loop(args: dict, _out: Path) -> dict:  # simulated: results.SIMULATED_TASKS
     from morvarid_ekf.scenario import Scenario, run_scenario
 
     r = run_scenario(Scenario(**args))
@@ -54,8 +54,13 @@ def report(args: dict, _out: Path) -> dict:
     opts = dict(args.get("options") or {})
     seg = {k: opts.pop(k) for k in ("min_line_length", "max_turn_deg") if k in opts}
     (bag,) = args["bags"]
-    rep = analyse(load_run(bag, **seg), **opts)
-    m: dict[str, float] = {"lines": float(len(rep.lines))}
+    run = load_run(bag, **seg)
+    rep = analyse(run, **opts)
+    m: dict = {
+        "simulated": bool(run.simulated),
+        "source": run.source,
+        "lines": float(len(rep.lines)),
+    }
     for ln in rep.lines:
         m[f"rmse_line{ln.index}"] = _num(ln.estimate.rmse)
         if ln.truth is not None:
@@ -81,7 +86,10 @@ def bathy(args: dict, out: Path) -> dict:
         why = " | ".join(ln for ln in err.getvalue().splitlines() if ln.strip())
         raise RuntimeError(f"morvarid bathy exited {code}: {why}")
     rep = json.loads((out / "report.json").read_text())
-    return {k: float(v) for k, v in _flat(rep).items() if isinstance(v, int | float)}
+    m: dict = {k: float(v) for k, v in _flat(rep).items() if isinstance(v, int | float)}
+    if isinstance(rep.get("simulated"), bool):
+        m["simulated"] = rep["simulated"]
+    return m
 
 
 def _flat(d: dict, prefix: str = "", depth: int = 2) -> dict:

@@ -31,6 +31,8 @@ def test_pool_and_one_process_give_the_same_table(sweep_spec, tmp_path):
     t = pq.read_table(tmp_path / "pool" / "results.parquet")
     assert t.num_rows == 16 and t["index"].to_pylist() == list(range(16))
     assert {"rmse_line0", "rmse_max", "rmse_mean", "est_rmse_max", "wall_s"} <= set(t.column_names)
+    assert t["simulated"].to_pylist() == [True] * 16  # the label beside every row
+    assert t.schema.metadata[b"morvarid.label"] == b"simulated"
     assert (tmp_path / "pool" / "results.csv").read_text().count("\n") == 17
     for f in (
         "summary.md",
@@ -145,5 +147,16 @@ def test_batch_reports_bags_and_records_what_bathy_refuses(tmp_path):
     want = analyse(load_run(bags / "sim_caspian_run1"))
     assert t["rmse_overall"][0] == want.overall.rmse and t["lines"][0] == len(want.lines)
     assert t["true_rmse_overall"][0] == want.overall_truth.rmse
+    assert t["simulated"] == [True, None, None] and t["source"][0] == want.run.source
     assert "not a bag directory" in t["error"][1]
     assert "no sonar" in t["error"][2]  # the bathy command's own reason (these bags have none)
+
+
+def test_a_torn_last_line_is_skipped_and_does_not_swallow_the_next(sweep_spec, tmp_path):
+    pts = expand(sweep_spec)[:3]
+    run_points(pts[:1], tmp_path, workers=0, progress=False)
+    with (tmp_path / "points.jsonl").open("a") as f:
+        f.write('{"id": "' + pts[1].id + '", "status": "o')  # killed mid-write
+    assert set(read_records(tmp_path)) == {pts[0].id}
+    run_points(pts, tmp_path, workers=0, progress=False)
+    assert set(read_records(tmp_path)) == {p.id for p in pts}
