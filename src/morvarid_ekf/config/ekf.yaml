@@ -12,7 +12,7 @@ ekf:
     use_message_covariance: true  # use the covariance a sensor message carries when it is filled in
     max_future_s: 2.0  # reject messages stamped more than this ahead of the clock
     diagnostics_period: 1.0  # s between diagnostics messages
-    hull: "morvarid"  # hull parameter set (morvarid_model.params.HULLS)
+    hull: "morvarid"  # hull parameter set (morvarid_model.params.HULLS) or a hull.yaml file
     thruster_max: 150.0  # max forward thrust per side, N (sim default 150)
     thruster_reverse_ratio: 0.5  # reverse thrust limit as a fraction of max
     thruster_time_constant: 0.3  # first-order thrust lag, s

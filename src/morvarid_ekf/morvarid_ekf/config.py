@@ -65,7 +65,9 @@ class EkfConfig:
     max_future_s: float = param(2.0, "reject messages stamped more than this ahead of the clock")
     diagnostics_period: float = param(1.0, "s between diagnostics messages")
     # ---------------------------------------------------------------- model
-    hull: str = param("morvarid", "hull parameter set (morvarid_model.params.HULLS)")
+    hull: str = param(
+        "morvarid", "hull parameter set (morvarid_model.params.HULLS) or a hull.yaml file"
+    )
     thruster_max: float = param(150.0, "max forward thrust per side, N (sim default 150)")
     thruster_reverse_ratio: float = param(0.5, "reverse thrust limit as a fraction of max")
     thruster_time_constant: float = param(0.3, "first-order thrust lag, s")
@@ -161,7 +163,7 @@ class EkfConfig:
     )
 
     def validate(self) -> None:
-        from morvarid_model.params import HULLS
+        from morvarid_model.params import resolve_hull
 
         positive = (
             "rate",
@@ -222,8 +224,7 @@ class EkfConfig:
             raise ValueError("gnss_min_white_fraction must be in (0, 1]")
         if self.gnss_bias_mode not in GNSS_BIAS_MODES:
             raise ValueError(f"gnss_bias_mode must be one of {GNSS_BIAS_MODES}")
-        if self.hull not in HULLS:
-            raise ValueError(f"hull must be one of {sorted(HULLS)}, got {self.hull!r}")
+        resolve_hull(self.hull)  # a named hull or a hull .yaml file (ValueError if neither)
         for name in ("disturbance_sigma", "disturbance_tau", "init_thrust_bias_sigma"):
             v = list(getattr(self, name))
             if len(v) != 3 or not all(math.isfinite(x) and x > 0 for x in v):

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 from morvarid_common.angles import wrap_pi
-from morvarid_model.params import HULLS
+from morvarid_model.params import resolve_hull
 from morvarid_model.rates import tau, thrust_lines
 from morvarid_model.thrusters import ThrusterParams, Thrusters
 
@@ -121,7 +121,7 @@ class HullEkf:
         self.cfg = cfg
         bias = cfg.gnss_bias_mode in ("estimate", "consider")
         self.layout = StateLayout(cfg.disturbance_states, bias, cfg.water_current, cfg.thrust_bias)
-        self.hull = HULLS[cfg.hull]
+        self.hull = resolve_hull(cfg.hull)
         lay = self.layout
         self.model = ProcessModel(
             self.hull,

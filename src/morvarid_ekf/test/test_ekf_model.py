@@ -10,7 +10,7 @@ import pytest
 from morvarid_ekf.filter import HullEkf
 from morvarid_ekf.model import ProcessModel, StateLayout
 from morvarid_model.hull_sim import HullSimulator
-from morvarid_model.params import MORVARID, MUSKE_2008
+from morvarid_model.params import HULLS, MORVARID, MUSKE_2008
 from morvarid_model.rates import hull_coeffs, rates
 
 from morvarid_ekf.config import EkfConfig
@@ -87,9 +87,10 @@ def test_ekf_current_partials_against_finite_differences():
             np.testing.assert_allclose([Ju[4 + j], Jv[4 + j], Jr[4 + j]], fd[3:6], atol=1e-7)
 
 
+@pytest.mark.parametrize("hull", ["morvarid", "morvarid_coupled"])
 @pytest.mark.parametrize("lay", LAYOUTS, ids=lambda lay: ",".join(lay.names[6:]) or "base")
-def test_ekf_transition_matrix_is_the_jacobian_of_the_discrete_step(lay):
-    model = ProcessModel(MORVARID, lay)
+def test_ekf_transition_matrix_is_the_jacobian_of_the_discrete_step(lay, hull):
+    model = ProcessModel(HULLS[hull], lay)
     rng = np.random.default_rng(3)
     for h in (0.02, 0.05):
         for _ in range(20):

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from morvarid_common.config import param
-from morvarid_model.params import HULLS, HullParams
+from morvarid_model.params import HullParams, resolve_hull
 
 from .laws import (
     ALOS,
@@ -104,8 +104,7 @@ class GuidanceConfig:
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}")
-        if self.hull not in HULLS:
-            raise ValueError(f"hull must be one of {sorted(HULLS)}, got {self.hull!r}")
+        resolve_hull(self.hull)  # a named hull or a hull .yaml file (ValueError if neither)
         positive = (
             "rate",
             "lookahead",
@@ -215,7 +214,7 @@ class Guidance:
     def __init__(self, config: GuidanceConfig | None = None, hull: HullParams | None = None):
         self.cfg = config or GuidanceConfig()
         self.cfg.validate()
-        self.hull = hull or HULLS[self.cfg.hull]
+        self.hull = hull or resolve_hull(self.cfg.hull)
         self.heading_ctl = HeadingController(self.cfg.heading_gains(), self.hull)
         self.speed_ctl = SpeedController(self.cfg.speed_gains(), self.hull)
         self.sb_gains = self.cfg.search_ball_gains()

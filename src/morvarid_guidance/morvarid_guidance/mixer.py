@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 from morvarid_common.config import param
 from morvarid_model.dynamics import tau_to_thrust
-from morvarid_model.params import HULLS, HullParams
+from morvarid_model.params import HullParams, resolve_hull
 
 
 def _slew(target: float, previous: float, step: float) -> float:
@@ -59,8 +59,7 @@ class MixerConfig:
     rate: float = param(20.0, "Hz, output rate (node)")
 
     def validate(self) -> None:
-        if self.hull not in HULLS:
-            raise ValueError(f"hull must be one of {sorted(HULLS)}, got {self.hull!r}")
+        resolve_hull(self.hull)  # a named hull or a hull .yaml file (ValueError if neither)
         if not (math.isfinite(self.max_thrust) and self.max_thrust > 0):
             raise ValueError(f"max_thrust must be > 0, got {self.max_thrust}")
         if not (math.isfinite(self.reverse_limit) and self.reverse_limit >= 0):
@@ -109,7 +108,7 @@ class Mixer:
     def __init__(self, config: MixerConfig | None = None, hull: HullParams | None = None):
         self.cfg = config or MixerConfig()
         self.cfg.validate()
-        self.hull = hull or HULLS[self.cfg.hull]
+        self.hull = hull or resolve_hull(self.cfg.hull)
         self.deadband = self.cfg.min_thrust_fraction * self.cfg.max_thrust
         self._cmd: tuple[float, float] | None = None
         self._t_cmd: float | None = None

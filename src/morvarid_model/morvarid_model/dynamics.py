@@ -98,16 +98,16 @@ def rk4_step(
 def sway_yaw_matrix(p: HullParams, u0: float) -> np.ndarray:
     """Linearised sway-yaw dynamics d[v, r]/dt = A [v, r] about straight motion at u0.
 
-    From eq 5 with v = r = 0 (no current): A = [[-dv/m22, -m11 u0/m22],
-    [(m11 - m22) u0/m33, -dr/m33]]. The Munk moment (m11 - m22) u v is destabilising
-    when m22 > m11 and the model has no Y_r / N_v cross damping, so straight running is
-    directionally unstable above ``critical_speed(p)``: det A < 0 gives a positive real
-    eigenvalue.
+    From eq 5 with v = r = 0 (no current): A = [[-dv/m22, -(m11 u0 + dvr)/m22],
+    [((m11 - m22) u0 - drv)/m33, -dr/m33]] (dvr = drv = 0 in the diagonal model). The
+    Munk moment (m11 - m22) u v is destabilising when m22 > m11 and the model has no Y_r /
+    N_v cross damping, so straight running is directionally unstable above
+    ``critical_speed(p)``: det A < 0 gives a positive real eigenvalue.
     """
     return np.array(
         [
-            [-p.dv / p.m22, -p.m11 * u0 / p.m22],
-            [(p.m11 - p.m22) * u0 / p.m33, -p.dr / p.m33],
+            [-p.dv / p.m22, -(p.m11 * u0 + p.dvr) / p.m22],
+            [((p.m11 - p.m22) * u0 - p.drv) / p.m33, -p.dr / p.m33],
         ]
     )
 
@@ -115,12 +115,19 @@ def sway_yaw_matrix(p: HullParams, u0: float) -> np.ndarray:
 def critical_speed(p: HullParams) -> float:
     """Surge speed above which straight running is directionally unstable (inf if never).
 
-    det(sway_yaw_matrix) = (dv dr + m11 (m11 - m22) u0^2) / (m22 m33) changes sign at
-    u0 = sqrt(dv dr / (m11 (m22 - m11))). For Morvarid's Table 2 masses and design
-    damping this is about 0.56 m/s, below the 1.1-1.5 m/s survey speed: the paper's model
-    needs closed-loop heading control to hold a line (a symmetric-thrust open-loop run
-    that is perturbed at all settles into a steady turn of about 10 deg/s).
+    det(sway_yaw_matrix) m22 m33 = dv dr + (m11 u0 + dvr)((m11 - m22) u0 - drv), a
+    quadratic in u0; its smallest positive root. Diagonal model: u0 = sqrt(dv dr / (m11
+    (m22 - m11))), for Morvarid's Table 2 masses and design damping about 0.56 m/s,
+    below the 1.1-1.5 m/s survey speed: the paper's model needs closed-loop heading
+    control to hold a line (a symmetric-thrust open-loop run that is perturbed at all
+    settles into a steady turn of about 10 deg/s). ``MORVARID_COUPLED``: about 2.8 m/s.
     """
-    if p.m22 <= p.m11:
-        return float("inf")
-    return float(np.sqrt(p.dv * p.dr / (p.m11 * (p.m22 - p.m11))))
+    if p.dvr == 0.0 and p.drv == 0.0:
+        if p.m22 <= p.m11:
+            return float("inf")
+        return float(np.sqrt(p.dv * p.dr / (p.m11 * (p.m22 - p.m11))))
+    a = p.m11 * (p.m11 - p.m22)
+    b = p.dvr * (p.m11 - p.m22) - p.m11 * p.drv
+    c = p.dv * p.dr - p.dvr * p.drv
+    roots = [z.real for z in np.roots([a, b, c]) if abs(z.imag) < 1e-12 and z.real > 0]
+    return float(min(roots)) if roots else float("inf")

@@ -8,8 +8,9 @@ higher orders: d_x2 = 0.2 d_x1, d_x3 = 0.1 d_x1.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
+MODELS = ("diagonal", "coupled")
 RHO_WATER = 1025.0  # kg/m^3, sea water (the Caspian is brackish, about 1010)
 
 
@@ -19,7 +20,10 @@ class HullParams:
 
     ``du``, ``dv``, ``dr`` are the linear damping coefficients (kg/s, kg/s, kg m^2/s);
     ``du2``.. the second order (|x| x) and ``du3``.. the third order (x^3) terms.
-    ``thruster_sep`` is the paper's B (1.2 m on Morvarid): the lever of each thruster is
+    ``model`` is ``diagonal`` (the paper's eq 5, diagonal M and D) or ``coupled``
+    (Fossen's 3-DOF model with the linear cross damping ``dvr`` = Y_r, the sway force per
+    yaw rate, and ``drv`` = N_v, the yaw moment per sway speed, kg m/s: D23 and D32 of
+    D, acting as -D nu_r). ``thruster_sep`` is the paper's B (1.2 m on Morvarid): the lever of each thruster is
     B/2. ``thruster_x`` is where the thrusters sit along the hull (m, + forward), used
     only for the yaw moment of a misaligned thruster's side force.
     """
@@ -41,8 +45,18 @@ class HullParams:
     dr3: float = 0.1 * 575.0
     thruster_sep: float = 1.2
     thruster_x: float = -1.2
+    model: str = "diagonal"
+    dvr: float = 0.0
+    drv: float = 0.0
 
     def validate(self) -> None:
+        if self.model not in MODELS:
+            raise ValueError(f"hull model must be one of {MODELS}, got {self.model!r}")
+        if self.model == "diagonal" and (self.dvr != 0.0 or self.drv != 0.0):
+            raise ValueError("the diagonal model has no cross damping: dvr = drv = 0")
+        for name in ("dvr", "drv"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"hull cross damping {name} must be finite")
         for name in ("m11", "m22", "m33", "length", "thruster_sep"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"hull parameter {name} must be > 0, got {getattr(self, name)}")
@@ -114,7 +128,52 @@ KJERSTAD_2009 = HullParams(
     thruster_x=-0.5,
 )
 
-HULLS = {p.name: p for p in (MORVARID, MUSKE_2008, KJERSTAD_2009)}
+# Morvarid with cross damping that makes straight running directionally stable up to
+# about 2.8 m/s (``dynamics.critical_speed``), above the 2.6 m/s top speed: a twin hull
+# is, the diagonal model is not above 0.56 m/s. The values are a design choice of the
+# size the hulls' lift gives, not measured ones: ``morvarid identify`` measures them.
+MORVARID_COUPLED = HullParams(name="morvarid_coupled", model="coupled", dvr=100.0, drv=-2000.0)
+
+HULLS = {p.name: p for p in (MORVARID, MUSKE_2008, KJERSTAD_2009, MORVARID_COUPLED)}
+
+# the fields a hull file (``hull.yaml``, ``morvarid identify --out``) may set
+HULL_FIELDS = tuple(f.name for f in fields(HullParams))
+
+
+def hull_to_dict(p: HullParams) -> dict:
+    """The hull's fields as plain numbers and strings (a hull file's ``hull`` block)."""
+    return {k: getattr(p, k) for k in HULL_FIELDS}
+
+
+def load_hull_file(path) -> HullParams:
+    """A hull from a YAML file with a ``hull:`` mapping of HullParams fields (missing
+    fields keep Morvarid's defaults); the output of ``morvarid identify``."""
+    import yaml
+
+    with open(path, encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh) or {}
+    block = doc.get("hull", doc) if isinstance(doc, dict) else None
+    if not isinstance(block, dict):
+        raise ValueError(f"{path}: no 'hull' mapping")
+    unknown = sorted(set(block) - set(HULL_FIELDS))
+    if unknown:
+        raise ValueError(f"{path}: unknown hull fields {unknown}")
+    vals = {k: (str(v) if k in ("name", "model") else float(v)) for k, v in block.items()}
+    hull = replace(MORVARID, **vals)
+    hull.validate()
+    return hull
+
+
+def resolve_hull(name_or_path: str) -> HullParams:
+    """A named hull of ``HULLS`` or, for a ``.yaml``/``.yml`` path, the hull in that file
+    (the ``hull`` parameter of the simulator, EKF, guidance and mixer)."""
+    if name_or_path in HULLS:
+        return HULLS[name_or_path]
+    if str(name_or_path).endswith((".yaml", ".yml")):
+        return load_hull_file(name_or_path)
+    raise ValueError(
+        f"hull must be one of {sorted(HULLS)} or a hull .yaml file, got {name_or_path!r}"
+    )
 
 
 def added_mass_eq6(

@@ -14,6 +14,10 @@ overhead on tiny arrays costs more than the arithmetic (``bench/bench_model.py``
 The three are generated from one text of the equations (``_EQ5``, ``_EQ2`` and the
 partials below), so each fast path is straight-line code with no call inside it.
 - ``thrust_lines`` / ``tau``: eq 4 with the thrust lines' misalignment.
+
+The hull's ``model`` (``params.HullParams``): ``diagonal`` is the paper's eq 5;
+``coupled`` adds Fossen's linear sway-yaw cross damping (``dvr`` = Y_r, ``drv`` = N_v),
+zero for the diagonal model, so one text serves both.
 """
 
 from __future__ import annotations
@@ -43,6 +47,8 @@ def hull_coeffs(p: HullParams) -> tuple:
         p.dr,
         p.dr2,
         p.dr3,
+        p.dvr,
+        p.drv,
     )
 
 
@@ -52,7 +58,7 @@ def hull_coeffs(p: HullParams) -> tuple:
 # paths share one text of the equations without calling each other (a call per RK4
 # stage or EKF step costs more than the arithmetic). ``inspect.getsource`` shows each.
 _UNPACK = """
-    im11, im22, im33, m22, m11, m12, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3 = k
+    im11, im22, im33, m22, m11, m12, du, du2, du3, dv, dv2, dv3, dr, dr2, dr3, dvr, drv = k
     c = math.cos(psi)
     s = math.sin(psi)
 """
@@ -69,14 +75,16 @@ _STILL_WATER = """
     vr = v
 """
 # eq 5: M nu_r' = tau - C(nu_r) nu_r - D(nu_r) nu_r (Do et al. 2004 C, D = d1 x + d2 |x| x
-# + d3 x^3), plus nu_c' = [r v_c, -r u_c, 0] of a constant earth-fixed current
+# + d3 x^3), plus nu_c' = [r v_c, -r u_c, 0] of a constant earth-fixed current; the
+# ``coupled`` model adds Fossen's linear cross damping D23 = dvr (Y_r) and D32 = drv (N_v),
+# both 0 in the paper's ``diagonal`` model (x - 0.0 is exact: its numbers do not change)
 _EQ5 = """
     aur = ur if ur >= 0.0 else -ur
     avr = vr if vr >= 0.0 else -vr
     ar = r if r >= 0.0 else -r
     ud = (m22 * vr * r - ur * (du + aur * du2 + ur * ur * du3) + tu) * im11 + r * vc
-    vd = (-m11 * ur * r - vr * (dv + avr * dv2 + vr * vr * dv3) + tv) * im22 - r * uc
-    rd = (m12 * ur * vr - r * (dr + ar * dr2 + r * r * dr3) + tr) * im33
+    vd = (-m11 * ur * r - vr * (dv + avr * dv2 + vr * vr * dv3) - dvr * r + tv) * im22 - r * uc
+    rd = (m12 * ur * vr - drv * vr - r * (dr + ar * dr2 + r * r * dr3) + tr) * im33
 """
 # eq 2: eta' = R(psi) nu
 _EQ2 = """
@@ -98,12 +106,12 @@ _CURRENT_PARTIALS = """
     v_uc = m11 * r * im22 - r
     v_vc = ddv
     r_uc = -m12 * vr * im33
-    r_vc = -m12 * ur * im33
+    r_vc = (drv - m12 * ur) * im33
     Ju = (u_uc * vc - u_vc * uc, -ddu, m22 * r * im11, m22 * vr * im11 + vc,
           u_uc * c - u_vc * s, u_uc * s + u_vc * c)
-    Jv = (v_uc * vc - v_vc * uc, -m11 * r * im22, -ddv, -m11 * ur * im22 - uc,
+    Jv = (v_uc * vc - v_vc * uc, -m11 * r * im22, -ddv, -(m11 * ur + dvr) * im22 - uc,
           v_uc * c - v_vc * s, v_uc * s + v_vc * c)
-    Jr = (r_uc * vc - r_vc * uc, m12 * vr * im33, m12 * ur * im33, -ddr,
+    Jr = (r_uc * vc - r_vc * uc, m12 * vr * im33, (m12 * ur - drv) * im33, -ddr,
           r_uc * c - r_vc * s, r_uc * s + r_vc * c)
 """
 
@@ -145,7 +153,7 @@ still_water_rates = _generate(
     " d(u')/dv and so on; the EKF's default, current-free filter.",
     _UNPACK, _STILL_WATER, _EQ5, _EQ2, _SLOPES,
     ret="(c, s, xd, yd, ud, vd, rd, -ddu, m22 * r * im11, m22 * vr * im11, -m11 * r * im22,"
-    " -ddv, -m11 * ur * im22, m12 * vr * im33, m12 * ur * im33, -ddr)",
+    " -ddv, -(m11 * ur + dvr) * im22, m12 * vr * im33, (m12 * ur - drv) * im33, -ddr)",
 )  # fmt: skip
 
 

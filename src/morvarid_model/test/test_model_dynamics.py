@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -241,7 +242,7 @@ def test_eq6_added_mass_and_table2_discrepancy():
 
 
 def test_table2_hulls_and_design_damping():
-    assert set(HULLS) == {"morvarid", "muske_ashrafiuon_2008", "kjerstad_2009"}
+    assert set(HULLS) == {"morvarid", "muske_ashrafiuon_2008", "kjerstad_2009", "morvarid_coupled"}
     assert (MORVARID.m11, MORVARID.m22, MORVARID.m33) == (735.0, 1453.0, 1150.0)
     d = with_design_damping(MORVARID)
     assert (d.du, d.dv, d.dr) == pytest.approx((73.5, 290.6, 575.0))
@@ -276,3 +277,32 @@ def test_straight_running_is_directionally_unstable_above_critical_speed():
     thrust = MORVARID.du * 0.45 + MORVARID.du2 * 0.45**2 + MORVARID.du3 * 0.45**3
     sim.run(100.0, (thrust / 2, thrust / 2))
     assert abs(sim.state[5]) < 1e-3
+
+
+def test_coupled_hull_is_directionally_stable_where_the_diagonal_one_is_not():
+    from morvarid_model.dynamics import critical_speed, sway_yaw_matrix
+    from morvarid_model.params import MORVARID_COUPLED
+
+    assert critical_speed(MORVARID) == pytest.approx(0.5627, abs=1e-3)
+    assert critical_speed(MORVARID_COUPLED) > 2.6  # above the 5 kn top speed
+    for u0 in (0.5, 1.1, 1.5, 2.5):
+        assert np.linalg.eigvals(sway_yaw_matrix(MORVARID_COUPLED, u0)).real.max() < 0
+    assert np.linalg.eigvals(sway_yaw_matrix(MORVARID, 1.1)).real.max() > 0
+    # the diagonal model refuses cross damping; a hull file round-trips
+    with pytest.raises(ValueError, match="diagonal"):
+        replace(MORVARID, dvr=1.0).validate()
+
+
+def test_hull_file_round_trip(tmp_path):
+    import yaml
+    from morvarid_model.params import MORVARID_COUPLED, hull_to_dict, resolve_hull
+
+    f = tmp_path / "hull.yaml"
+    f.write_text(yaml.safe_dump({"hull": hull_to_dict(MORVARID_COUPLED)}))
+    assert resolve_hull(str(f)) == MORVARID_COUPLED
+    assert resolve_hull("morvarid") == MORVARID
+    with pytest.raises(ValueError, match="hull"):
+        resolve_hull("nosuch")
+    f.write_text("hull: {m11: 700, bogus: 1}\n")
+    with pytest.raises(ValueError, match="bogus"):
+        resolve_hull(str(f))

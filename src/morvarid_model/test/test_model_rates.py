@@ -30,6 +30,8 @@ def _matrix_form(s, tau, p, current):
     d2 = np.array([p.du2, p.dv2, p.dr2])
     d3 = np.array([p.du3, p.dv3, p.dr3])
     Dn = d1 * nr + d2 * np.abs(nr) * nr + d3 * nr**3
+    # the coupled model's linear cross damping (Fossen's D23 = Y_r, D32 = N_v; 0 if diagonal)
+    Dn = Dn + np.array([[0, 0, 0], [0, 0, p.dvr], [0, p.drv, 0]]) @ nr
     nu_r_dot = np.linalg.solve(M, np.asarray(tau) - C @ nr - Dn)
     # a constant earth-fixed current seen from the rotating body: nu_c' = [r v_c, -r u_c, 0]
     nu_c_dot = np.array([r * nu_c[1], -r * nu_c[0], 0.0])
@@ -56,9 +58,10 @@ def test_deriv_is_eq2_and_eq5_in_matrix_form(hull, s):
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize("hull", ["morvarid", "morvarid_coupled"])
 @pytest.mark.parametrize("s", STATES)
-def test_rates_partials_against_central_differences(s):
-    k = rates.hull_coeffs(MORVARID)
+def test_rates_partials_against_central_differences(hull, s):
+    k = rates.hull_coeffs(HULLS[hull])
     tau = (90.0, 2.0, -15.0)
     cur = (0.25, -0.35)
     x = [s[2], s[3], s[4], s[5], cur[0], cur[1]]  # psi, u, v, r, c_e, c_n
@@ -76,9 +79,10 @@ def test_rates_partials_against_central_differences(s):
         np.testing.assert_allclose(J[:, i], num, rtol=1e-6, atol=1e-7)
 
 
+@pytest.mark.parametrize("hull", ["morvarid", "morvarid_coupled"])
 @pytest.mark.parametrize("s", STATES)
-def test_still_water_rates_are_rates_with_no_current(s):
-    k = rates.hull_coeffs(MORVARID)
+def test_still_water_rates_are_rates_with_no_current(hull, s):
+    k = rates.hull_coeffs(HULLS[hull])
     tau = (60.0, 0.0, 9.0)
     psi, u, v, r = s[2:]
     c, sn, xd, yd, ud, vd, rd, uu, uv, ur, vu, vv, vr, ru, rv, rr = rates.still_water_rates(

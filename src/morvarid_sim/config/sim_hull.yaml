@@ -22,7 +22,7 @@ sim_hull:
     x0: [0.0, 0.0]  # initial position [east, north] in map, m
     yaw0: 0.0  # initial yaw, rad ENU (0 = East, CCW +)
     u0: 0.0  # initial surge speed, m/s
-    hull: "morvarid"  # hull parameter set: morvarid, muske_ashrafiuon_2008, ...
+    hull: "morvarid"  # hull parameter set (morvarid, morvarid_coupled, ...) or a hull.yaml file
     thruster_max: 150.0  # max forward thrust per side, N (400 for new motors)
     thruster_reverse_ratio: 0.5  # max reverse thrust / max forward thrust
     thruster_time_constant: 0.3  # first-order thrust lag, s

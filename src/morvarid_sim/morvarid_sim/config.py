@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import yaml
 from morvarid_common import contract
 from morvarid_common.config import param
-from morvarid_model.params import HULLS
+from morvarid_model.params import resolve_hull
 
 DEVICES = ("gnss", "compass", "imu", "sonar_port", "sonar_center", "sonar_stbd")
 SONARS = ("sonar_port", "sonar_center", "sonar_stbd")
@@ -116,7 +116,9 @@ class SimConfig:
     yaw0: float = param(0.0, "initial yaw, rad ENU (0 = East, CCW +)")
     u0: float = param(0.0, "initial surge speed, m/s")
     # hull and thrusters
-    hull: str = param("morvarid", "hull parameter set: morvarid, muske_ashrafiuon_2008, ...")
+    hull: str = param(
+        "morvarid", "hull parameter set (morvarid, morvarid_coupled, ...) or a hull.yaml file"
+    )
     thruster_max: float = param(150.0, "max forward thrust per side, N (400 for new motors)")
     thruster_reverse_ratio: float = param(0.5, "max reverse thrust / max forward thrust")
     thruster_time_constant: float = param(0.3, "first-order thrust lag, s")
@@ -222,8 +224,7 @@ class SimConfig:
             raise ValueError(f"dt must be > 0, got {self.dt}")
         if not (self.speedup >= 0 and math.isfinite(self.speedup)):
             raise ValueError(f"speedup must be >= 0 (0 = as fast as possible), got {self.speedup}")
-        if self.hull not in HULLS:
-            raise ValueError(f"hull must be one of {sorted(HULLS)}, got {self.hull!r}")
+        resolve_hull(self.hull)  # a named hull or a hull .yaml file (ValueError if neither)
         if len(self.x0) != 2:
             raise ValueError(f"x0 must be [east, north], got {self.x0}")
         for name in ("sonar_port_xy", "sonar_center_xy", "sonar_stbd_xy"):

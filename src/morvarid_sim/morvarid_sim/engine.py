@@ -29,7 +29,7 @@ from morvarid_common import geodesy
 from morvarid_model.battery import Battery, BatteryParams
 from morvarid_model.environment import EnvironmentParams
 from morvarid_model.hull_sim import HullSimulator
-from morvarid_model.params import HULLS
+from morvarid_model.params import resolve_hull
 from morvarid_model.seabed import ShelfParams, make_seabed
 from morvarid_model.thrusters import ThrusterParams
 
@@ -81,7 +81,7 @@ def build_models(cfg: SimConfig):
         seed=cfg.env_seed,
     )
     x0 = [cfg.x0[0], cfg.x0[1], cfg.yaw0, cfg.u0, 0.0, 0.0]
-    sim = HullSimulator(HULLS[cfg.hull], thr, env, cfg.dt, x0)
+    sim = HullSimulator(resolve_hull(cfg.hull), thr, env, cfg.dt, x0)
     battery = Battery(
         BatteryParams(
             capacity_wh=cfg.battery_capacity_wh,
