@@ -17,6 +17,7 @@
   <exec_depend>morvarid_bathy</exec_depend>
   <exec_depend>morvarid_bag</exec_depend>
   <exec_depend>morvarid_report</exec_depend>
+  <exec_depend>morvarid_ident</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>

@@ -169,6 +169,16 @@ TOOLS = {
         "soundings, S-44 uncertainty and depth grids of bags",
     ),
     "ingest": ("morvarid_ingest.ingest", "main", "field NMEA logs or other boats' bags -> a bag"),
+    "identify": (
+        "morvarid_ident.identify",
+        "main",
+        "the hull's eq 5 parameters from bags (system identification) -> hull.yaml",
+    ),
+    "resim": (
+        "morvarid_ident.resim",
+        "main",
+        "a bag's thrusts through the simulator, open loop: divergence at 30/60/120 s",
+    ),
     "rc": (
         "morvarid_sim.rc_cli",
         "main",

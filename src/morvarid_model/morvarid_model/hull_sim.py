@@ -138,7 +138,7 @@ class HullSimulator:
             fr += wr
         cx, cy = env.current_tuple(t)
         self._last = (fu, fv, fr, cx, cy)
-        self._s = _rk4(self._s, fu, fv, fr, cx, cy, dt, self._k)
+        self._s = rk4_rates(self._s, fu, fv, fr, cx, cy, dt, self._k)
         self.steps += 1
 
     def derivative(self) -> np.ndarray:
@@ -184,7 +184,8 @@ class HullSimulator:
         return Trajectory(np.array(ts), np.array(ss), np.array(th), np.array(cm[: len(ts)]))
 
 
-def _rk4(s, fu, fv, fr, cx, cy, dt, k):
+def rk4_rates(s, fu, fv, fr, cx, cy, dt, k, deriv=deriv):
+    """One RK4 step of eq 2 + 5; ``deriv=rates.deriv_array`` steps numpy arrays of states."""
     x, y, psi, u, v, r = s
     h = 0.5 * dt
     a1, b1, c1, d1, e1 = deriv(psi, u, v, r, fu, fv, fr, cx, cy, k)

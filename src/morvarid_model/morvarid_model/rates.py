@@ -10,6 +10,7 @@ overhead on tiny arrays costs more than the arithmetic (``bench/bench_model.py``
 - ``deriv``: eq 2 + 5 rates (x', y', u', v', r'); psi' = r.
 - ``rates``: the same rates and their analytic partial derivatives (the Jacobian).
 - ``still_water_rates``: ``rates`` with no current, without the vanishing partials.
+- ``deriv_array``: ``deriv`` on numpy arrays (many trajectories or hulls at once).
 
 The three are generated from one text of the equations (``_EQ5``, ``_EQ2`` and the
 partials below), so each fast path is straight-line code with no call inside it.
@@ -24,7 +25,10 @@ from __future__ import annotations
 
 import linecache
 import math
+import re
 from typing import NamedTuple
+
+import numpy as np
 
 from .params import HullParams
 
@@ -116,11 +120,11 @@ _CURRENT_PARTIALS = """
 """
 
 
-def _generate(name: str, args: str, doc: str, *parts: str, ret: str):
+def _generate(name: str, args: str, doc: str, *parts: str, ret: str, lib=math):
     src = f"def {name}({args}):\n    {doc!r}\n" + "".join(parts) + f"    return {ret}\n"
     filename = f"<morvarid_model.rates.{name}>"
     linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
-    ns: dict = {"math": math}
+    ns: dict = {"math": lib}
     exec(compile(src, filename, "exec"), ns)
     fn = ns[name]
     fn.__module__ = __name__
@@ -154,6 +158,18 @@ still_water_rates = _generate(
     _UNPACK, _STILL_WATER, _EQ5, _EQ2, _SLOPES,
     ret="(c, s, xd, yd, ud, vd, rd, -ddu, m22 * r * im11, m22 * vr * im11, -m11 * r * im22,"
     " -ddv, -(m11 * ur + dvr) * im22, m12 * vr * im33, (m12 * ur - drv) * im33, -ddr)",
+)  # fmt: skip
+
+
+# the same text for numpy arrays (many trajectories at once: ``morvarid_ident``'s
+# output-error fit): the branch-free absolute values become ``abs``, math becomes numpy
+deriv_array = _generate(
+    "deriv_array",
+    "psi, u, v, r, tu, tv, tr, ce, cn, k",
+    "deriv on numpy arrays (broadcast; the entries of k may be arrays too).",
+    _UNPACK, _RELATIVE, re.sub(r"(\w+) if \1 >= 0.0 else -\1", r"abs(\1)", _EQ5), _EQ2,
+    ret="xd, yd, ud, vd, rd",
+    lib=np,
 )  # fmt: skip
 
 

@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from morvarid_model.environment import EnvironmentParams
-from morvarid_model.hull_sim import HullSimulator, _rk4
+from morvarid_model.hull_sim import HullSimulator, rk4_rates
 from morvarid_model.params import (
     HULLS,
     KJERSTAD_2009,
@@ -132,7 +132,7 @@ def test_scalar_rk4_matches_dynamics_rk4_step():
         tau = rng.normal(size=3) * [100, 10, 50]
         cur = tuple(rng.normal(size=2) * 0.5)
         ref = dynamics.rk4_step(s, tau, 0.05, MORVARID, cur)
-        got = _rk4(list(s), *tau, *cur, 0.05, sim._k)
+        got = rk4_rates(list(s), *tau, *cur, 0.05, sim._k)
         np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-12)
 
 

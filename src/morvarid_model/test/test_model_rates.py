@@ -106,3 +106,13 @@ def test_tau_is_eq4_with_enu_signs_and_misalignment():
     assert tu == pytest.approx(120.0 * math.cos(m))
     assert tv == pytest.approx(120.0 * math.sin(m))
     assert tr == pytest.approx(p.thruster_x * 120.0 * math.sin(m))
+
+
+@pytest.mark.parametrize("hull", ["morvarid", "morvarid_coupled"])
+def test_deriv_array_is_deriv_elementwise(hull):
+    k = rates.hull_coeffs(HULLS[hull])
+    rng = np.random.default_rng(7)
+    z = rng.normal(size=(9, 50)) * np.array([[2, 1, 0.3, 0.2, 80, 5, 20, 0.3, 0.3]]).T
+    got = np.array(rates.deriv_array(*z, k))
+    for j in range(z.shape[1]):
+        np.testing.assert_allclose(got[:, j], rates.deriv(*z[:, j], k), rtol=1e-14, atol=1e-15)
