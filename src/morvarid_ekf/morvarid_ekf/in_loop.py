@@ -37,8 +37,10 @@ class LoopEstimator:
         sensors: SensorErrorModel | None = None,
         seed: int = 0,
         compass_bias: float = 0.0,
+        gnss_outage: tuple[float, float] | None = None,
     ):
         sensors = sensors or SensorErrorModel()
+        self.gnss_outage = gnss_outage  # (start, end) s: no GNSS fix or velocity in it
         self.cfg = cfg or EkfConfig()
         self.est = Estimator(self.cfg)
         self.sensors = SimulatedSensors(sensors, seed)
@@ -72,6 +74,9 @@ class LoopEstimator:
             est.process(h)
         if t + eps >= self._next["gnss"]:
             self._next["gnss"] += self._period["gnss"]
+            out = self.gnss_outage
+            if out is not None and out[0] <= t < out[1]:
+                return
             fix = sens.gnss_fix(t, s)
             est.process(fix)
             self.fix_t.append(t)

@@ -261,14 +261,14 @@ class Result:
 
 
 def _tolerance(names, theta, scale) -> np.ndarray:
-    """What counts as pinned down: 2 % of a mass or damping, 5 % of a cross damping,
+    """What counts as pinned down: 2 % of a mass or damping (a cross damping: of its size),
     0.1 deg of misalignment, 0.005 of differential gain, 1 cm/s of current."""
     out = []
     for n, v, s in zip(names, theta, scale, strict=True):
         if n in HULL_NAMES:
             out.append(0.02 * max(abs(v), 0.05 * s))
         elif n in COUPLED_NAMES:
-            out.append(0.05 * max(abs(v), s))
+            out.append(0.02 * max(abs(v), s))
         else:
             out.append({"misalignment": math.radians(0.1), "gain_diff": 0.005}.get(n, 0.01))
     return np.array(out)
