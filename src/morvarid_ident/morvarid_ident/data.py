@@ -86,7 +86,12 @@ def read_bag(path, source: str = "auto", rate: float = 10.0) -> Series:
         raise ValueError(f"{path}: too few messages ({len(od)} states, {len(cp)} commands)")
     od = od[np.argsort(od[:, 0], kind="stable")]
     od[:, 3] = np.unwrap(od[:, 3])
-    t0 = max(od[0, 0], cp[0, 0], cs[0, 0])
+    # the grid starts at the first state with a command held after it (k's command is
+    # the last one recorded before t_{k+1})
+    first = np.flatnonzero(od[:, 0] + 1.0 / rate > max(cp[0, 0], cs[0, 0]))
+    if len(first) == 0:
+        raise ValueError(f"{path}: no states after the first thrust command")
+    t0 = od[first[0], 0]
     n = int(math.floor((od[-1, 0] - t0) * rate)) + 1
     t = t0 + np.arange(n) / rate
     states = np.column_stack([np.interp(t, od[:, 0], od[:, j]) for j in range(1, 7)])

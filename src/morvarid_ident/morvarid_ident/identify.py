@@ -15,6 +15,7 @@ import math
 import sys
 
 import numpy as np
+from morvarid_bag.bag import BagError
 
 from .data import read_bag
 from .fit import Result, Spec, output_error
@@ -111,7 +112,7 @@ def main(argv=None) -> int:
         spec = Spec(model=a.model, current=a.current,
                     base=MORVARID_COUPLED if a.model == "coupled" else MORVARID)  # fmt: skip
         res = output_error(spec, series, segment=a.segment, prior=a.prior)
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, BagError) as exc:
         print(f"morvarid identify: {exc}", file=sys.stderr)
         return 1
     doc = result_dict(res, list(a.bags), all(s.simulated for s in series))

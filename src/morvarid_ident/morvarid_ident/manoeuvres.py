@@ -34,7 +34,7 @@ def _hold(psi_d, psi, r, k_psi=60.0, k_r=200.0, limit=60.0):
     return max(-limit, min(limit, d))
 
 
-def zigzag(angle_deg=20.0, thrust=60.0, diff=50.0, cycles=3, duration=None) -> Manoeuvre:
+def zigzag(angle_deg=20.0, thrust=60.0, diff=110.0, cycles=3, duration=None) -> Manoeuvre:
     """The 20/20 zig-zag with differential thrust (``diff`` = T_s - T_p, N)."""
     a = math.radians(angle_deg)
     st = {"psi0": None, "sign": 1.0, "switches": 0}
@@ -55,20 +55,22 @@ def zigzag(angle_deg=20.0, thrust=60.0, diff=50.0, cycles=3, duration=None) -> M
     )
 
 
-def turning_circles(thrust=60.0, diff=60.0, duration=None) -> Manoeuvre:
-    """A full circle to port (CCW), then one to starboard."""
+def turning_circles(thrust=60.0, diff=110.0, duration=None) -> Manoeuvre:
+    """A full circle to port (CCW; at most half the duration), then one to starboard."""
     st = {"psi0": None, "sign": 1.0}
 
     def law(t, s):
         psi = float(s[2])
         if st["psi0"] is None:
             st["psi0"] = psi
-        if st["sign"] > 0 and psi - st["psi0"] >= 2 * math.pi:
+        # a full circle, or half the time for a hull that turns slowly, then the other way
+        if st["sign"] > 0 and (psi - st["psi0"] >= 2 * math.pi or t >= 0.5 * total):
             st["sign"], st["psi0"] = -1.0, psi
         d = st["sign"] * diff
         return thrust - 0.5 * d, thrust + 0.5 * d
 
-    return Manoeuvre(law, duration or 150.0, "turning circles")
+    total = duration or 150.0
+    return Manoeuvre(law, total, "turning circles")
 
 
 def speed_steps(levels=(30.0, 80.0, 120.0, 45.0), step=30.0) -> Manoeuvre:

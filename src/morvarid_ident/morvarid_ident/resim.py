@@ -14,6 +14,7 @@ import math
 import sys
 
 import numpy as np
+from morvarid_bag.bag import BagError
 from morvarid_model.params import MORVARID, HullParams, load_hull_file
 
 from .data import Series, actual_thrust, read_bag
@@ -78,7 +79,7 @@ def main(argv=None) -> int:
         else:
             hull, mis, gains, cur = MORVARID, 0.0, (1.0, 1.0), (0.0, 0.0)
         div = divergence(series, resim(series, hull, mis, gains, cur))
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, BagError) as exc:
         print(f"morvarid resim: {exc}", file=sys.stderr)
         return 1
     if a.json:

@@ -37,14 +37,14 @@ CROSS_CURRENT = replace(SEA, current_north=-0.15)  # across the East-West lines
 
 
 def excitation() -> mn.Manoeuvre:
-    return mn.sequence(mn.speed_steps(), mn.zigzag(diff=80.0), mn.turning_circles(diff=90.0),
-                       mn.zigzag(angle_deg=10.0, diff=40.0))  # fmt: skip
+    return mn.sequence(mn.speed_steps(), mn.zigzag(diff=110.0), mn.turning_circles(diff=110.0),
+                       mn.zigzag(angle_deg=10.0, diff=80.0))  # fmt: skip
 
 
 def validation() -> mn.Manoeuvre:
     """A different manoeuvre for resim and the EKF (not the one identified from)."""
     return mn.sequence(mn.speed_steps(levels=(50.0, 90.0), step=20.0),
-                       mn.zigzag(angle_deg=15.0, diff=40.0, cycles=2))  # fmt: skip
+                       mn.zigzag(angle_deg=15.0, diff=90.0, cycles=2))  # fmt: skip
 
 
 def write(path, kind: str, hull: HullParams, seed: int = 1) -> dict:

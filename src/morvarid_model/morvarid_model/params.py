@@ -132,7 +132,7 @@ KJERSTAD_2009 = HullParams(
 # about 2.8 m/s (``dynamics.critical_speed``), above the 2.6 m/s top speed: a twin hull
 # is, the diagonal model is not above 0.56 m/s. The values are a design choice of the
 # size the hulls' lift gives, not measured ones: ``morvarid identify`` measures them.
-MORVARID_COUPLED = HullParams(name="morvarid_coupled", model="coupled", dvr=100.0, drv=-2000.0)
+MORVARID_COUPLED = HullParams(name="morvarid_coupled", model="coupled", dvr=50.0, drv=-1200.0)
 
 HULLS = {p.name: p for p in (MORVARID, MUSKE_2008, KJERSTAD_2009, MORVARID_COUPLED)}
 
