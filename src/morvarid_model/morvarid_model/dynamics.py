@@ -120,7 +120,7 @@ def critical_speed(p: HullParams) -> float:
     (m22 - m11))), for Morvarid's Table 2 masses and design damping about 0.56 m/s,
     below the 1.1-1.5 m/s survey speed: the paper's model needs closed-loop heading
     control to hold a line (a symmetric-thrust open-loop run that is perturbed at all
-    settles into a steady turn of about 10 deg/s). ``MORVARID_COUPLED``: about 2.8 m/s.
+    settles into a steady turn of about 10 deg/s). ``MORVARID_COUPLED``: 1.84 m/s.
     """
     if p.dvr == 0.0 and p.drv == 0.0:
         if p.m22 <= p.m11:

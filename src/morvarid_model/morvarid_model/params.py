@@ -129,9 +129,10 @@ KJERSTAD_2009 = HullParams(
 )
 
 # Morvarid with cross damping that makes straight running directionally stable up to
-# about 2.8 m/s (``dynamics.critical_speed``), above the 2.6 m/s top speed: a twin hull
-# is, the diagonal model is not above 0.56 m/s. The values are a design choice of the
-# size the hulls' lift gives, not measured ones: ``morvarid identify`` measures them.
+# 1.84 m/s (``dynamics.critical_speed``), above the 1.1-1.5 m/s survey speeds: a twin
+# hull is, the diagonal model is not above 0.56 m/s. Stronger N_v (-2000 kg m/s: stable
+# to 2.9 m/s) made the hull turn at under 3 deg/s with 110 N of thrust difference. The
+# values are a design choice, not measured ones: ``morvarid identify`` measures them.
 MORVARID_COUPLED = HullParams(name="morvarid_coupled", model="coupled", dvr=50.0, drv=-1200.0)
 
 HULLS = {p.name: p for p in (MORVARID, MUSKE_2008, KJERSTAD_2009, MORVARID_COUPLED)}

@@ -1,0 +1,98 @@
+"""Issue 18's claims on simulated bags of known hulls (slow: whole manoeuvres and fits).
+
+The same cases as bench/bench_ident.py (morvarid_ident.scenarios): true hulls 10-30 %
+off the defaults, a 5 N / 3 N m sea the model does not have.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import yaml
+from morvarid_ident.data import read_bag
+from morvarid_ident.fit import Spec, output_error
+from morvarid_ident.identify import result_dict
+from morvarid_ident.outage import outage_error
+from morvarid_ident.resim import divergence, resim
+from morvarid_model.params import MORVARID, MORVARID_COUPLED
+
+from morvarid_ident import scenarios as sc
+
+pytestmark = pytest.mark.slow
+
+
+def _bag(tmp_path_factory, kind, hull):
+    path = tmp_path_factory.mktemp(kind) / "bag"
+    sc.write(path, kind, hull)
+    return read_bag(path)
+
+
+@pytest.fixture(scope="module")
+def diagonal_fit(tmp_path_factory):
+    return output_error(Spec(), [_bag(tmp_path_factory, "excitation", sc.TRUE_DIAGONAL)])
+
+
+@pytest.fixture(scope="module")
+def coupled_fit(tmp_path_factory):
+    bag = _bag(tmp_path_factory, "excitation", sc.TRUE_COUPLED)
+    return output_error(Spec(model="coupled", base=MORVARID_COUPLED), [bag])
+
+
+def _check_recovered(res, truth):
+    hull_ids = [n for n, ok in zip(res.names, res.identified, strict=True)
+                if ok and getattr(truth, n, 0.0)]  # fmt: skip
+    assert len(hull_ids) >= 6
+    for n in hull_ids:
+        v, t, se = res.value(n), getattr(truth, n), res.se[res.names.index(n)]
+        assert abs(v - t) <= 0.05 * abs(t), n
+        assert abs(v - t) <= 2.0 * se, n
+    return hull_ids
+
+
+def test_excitation_identifies_the_diagonal_hull_30_percent_off(diagonal_fit):
+    ids = _check_recovered(diagonal_fit, sc.TRUE_DIAGONAL)
+    assert {"m11", "m22", "m33", "du", "dv", "dr"} <= set(ids)
+    assert set(diagonal_fit.unidentified) >= {"dv3", "dr3"}  # the report names them
+    assert diagonal_fit.suggestions()
+
+
+def test_excitation_identifies_the_coupled_hull(coupled_fit):
+    ids = _check_recovered(coupled_fit, sc.TRUE_COUPLED)
+    assert {"m11", "m22", "m33", "drv"} <= set(ids)
+
+
+def test_a_plain_survey_cannot_identify_the_damping_the_excitation_can(
+    tmp_path_factory, diagonal_fit
+):
+    survey = output_error(Spec(), [_bag(tmp_path_factory, "survey", sc.TRUE_DIAGONAL)])
+    assert {"du", "dv", "dr"} <= set(survey.unidentified)
+    assert any("zig-zag" in s for s in survey.suggestions())
+    assert {"du", "dv", "dr"}.isdisjoint(diagonal_fit.unidentified)
+
+
+def test_misalignment_and_cross_current_from_a_survey(tmp_path_factory):
+    bag = _bag(tmp_path_factory, "misaligned_survey", sc.TRUE_DIAGONAL)
+    res = output_error(Spec(current=True), [bag])
+    assert abs(math.degrees(res.misalignment) - 2.0) < 0.3
+    ce, cn = res.current
+    assert math.hypot(ce, cn + 0.15) < 0.03
+
+
+@pytest.mark.parametrize("case", ["diagonal", "coupled"])
+def test_resim_and_gnss_outage_with_the_identified_hull(
+    case, tmp_path_factory, tmp_path, diagonal_fit, coupled_fit
+):
+    true, res = (sc.TRUE_DIAGONAL, diagonal_fit) if case == "diagonal" else (
+        sc.TRUE_COUPLED, coupled_fit)  # fmt: skip
+    val = _bag(tmp_path_factory, "validation", true)
+    d_id = divergence(val, resim(val, res.hull, res.misalignment, res.gains))
+    d_def = divergence(val, resim(val, MORVARID))
+    assert d_def[60.0]["position_m"] > 5 * d_id[60.0]["position_m"]
+    if case == "coupled":  # the directionally stable hull replays open loop within 2 m
+        assert d_id[60.0]["position_m"] < 2.0
+    f = tmp_path / "hull.yaml"
+    f.write_text(yaml.safe_dump(result_dict(res, ["test"], True)))
+    e_id = outage_error(true, str(f), sc.validation())
+    e_def = outage_error(true, "morvarid", sc.validation())
+    assert e_def >= 2.0 * e_id
