@@ -350,9 +350,12 @@ def plan_survey(
     """Plan the survey of ``mission`` (``MissionError`` with the reason when refused).
 
     ``datum``: (lat, lon, alt) of the map origin; ``boat``: the boat's (east, north), to
-    start at the path end nearest to it.
+    start at the path end nearest to it. A mission with ``excitation: zigzag|circles``
+    gets that identification manoeuvre instead (``excitation_plan``).
     """
     limits = limits or MissionLimits()
+    if mission.extra.get("excitation") is not None:  # an identification manoeuvre
+        return excitation_plan(mission, str(mission.extra["excitation"]), datum)
     mission.validate()
     limits.validate()
     c = corners_enu(mission, datum)
@@ -511,6 +514,76 @@ def boustrophedon(
         datum=tuple(float(v) for v in datum),
         turn_radius=0.5 * spacing,
     )
+
+
+EXCITATIONS = ("zigzag", "circles")
+
+
+def excitation_plan(
+    mission: Mission,
+    kind: str,
+    datum: tuple[float, float, float] = DEFAULT_DATUM,
+    angle: float = 20.0,
+    leg: float = 20.0,
+    legs: int = 6,
+    radius: float = 8.0,
+) -> Plan:
+    """An excitation manoeuvre for system identification, centred in the mission's area.
+
+    ``zigzag``: legs of ``leg`` m alternately ``angle`` deg to port and starboard of the
+    line direction (a path-following zig-zag, heading changes of 2 angle at each corner);
+    ``circles``: a full circle of ``radius`` m to port, then one to starboard (a figure
+    eight). Run at the mission's speed (speed steps need a speed per part, which the
+    guidance does not take: ``morvarid_ident.manoeuvres.speed_steps`` is the thrust law).
+    MissionError when it does not fit inside the area.
+    """
+    if kind not in EXCITATIONS:
+        raise MissionError(f"excitation must be one of {EXCITATIONS}, got {kind!r}")
+    mission.validate()
+    c = corners_enu(mission, datum)
+    d, _ = _line_direction(c, mission)
+    n = np.array([-d[1], d[0]])
+    h0 = math.atan2(d[1], d[0])
+    center = c.mean(axis=0)
+    ps = mission.point_spacing
+    pieces: list[tuple[str, int | None, np.ndarray]] = []
+    lines: list[SurveyLine] = []
+    extra: dict = {"excitation": kind}
+    if kind == "zigzag":
+        a = math.radians(angle)
+        step, w = leg * math.cos(a), 0.5 * leg * math.sin(a)
+        start = center - 0.5 * legs * step * d
+        corner = [start + k * step * d + (w if k % 2 else -w) * n for k in range(legs + 1)]
+        for k in range(legs):
+            p, q = corner[k], corner[k + 1]
+            h = h0 + (a if k % 2 == 0 else -a)
+            lines.append(SurveyLine(k, p, q, h, compass_direction(h)))
+            pieces.append(("line", k, _straight(p, q, ps)))
+    else:
+        for sweep in (2 * math.pi, -2 * math.pi):
+            side = 1.0 if sweep > 0 else -1.0
+            cc = center + side * radius * n
+            th0 = math.atan2(*(center - cc)[::-1])
+            pieces.append(("turn", None, _arc(cc, radius, th0, sweep, ps)))
+        lead = center - 2.0 * radius * d
+        pieces.insert(0, ("lead_in", None, _straight(lead, center, ps)))
+    points, segments = _join(pieces)
+    if not _inside(points, c):
+        raise MissionError(f"the {kind} excitation does not fit inside the survey area")
+    return Plan(points=points, lines=lines, segments=segments,
+                speed=mission.speed,
+                line_spacing=mission.line_spacing, point_spacing=ps,
+                datum=tuple(float(v) for v in datum), name=f"{mission.name} {kind}",
+                area=c, turn_radius=radius if kind == "circles" else 0.0,
+                extra=extra)  # fmt: skip
+
+
+def _inside(points: np.ndarray, corners: np.ndarray) -> bool:
+    """Every point inside the convex quadrilateral ``corners`` (either winding)."""
+    e = np.roll(corners, -1, axis=0) - corners
+    rel = points[:, None, :] - corners[None, :, :]
+    cross = e[None, :, 0] * rel[:, :, 1] - e[None, :, 1] * rel[:, :, 0]
+    return bool(np.all(cross >= -1e-9) or np.all(cross <= 1e-9))
 
 
 def _cross_lines(pieces, lines, c, d, n, mission, radius, tol, limits) -> None:
