@@ -70,6 +70,8 @@ def main() -> None:
         ("coupled_excitation", "excitation", sc.TRUE_COUPLED),
         ("coupled_validation", "validation", sc.TRUE_COUPLED),
         ("misaligned", "misaligned_survey", sc.TRUE_DIAGONAL),
+        ("zigzag_mission", "zigzag_mission", sc.TRUE_DIAGONAL),
+        ("circles_mission", "circles_mission", sc.TRUE_DIAGONAL),
     ):
         sc.write(tmp / name, kind, hull)
         bags[name] = read_bag(tmp / name)
@@ -84,9 +86,17 @@ def main() -> None:
         ("survey, 2 deg misalignment, 0.15 m/s cross current (--current)", "misaligned",
          Spec(current=True), truth_of(sc.TRUE_DIAGONAL, math.radians(2.0), (0.0, -0.15))),
     )  # fmt: skip
+    cases += (
+        (
+            "plain survey + the planner's zig-zag and circles missions (3 bags)",
+            "survey+zigzag_mission+circles_mission",
+            Spec(),
+            truth_of(sc.TRUE_DIAGONAL),
+        ),
+    )
     for title, bag, spec, truth in cases:
         t0 = time.perf_counter()
-        res = output_error(spec, [bags[bag]])
+        res = output_error(spec, [bags[b] for b in bag.split("+")])
         fits[bag] = res
         print(f"\n== {title}: {res.segments} segments, {res.nfev} evaluations, "
               f"{time.perf_counter() - t0:.1f} s, condition {res.condition:.3g}")  # fmt: skip

@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 from morvarid_common.config import param
 from morvarid_model.dynamics import thrust_to_tau
-from morvarid_model.params import HULLS, MORVARID, HullParams
+from morvarid_model.params import HullParams, resolve_hull
 
 from .point_control import PointControlConfig, PointControlMemory, point_control
 
@@ -78,8 +78,7 @@ class ArbiterConfig:
     )
 
     def validate(self) -> None:
-        if self.hull not in HULLS:
-            raise ValueError(f"hull {self.hull!r} is not one of {sorted(HULLS)}")
+        resolve_hull(self.hull)  # a named hull or a hull .yaml file (ValueError if neither)
         if not (math.isfinite(self.rate) and self.rate > 0):
             raise ValueError(f"rate must be > 0, got {self.rate}")
         for name in (
@@ -211,7 +210,7 @@ class Arbiter:
         self.cfg.validate()
         self.point_cfg = point_cfg or PointControlConfig()
         self.point_cfg.validate()
-        self.hull = hull or HULLS.get(self.cfg.hull, MORVARID)
+        self.hull = hull or resolve_hull(self.cfg.hull)
         self.sources = {s: _Source() for s in SOURCES}
         self.counters = Counters()
         self.switches: list[Switch] = []

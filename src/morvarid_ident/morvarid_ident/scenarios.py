@@ -36,6 +36,15 @@ MISALIGNED = replace(THRUSTERS_150N, misalignment=math.radians(2.0))
 CROSS_CURRENT = replace(SEA, current_north=-0.15)  # across the East-West lines
 
 
+def _area():
+    from morvarid_guidance.mission import Mission
+
+    return Mission(corners=((0, 0), (150, 0), (150, 60), (0, 60)), line_spacing=25.0, frame="enu")
+
+
+AREA = _area()  # the survey's area (ENU m) the planner's excitation missions are centred in
+
+
 def excitation() -> mn.Manoeuvre:
     return mn.sequence(mn.speed_steps(), mn.zigzag(diff=110.0), mn.turning_circles(diff=110.0),
                        mn.zigzag(angle_deg=10.0, diff=80.0))  # fmt: skip
@@ -48,8 +57,9 @@ def validation() -> mn.Manoeuvre:
 
 
 def write(path, kind: str, hull: HullParams, seed: int = 1) -> dict:
-    """Write one simulated bag: ``survey``, ``excitation``, ``validation`` or
-    ``misaligned_survey``; returns its truth (``simbag.truth_meta``)."""
+    """Write one simulated bag: ``survey``, ``excitation``, ``validation``,
+    ``misaligned_survey``, or the planner's ``zigzag_mission`` / ``circles_mission`` in
+    ``AREA`` (closed loop); returns its truth (``simbag.truth_meta``)."""
     thr: ThrusterParams = THRUSTERS_150N
     env = SEA
     if kind == "survey":
@@ -57,6 +67,11 @@ def write(path, kind: str, hull: HullParams, seed: int = 1) -> dict:
     elif kind == "misaligned_survey":
         thr, env = MISALIGNED, CROSS_CURRENT
         t, s, c = simbag.record_survey(hull, thr, env)
+    elif kind in ("zigzag_mission", "circles_mission"):
+        from morvarid_guidance.planner import excitation_plan
+
+        plan = excitation_plan(AREA, kind.split("_")[0])
+        t, s, c = simbag.record_plan(plan, hull, thr, env)
     elif kind in ("excitation", "validation"):
         m = excitation() if kind == "excitation" else validation()
         t, s, c = simbag.record_manoeuvre(m, hull, thr, env)

@@ -60,10 +60,16 @@ def record_survey(
     speed: float = 1.1,
 ):
     """A plain boustrophedon survey through the pure closed loop (guidance ALOS)."""
-    from morvarid_guidance.closed_loop import run_closed_loop
     from morvarid_guidance.planner import boustrophedon
 
     plan = boustrophedon(n_lines, length, spacing, 1.0, 0.0, speed=speed)
+    return record_plan(plan, hull, thrusters, env)
+
+
+def record_plan(plan, hull=MORVARID, thrusters=THRUSTERS_150N, env=None):
+    """Any planned mission (a survey, ``planner.excitation_plan``) through the closed loop."""
+    from morvarid_guidance.closed_loop import run_closed_loop
+
     res = run_closed_loop(plan, "alos", hull=hull, thrusters=thrusters, env=env)
     return res.t - res.t[0], res.states, res.thrust_cmd
 

@@ -96,3 +96,14 @@ def test_resim_and_gnss_outage_with_the_identified_hull(
     e_id = outage_error(true, str(f), sc.validation())
     e_def = outage_error(true, "morvarid", sc.validation())
     assert e_def >= 2.0 * e_id
+
+
+def test_the_planners_excitation_missions_identify_what_the_survey_did_not(
+    tmp_path_factory,
+):
+    bags = [_bag(tmp_path_factory, k, sc.TRUE_DIAGONAL)
+            for k in ("survey", "zigzag_mission", "circles_mission")]  # fmt: skip
+    res = output_error(Spec(), bags)
+    assert {"du", "dr"}.isdisjoint(res.unidentified)  # the survey alone: both unidentified
+    for n in ("m11", "m22", "m33", "du", "dr"):
+        assert res.value(n) == pytest.approx(getattr(sc.TRUE_DIAGONAL, n), rel=0.05)
