@@ -11,12 +11,13 @@
   <exec_depend>morvarid_bag</exec_depend>
   <exec_depend>morvarid_model</exec_depend>
   <exec_depend>morvarid_guidance</exec_depend>
+  <exec_depend>morvarid_ekf</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>morvarid_ekf</test_depend>
+  <test_depend>morvarid_sim</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

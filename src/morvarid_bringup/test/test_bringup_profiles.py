@@ -229,3 +229,13 @@ def test_the_sim_profile_runs_in_one_container():
     prof = load_profile("sim")
     assert list(prof.groups()) == ["graph"]
     assert prof.groups()["graph"] == list(prof.nodes)
+
+
+@pytest.mark.parametrize("tool", ["identify", "resim"])
+def test_the_identification_tools_are_morvarid_subcommands(tool, capsys):
+    from morvarid_bringup.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main([tool, "--help"])
+    assert exc.value.code == 0
+    assert f"morvarid {tool}" in capsys.readouterr().out

@@ -7,12 +7,16 @@ from dataclasses import replace
 
 import pytest
 import yaml
-from morvarid_bringup.cli import main as morvarid
 from morvarid_model.params import resolve_hull
 
+from morvarid_ident import identify, resim, simbag
 from morvarid_ident import manoeuvres as mn
 from morvarid_ident import scenarios as sc
-from morvarid_ident import simbag
+
+
+def morvarid(argv):
+    """``morvarid identify|resim ...`` (the CLI hands the rest of argv to these mains)."""
+    return {"identify": identify.main, "resim": resim.main}[argv[0]](argv[1:])
 
 
 @pytest.fixture(scope="module")
