@@ -108,6 +108,9 @@ options:
     set: [sim_hull.thruster_misalignment_deg]
     type: float
     help: simulated thruster misalignment, deg (+ CCW)
+  hull:
+    set: [sim_hull.hull, ekf.hull]
+    help: hull of the simulated water and the EKF, a name or an absolute hull.yaml path (morvarid identify)
   seed:
     set: [sim_hull.noise_seed, sim_hull.env_seed]
     type: int

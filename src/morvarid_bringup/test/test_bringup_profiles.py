@@ -239,3 +239,10 @@ def test_the_identification_tools_are_morvarid_subcommands(tool, capsys):
         main([tool, "--help"])
     assert exc.value.code == 0
     assert f"morvarid {tool}" in capsys.readouterr().out
+
+
+def test_the_sim_profile_takes_an_identified_hull_file(tmp_path):
+    prof = load_profile("sim")
+    opt = prof.options["hull"]
+    f = tmp_path / "hull.yaml"
+    assert opt.to_sets(str(f)) == [f"sim_hull.hull={f}", f"ekf.hull={f}"]
