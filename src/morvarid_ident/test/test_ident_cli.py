@@ -49,6 +49,10 @@ def test_identify_writes_a_hull_file_the_sim_and_ekf_load(short_bag, tmp_path, c
     from morvarid_sim.config import SimConfig
 
     SimConfig(hull=str(out)).validate()
+    from morvarid_sim.engine import build_models
+
+    sim, _, _ = build_models(SimConfig(hull=str(out)))
+    assert sim.hull == hull  # the simulator's water is the identified hull
     cfg = replace(EkfConfig(), hull=str(out))
     cfg.validate()
     assert HullEkf(cfg).hull == hull
