@@ -113,3 +113,15 @@ def actual_thrust(cmd: np.ndarray, dt: float, thrusters: ThrusterParams = THRUST
         th.step(float(p), float(s), dt)
         out[k] = th.mean_port, th.mean_stbd
     return out
+
+
+def smoothed(series: Series, seconds: float) -> Series:
+    """The series with its states through a cubic Savitzky-Golay filter ``seconds`` long
+    (for the EKF's odometry: each output-error segment starts from one recorded state,
+    and white noise on it biases the fit; the truth topic needs none)."""
+    from scipy.signal import savgol_filter
+
+    w = int(round(seconds / series.dt)) // 2 * 2 + 1
+    if seconds <= 0 or w < 5 or len(series.t) <= w:
+        return series
+    return replace(series, states=savgol_filter(series.states, w, 3, axis=0))

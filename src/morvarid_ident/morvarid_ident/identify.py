@@ -17,7 +17,7 @@ import sys
 import numpy as np
 from morvarid_bag.bag import BagError
 
-from .data import read_bag
+from .data import read_bag, smoothed
 from .fit import Result, Spec, output_error
 
 
@@ -103,10 +103,18 @@ def main(argv=None) -> int:
         default=0.5,
         help="relative sigma of the prior on the default hull (0: none)",
     )
+    ap.add_argument(
+        "--smooth",
+        type=float,
+        default=2.0,
+        help="Savitzky-Golay window (s) for odometry states (0: none; truth: none)",
+    )
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
     a = ap.parse_args(argv)
     try:
         series = [read_bag(b, a.source) for b in a.bags]
+        series = [s if s.source.endswith("ground_truth") else smoothed(s, a.smooth)
+                  for s in series]  # fmt: skip
         from morvarid_model.params import MORVARID, MORVARID_COUPLED
 
         spec = Spec(model=a.model, current=a.current,

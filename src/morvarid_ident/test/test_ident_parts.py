@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from morvarid_ident.data import actual_thrust, read_bag
+from morvarid_ident.data import actual_thrust, read_bag, smoothed
 from morvarid_ident.fit import Spec, equation_error, simulate
 from morvarid_model.hull_sim import HullSimulator
 from morvarid_model.params import MORVARID, MORVARID_COUPLED
@@ -54,6 +54,12 @@ def test_bag_round_trip_aligns_states_and_held_commands(tmp_path):
     odo = read_bag(tmp_path / "b", source="odometry")
     assert odo.source.endswith("odometry/filtered")
     assert 0.01 < np.std(odo.states[:, 0] - got.states[:, 0]) < 0.1  # truth + 5 cm noise
+    sm = smoothed(odo, 2.0)
+    for j in (0, 4):  # x and v: the filter takes most of the white noise out
+        assert np.std(sm.states[:, j] - got.states[:, j]) < 0.6 * np.std(
+            odo.states[:, j] - got.states[:, j]
+        )
+    assert smoothed(odo, 0.0) is odo
 
 
 def test_read_bag_without_thrust_is_a_clear_error(tmp_path):
