@@ -214,6 +214,16 @@ TOOLS = {
         "Monte Carlo sweeps (simulated) and batches over bags, local or on Ray",
     ),
     "ingest": ("morvarid_ingest.ingest", "main", "field NMEA logs or other boats' bags -> a bag"),
+    "identify": (
+        "morvarid_ident.identify",
+        "main",
+        "the hull's eq 5 parameters from bags (system identification) -> hull.yaml",
+    ),
+    "resim": (
+        "morvarid_ident.resim",
+        "main",
+        "a bag's thrusts through the simulator, open loop: divergence at 30/60/120 s",
+    ),
     "rc": (
         "morvarid_sim.rc_cli",
         "main",

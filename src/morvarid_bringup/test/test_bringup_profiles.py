@@ -267,3 +267,20 @@ def test_an_option_may_enable_only_an_optional_node():
         parse_profile(dict(data, options={"x": {"set": ["c.port"]}}))
     with pytest.raises(ProfileError, match="no optional node"):
         apply_overrides(prof, enable=["a"])
+
+
+@pytest.mark.parametrize("tool", ["identify", "resim"])
+def test_the_identification_tools_are_morvarid_subcommands(tool, capsys):
+    from morvarid_bringup.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main([tool, "--help"])
+    assert exc.value.code == 0
+    assert f"morvarid {tool}" in capsys.readouterr().out
+
+
+def test_the_sim_profile_takes_an_identified_hull_file(tmp_path):
+    prof = load_profile("sim")
+    opt = prof.options["hull"]
+    f = tmp_path / "hull.yaml"
+    assert opt.to_sets(str(f)) == [f"sim_hull.hull={f}", f"ekf.hull={f}"]
