@@ -1,18 +1,6 @@
 """Calibration from the data: each transducer's draft error from the three beams.
 
-At one ping epoch the three sounders see nearly the same seabed; a transducer whose
-draft in the vessel file is wrong by e reads e shallower (deeper if negative) than the
-others all the time. Per epoch the deviation of each sounder from the epoch's mean is
-taken and averaged over the survey; an across-track slope adds ``slope * y`` to the
-deviations with opposite signs on reciprocal lines, so a survey of lines in both
-directions (or a flat bottom) averages it out. The result is relative: it is given
-against the sounder whose mean deviation is the median of the three (most transducers
-are assumed right); a draft error common to all three cannot be seen this way (a bar
-check or the water level can).
-
-Uncertainty: the deviations are correlated along the track (the seabed and the pose
-move slowly), so the standard error comes from the means of blocks of ``block``
-epochs: SD(block means) / sqrt(number of blocks).
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.calibrate``.
 """
 
 from __future__ import annotations

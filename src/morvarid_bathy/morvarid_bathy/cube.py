@@ -1,42 +1,6 @@
 """CUBE: Combined Uncertainty and Bathymetry Estimator (Calder and Mayer 2003).
 
-Written here because no maintained CUBE installs from the package registries (NOAA's
-bathycube and bathygrid are git-only; the original is in closed or C++ code bases),
-and the issue asks for it beside the weighted mean. This is the algorithm of
-B. R. Calder and L. A. Mayer, "Automatic processing of high-rate, high-density
-multibeam echosounder data", Geochem. Geophys. Geosyst. 4(6), 1048 (2003), for the
-single-beam soundings of this boat:
-
-1. Each sounding is offered to every node within the capture distance
-   (``max(capture_scale * depth, capture_minimum)``, and at least ``resolution`` here:
-   single-beam lines 25 m apart would otherwise leave most nodes of a 2 m grid
-   without a sounding), with its vertical variance propagated to the node:
-   ``v' = v (1 + ((r + k_h sigma_h) / resolution) ^ alpha)`` (r the distance to the node,
-   sigma_h the sounding's horizontal 1 sigma, k_h = ``horizontal_scale``, alpha =
-   ``distance_exponent``): far or poorly positioned soundings count for less.
-2. A median pre-filter per node: soundings wait in a depth-sorted queue of
-   ``queue_length``; once it is full each new one releases the queue's median into the
-   estimator, which tames the order of arrival and isolated outliers. The queue is
-   flushed at the end.
-3. Per node, depth hypotheses, each a one-dimensional Kalman estimate (mean, variance,
-   count). A released sounding updates the hypothesis nearest to it in normalised
-   distance ``|z - mu| / sqrt(v' + var)`` if that is below ``gate`` (Calder and Mayer's
-   4 sigma), else it starts a new hypothesis.
-4. Disambiguation: the hypothesis with the most soundings (CUBE's "number of samples"
-   rule); the node reports its mean, its 95 % uncertainty, the number of hypotheses and
-   the chosen one's share of the node's soundings (its strength). The uncertainty is
-   1.96 sqrt(max(posterior, sample variance) + (g . c)^2): the Kalman posterior falls as
-   1/n and holds neither the soundings' common errors nor the depth change across the
-   capture disc, which the sample spread does; and the weighted mean is the depth at the
-   soundings' weighted centroid c (offset from the node: single-beam soundings lie on
-   one side of most nodes), which differs from the node's by g . c to first order, g the
-   grid's local depth gradient (central differences of the neighbour nodes). On a
-   simulated graph run: posterior alone 74 %, with the sample variance 92.4 %, with the
-   centroid term 95.4 % (README).
-
-Not implemented: CUBE's intervention monitor (the Bayes-factor run-length test that
-spawns a hypothesis on a slow change; the gate spawns them on jumps) and the other
-disambiguation rules (prior, likelihood, predicted surface).
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.cube``.
 """
 
 from __future__ import annotations

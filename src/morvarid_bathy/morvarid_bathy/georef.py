@@ -1,17 +1,6 @@
 """Georeferencing: ping time, pose at the ping, transducer position, UTM coordinates.
 
-- Ping time = the depth's receive stamp minus the sounder's latency.
-- The pose (``odometry/filtered``: x East, y North in the ``map`` ENU frame about the
-  datum, yaw ENU 0 = East CCW+) is interpolated linearly to each ping; yaw is unwrapped
-  first, so a ping between 179 deg and -179 deg gets 180 deg, not 0. Roll and pitch
-  (``imu/data``, REP 103) are interpolated the same way when given, else 0.
-- Transducer position = reference position + R(yaw, pitch, roll) (lever_t - lever_ref),
-  with R = Rz(yaw) Ry(pitch) Rx(roll) taking base_link (FLU) vectors to ENU, and
-  lever_ref the lever arm of the point the odometry gives (``VesselConfig``).
-- ENU -> geodetic by pymap3d (the inverse of what the EKF did with the GNSS fix), then
-  geodetic -> UTM by pyproj in the zone of the datum (pyproj's UTM CRS lookup), so the
-  grid convergence and the map frame's tangent-plane geometry are taken care of by the
-  projection rather than by a flat-earth shortcut.
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.georef``.
 """
 
 from __future__ import annotations

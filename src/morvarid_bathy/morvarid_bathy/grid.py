@@ -5,14 +5,7 @@ so the same soundings always give the same nodes. Node (row, col) covers
 ``[x0 + col res, x0 + (col + 1) res) x [y1 - (row + 1) res, y1 - row res)`` (rows
 from North to South, as a GeoTIFF stores them).
 
-Per node: the uncertainty-weighted mean depth (weights 1 / sigma^2 from each
-sounding's TVU), count, weighted standard deviation, the shoalest sounding, and an
-uncertainty at 95 %: the greater of the soundings' mean TVU (their errors are largely
-common: draft, sound speed, water level, which averaging does not reduce) and 1.96
-times the node's standard deviation (what the data themselves show), the "greater of"
-rule of hydrographic gridding software.
-
-CUBE (Calder and Mayer 2003) is not here yet; see the package README.
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.grid``.
 """
 
 from __future__ import annotations

@@ -1,23 +1,7 @@
 """Survey lines found in the soundings: their spacing, the default grid resolution, and
 the main-line minus cross-line differences at the crossings.
 
-- Lines: ``surface.segment_lines`` (straight runs of >= 50 m); each line's direction
-  is its first-to-last bearing (mod 180 deg). The main direction is the one with the
-  most line length; lines more than 45 deg off it are cross (tie) lines.
-- Line spacing: the median, over main lines, of the across-track distance to the
-  nearest other main line (> 1 m away: a line run twice is not a spacing).
-- Ping spacing: the median distance between consecutive soundings of one sounder on
-  a line.
-- Default resolution: the smallest of 0.5, 1, 2, 2.5, 5 x 10^k at least
-  ``max(5 ping spacing, line spacing / 12.5, the beam footprint's diameter)``: a node on
-  a line then holds >= 5 pings of each sounder crossing it, a node is not smaller than
-  what one ping insonifies, and the gap between lines spans about a dozen nodes
-  (25 m lines, 0.22 m pings: 2 m).
-- Crossings: each cross-line sounding against the main-line soundings of one main
-  line within ``radius`` of it: d = mean(main) - cross; per crossing (a main/cross
-  pair) and overall the mean, SD and the share of |d| within sqrt(2) x the Order 1a
-  TVU (S-44's test for two soundings of one order) and within the pair's own combined
-  TVU sqrt(TVU_main^2 + TVU_cross^2).
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.lines``.
 """
 
 from __future__ import annotations

@@ -1,17 +1,6 @@
 """The chain live, one sounding at a time (pure; ``bathy_node`` is its ROS adapter).
 
-``LiveBathy`` keeps the last seconds of ``odometry/filtered`` and, for each sounder
-depth as it comes: ping time = stamp - latency; pose interpolated at it (or carried
-forward up to ``max_extrapolation`` s along the velocity when the ping is newer than
-the last pose); depth = published - offset + draft (the vessel file, once), squat by
-speed, water level; the transducer placed at pose + R(yaw) lever arm in ``map``;
-TVU/THU from the budget and the pose covariance (``uncertainty``); flags: range gate,
-no pose, and a running median spike test (|z - median of the last ``median_window``|
-> ``spike_k`` TVU, as ``qc.along_track``). Clean soundings go into a coarse grid (a
-running mean per cell, ``grid_resolution`` m, ``grid_cells`` square, centred on the
-first sounding) and into the shallow-water check: under-keel clearance = depth below
-the surface - ``keel_draft``; ``alarm_count`` clean soundings in a row below
-``min_ukc`` raise the alarm, ``clear_count`` above ``min_ukc + hysteresis`` clear it.
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.live``.
 """
 
 from __future__ import annotations

@@ -1,17 +1,6 @@
 """The survey's files: soundings CSV, GeoTIFF and BAG grids, report.json.
 
-- ``soundings.csv``: one row per sounding, every correction in its own column, the
-  flag bits and their names (``reason``); fixed decimal formats, so the same input
-  gives the same bytes.
-- ``grid.tif`` (GeoTIFF, rasterio): bands depth (m, positive DOWN below the chart
-  datum), uncertainty (95 %), count, std, shoalest; the UTM CRS of the datum's zone;
-  nodata -9999; tags name the datums and say when the data are simulated.
-- ``grid.bag`` (BAG 1.6 through GDAL's BAG driver): elevation (m, positive UP, the BAG
-  convention: elevation = -depth) and uncertainty (95 %), nodata 1e6, the chart datum
-  as the vertical CRS. The BAG's dates are set from the data, but HDF5 stamps its
-  object headers with the write time, so two BAGs of the same data hold the same
-  arrays, not the same bytes.
-- ``report.json``: the S-44 Ed. 6 summary (``summary``).
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.products``.
 """
 
 from __future__ import annotations

@@ -1,24 +1,6 @@
 """Quality flags of soundings: each a bit with its reason; nothing is ever deleted.
 
-A flagged sounding stays in the soundings file with its flag bits and their names;
-the grids use only unflagged ones. The checks:
-
-- ``range``: depth below the transducer outside [min_range, max_range] of its sounder
-  (the range gate: a return shallower than the draft plus a margin is the hull, a
-  bubble sweep or the sounder's blanking, not the bottom);
-- ``no_pose``: no odometry around the ping (outside the series, or the two samples
-  used are more than ``max_pose_gap`` apart): the sounding has no position;
-- ``pose_cov``: the pose's 1-sigma horizontal error exceeds ``max_pose_sigma``;
-- ``gnss``: the last GNSS fix before the ping is older than ``max_fix_age`` or had no
-  fix (NavSatFix status < 0);
-- ``spike``: further from the along-track running median (per sounder, ``window``
-  soundings) than ``k_spike`` times its own TVU;
-- ``double_echo``: about twice the running median (``double_echo_band``): the second
-  bottom return;
-- ``disagree``: port/centre/starboard at one ping epoch differ, after taking out the
-  local across-track slope (from the along-track medians of the outer sounders),
-  by more than ``k_disagree`` times the sounding's TVU from the epoch's median;
-- ``no_water_level`` / ``no_sound_speed``: the reduction had nothing to use.
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.qc``.
 """
 
 from __future__ import annotations

@@ -6,15 +6,7 @@ beyond the outermost data: no extrapolation) and within ``max_distance`` of a da
 node, by linear interpolation over the Delaunay triangulation of the data nodes
 (scipy). Data nodes keep their own depth and uncertainty.
 
-The uncertainty of an interpolated node grows with its distance r to the nearest data
-node: ``u(r) = sqrt(u_data^2 + (1.96 s(r))^2)`` at 95 %, where s(r) is the seabed's own
-variability at lag r measured on the data: the empirical structure function
-``s(r) = sqrt(mean((z_i - z_j)^2))`` over pairs of data nodes about r apart (a
-sample of up to ``max_nodes`` data nodes, fixed seed), made non-decreasing. That is the
-error of taking the nearest data node's depth; linear interpolation between two lines
-does better, so it is on the safe side; it assumes the seabed varies alike across
-and along the lines. Whether it holds 93-97 % of the errors (leave one line out) is
-the calibration step still to come.
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.surface``.
 """
 
 from __future__ import annotations

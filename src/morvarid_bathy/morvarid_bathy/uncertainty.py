@@ -1,26 +1,6 @@
 """Total propagated uncertainty of each sounding, at 95 % as IHO S-44 defines it.
 
-Vertical (1 sigma, independent parts added in quadrature):
-
-- sounder: sqrt(a^2 + (b D)^2), the transducer's ``sigma_a``/``sigma_b``;
-- sound speed: D sigma_c / c, with sigma_c the a-priori ``sigma_sound_speed`` and, with
-  the MTW source, the temperature's own sigma times dc/dT;
-- draft, squat, heave: the budget's a-priori values; water level: its own sigma.
-
-Horizontal: one 2x2 covariance per sounding (map frame), the sum of
-
-- position: the EKF's x/y pose covariance (the budget's value per axis when none);
-- heading: sigma_yaw times the lever arm's derivative by yaw (perpendicular to the
-  horizontal lever arm from the odometry's point to the transducer);
-- latency: (speed sigma_latency)^2 along the heading;
-- lever-arm measurement: the budget's value on each axis.
-
-sigma_h is the square root of its larger eigenvalue (an elongated ellipse is not
-averaged away). The sounding is placed at the transducer's nadir: where inside the beam
-footprint the shallowest return came from is not a placement error of that point and
-is not in THU (it is the coverage's footprint radius; the package README).
-
-TVU = 1.96 sigma_v and THU = 2.45 sigma_h (``s44``).
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.uncertainty``.
 """
 
 from __future__ import annotations

@@ -1,23 +1,6 @@
 """Depth below the transducer, and the vertical chain down to the chart datum.
 
-Sign conventions, all depths positive down, m:
-
-- NMEA DBT carries the depth below the transducer. NMEA DPT carries the depth below the
-  transducer and an offset: positive = distance from the transducer to the waterline
-  (depth + offset = depth below the surface), negative = distance from the transducer
-  to the keel (depth + offset = depth below the keel). ``sonar_node`` publishes
-  ``depth below transducer + its configured offset`` on ``sonar/<name>/depth``; the
-  chain takes that published offset off again (``below_transducer``) and applies the
-  vessel file's draft once (``reduce``), so a draft in both places is never counted
-  twice.
-- Depth below the water surface at the ping:
-  ``z_ws = D + draft + squat(speed) - heave + induced``, where D is the sound-speed
-  corrected depth below the transducer, heave is the vessel's rise (+ up) and
-  ``induced`` is how much deeper roll and pitch put the transducer than its static
-  draft (``l_z - (R l)_z``, l its lever arm from the base_link origin).
-- Reduction to the chart datum: ``z_cd = z_ws - water_level``, where water_level is
-  the height of the water surface above the chart datum (a tide of +0.5 m makes the
-  charted depth 0.5 m less than the measured one).
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.vertical``.
 """
 
 from __future__ import annotations

@@ -1,29 +1,6 @@
 """The vessel configuration file: where the sensors are and how the sounders are set.
 
-One YAML file (``config/vessel_sim.yaml`` is the simulated boat's) read into frozen,
-validated dataclasses. Frames and signs:
-
-- Lever arms are in ``base_link`` (ROS REP 103: x forward, y left, z up), metres, from
-  the base_link origin, which is on the centreline at the static waterline
-  (``waterline_z`` says where the waterline is if the origin is elsewhere).
-- ``position_reference`` says which point the pose in ``odometry/filtered`` is of:
-  ``antenna`` (the EKF fuses the fix without a lever arm: the pose is the antenna's)
-  or ``base_link``. A transducer is placed at that point plus the rotated difference of
-  the lever arms.
-- A transducer's ``draft`` is its static depth below the waterline (positive down, m),
-  applied once by the processing chain. It must agree with its lever arm's z
-  (``draft = waterline_z - z``, within 1 cm): two numbers measured on the boat that
-  disagree are an error to fix, not something to average.
-- ``published_offset`` is the offset the sounder driver already added to the depth it
-  published on ``sonar/<name>/depth`` (``sonar_node``'s ``offsets`` parameter, NMEA DPT
-  convention: + = transducer to waterline). The chain takes it off again to get the
-  depth below the transducer, so that the draft is applied once, here.
-- ``latency`` is the delay from the ping to the receive stamp of its depth, s
-  (ping time = stamp - latency).
-- ``set_sound_speed`` is the speed the sounder converts travel time with, m/s.
-- ``beam_width_deg`` is the full -3 dB beam angle (the insonified footprint).
-
-Unknown keys are an error (a misspelt key silently ignored would be a wrong survey).
+Design notes: ``docs/design/bathy.md``, section ``morvarid_bathy.vessel``.
 """
 
 from __future__ import annotations

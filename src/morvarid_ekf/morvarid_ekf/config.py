@@ -4,33 +4,7 @@
 pure filter (``filter.HullEkf``, ``estimator.Estimator``) reads the same object, so tests
 build it directly: ``EkfConfig(water_current=True)``.
 
-Units are SI. Sigmas are one standard deviation; ``q_*`` are continuous-time white-noise
-spectral densities (variance growth per second). Chi-square gates are thresholds on the
-squared Mahalanobis distance of a sensor's innovation (degrees of freedom = the sensor's
-measurement size): 13.82 is the 99.9 % point for 2 dof, 10.83 for 1 dof, 16.27 for 3.
-
-The process-noise defaults are a calibration, not a guess: the hull model is the
-simulator's own, so what the filter does not model is tau_w (waves and gusts) and the
-integration error. ``disturbance_sigma``/``disturbance_tau`` match the RMS and the 1/e
-correlation time of tau_w/M in the "moderate" test environment of the EKF tests
-(gusts 10 N, waves 10 N, moments 5 N m each: RMS 0.0073 m/s^2, 0.0035 m/s^2,
-0.0023 rad/s^2, correlation about 1 s); the small white terms cover the rest. In calm
-water these make the filter a little conservative; with much rougher water raise the
-disturbance sigmas (the NIS averages in the diagnostics show when they are too small).
-
-``q_current`` = 1e-8 (m/s)^2/s (0.006 m/s of random walk per hour; it was 1e-6 when the
-current states came on by default in issue 12). The current is observable only through
-the gap between the GNSS velocity and the hull model's speed through the water, so a
-loose random walk lets the current state follow the noise and the GNSS receiver's slow
-bias, and the guidance (which takes this current for its feed-forwards) follows it.
-Pure closed loop with this EKF, the graph's start, ALOS, seed 1, estimate RMSE per line:
-calm water 0.086 / 0.116 / 0.104 m at 1e-6, 0.075 / 0.106 / 0.095 at 1e-7, 0.072 /
-0.101 / 0.092 at 1e-8 (0.063 / 0.095 / 0.084 without the current and thrust-line
-states; 0.071 / 0.100 / 0.090 with the current held constant, q = 0); a 0.2 m/s current
-across with 2 deg misalignment still held (<= 0.16 m), and one varying by 0.05 m/s per
-axis over 30 min (the simulator's ``current_var_amplitude``) is tracked better at 1e-8
-than at 1e-6 (true RMSE 0.15 / 0.21 / 0.12 against 0.21 / 0.41 / 0.33 m). A current that
-changes faster than that (a tidal race) wants a larger value.
+Design notes: ``docs/design/ekf.md``, section ``morvarid_ekf.config``.
 """
 
 from __future__ import annotations

@@ -1,18 +1,6 @@
 """The real estimator inside a pure closed loop (SIMULATED sensors, no rclpy).
 
-``LoopEstimator`` is what ``morvarid_guidance.closed_loop.run_closed_loop`` uses when it
-is given ``estimator=``: at every simulator step it samples the simulated sensors of the
-true state at the rates and with the errors of ``sim_hull_node`` (GNSS 5 Hz: white
-0.7 m plus the 0.2 m / 600 s Gauss-Markov bias per axis, reported as their sum like GST,
-and velocity over ground 0.05 m/s; compass 10 Hz, 0.5 deg, with an optional constant
-error; IMU 50 Hz: gyro 0.002 rad/s, accelerometer 0.05 m/s^2, the specific force
-a = nu' + omega x nu from the hull model with the actual thrust, tau_w and the current)
-and feeds them with the thrust commands to ``estimator.Estimator``, exactly as
-``ekf_node`` does with the drivers' messages. ``state(t)`` is the estimate the guidance
-sees (the odometry of ``ekf_node``); ``raw_fixes`` keeps the fixes and the truth at their
-epochs so that a bench can compare the filter with the raw receiver.
-
-Everything here is simulated.
+Design notes: ``docs/design/ekf.md``, section ``morvarid_ekf.in_loop``.
 """
 
 from __future__ import annotations

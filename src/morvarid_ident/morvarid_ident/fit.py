@@ -1,19 +1,6 @@
 """Identification of eq 5 (and eq 4's thruster errors) from recorded states and thrusts.
 
-Two stages (method and reasoning: docs/design/identification.md):
-
-1. ``equation_error``: linear least squares on the rows of eq 5 (each sample's u', v',
-   r' from a Savitzky-Golay derivative; the unknowns enter linearly, the misalignment
-   through its sine), bounded (``scipy.optimize.lsq_linear``): the first guess.
-2. ``output_error``: the simulated trajectory of eq 2 + 5 (``rates.deriv_array``, RK4)
-   against the recorded one, ``scipy.optimize.least_squares``, in segments that each
-   start from the recorded state (so an unstable hull cannot run away: multiple
-   shooting), with a weak prior that holds what the data cannot see near the start.
-
-Standard errors come from the Jacobian at the optimum, the larger of the classical and
-the segment-clustered sandwich estimate (residuals within a segment are correlated);
-the identifiability report from the relative standard errors the data alone give and
-the near-null singular vectors of the data Jacobian.
+Design notes: ``docs/design/ident.md``, section ``morvarid_ident.fit``.
 """
 
 from __future__ import annotations

@@ -5,12 +5,7 @@ the 4-byte encapsulation header ``00 01 00 00``, the uint32 length including the
 the bytes and the NUL (the raw sentence topics are most of an ingested bag; building a
 typestore object per line would cost more than the parsing).
 
-``ros_to_cdr(msg)``: a ROS Python message (what ``morvarid_drivers.ros_convert`` builds,
-the messages the live drivers publish) -> CDR, packed field by field from the message's
-own ``get_fields_and_field_types()`` with a plan made once per class; held byte for
-byte to rosbags' ``serialize_cdr`` of the same message (``ros_to_cdr_typestore``, via
-its typestore object: ten times the cost). rclpy's ``serialize_message`` would need
-rclpy; this keeps the package rclpy-free.
+Design notes: ``docs/design/ingest.md``, section ``morvarid_ingest.cdr``.
 """
 
 from __future__ import annotations

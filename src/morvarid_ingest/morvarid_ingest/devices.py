@@ -6,22 +6,7 @@ heading types -> compass, PASHR/VNYMR -> imu, depth and water temperature ->
 sonar_center, ``!`` sentences (AIS) -> ais, anything else (wind, XDR, text,
 unknown proprietary) -> other (kept raw on ``field/nmea``).
 
-A device map (YAML, ``--device-map``) overrides it::
-
-    assign:                 # first match: full address, "talker:XX", formatter, "P"+maker
-      GPGGA: gnss
-      talker:23: sonar_port
-      DBS: sonar_center
-      MWV: ignore           # dropped (counted)
-    fields:                 # sentences whose fields carry a quantity no driver reads
-      - sentence: XDR       # formatter or full proprietary address (PSXN...)
-        match: {3: PTCH}    # field index (0 = first after the address) -> text
-        device: imu
-        pitch: 1            # quantity: field index; heading/roll/pitch deg, depth m
-      - sentence: PXYZD
-        device: sonar_port
-        depth: 0
-        scale: 0.3048       # multiplies the field (feet -> m)
+Design notes: ``docs/design/ingest.md``, section ``morvarid_ingest.devices``.
 """
 
 from __future__ import annotations

@@ -1,22 +1,6 @@
 """``morvarid ingest FILE... --out BAG``: field NMEA logs -> a bag the graph replays.
 
-Per input line: the logger prefix (``logfmt.parse_prefix``), then the sentence
-candidates on it (``morvarid_common.framing.LineAssembler``: glued sentences split,
-TAG blocks kept, junk counted), each checked (checksum, printable ASCII), assigned to
-a device (``devices.DeviceMap``), given its time (``timeline``), and written:
-
-- raw, as std_msgs/String on the topic the replay's re-parser reads for its device
-  (``gnss/nmea``, ``compass/nmea``, ``imu/raw``, ``sonar/nmea`` with a TAG block naming
-  the sounder, as sonar_node records it); AIS, wind, proprietary and unknown sentences
-  on ``field/nmea``;
-- parsed, through the drivers' own pipeline (``morvarid_bag.replay.Reparser``, the
-  code ``morvarid replay --reparse`` runs): gnss/fix, gnss/vel, gnss/time_reference,
-  compass/heading, imu/data, sonar/<name>/depth, sonar/water_temperature; plus the
-  device map's field rules (proprietary heading/attitude/depth).
-
-The bag is labelled ``morvarid.source: field``; its metadata carry the inputs (name,
-size, sha256), the settings, the datum and the summary (JSON). The input is streamed
-(1 MiB reads; the time line holds at most ``max_pending`` lines), so memory stays flat.
+Design notes: ``docs/design/ingest.md``, section ``morvarid_ingest.ingest``.
 """
 
 from __future__ import annotations

@@ -1,16 +1,6 @@
 """How field logs are written: files, line ends, logger prefixes, TAG blocks.
 
-``open_log(path)`` opens a plain or gzip file (by its magic bytes, not its name);
-``LineSplitter`` cuts a byte stream into physical lines at CR, LF or CRLF (counting
-each kind, so mixed ends are named) with a bounded line length; ``parse_prefix`` reads
-a logger's time prefix (the text before the first ``$``, ``!`` or ``\\``):
-
-- epoch seconds ``1609459200.125`` (13 digits: milliseconds);
-- ISO-8601 ``2020-12-31T23:59:59.5Z``, ``2020-12-31 23:59:59`` (offset ``+hh:mm`` kept);
-- clock time ``23:59:59.500`` (time of day only: the date comes from the GNSS);
-
-each optionally in brackets and followed by a space, ``;`` or ``,``. TAG blocks' ``c:``
-times are read by ``morvarid_common.framing.tag_time``.
+Design notes: ``docs/design/ingest.md``, section ``morvarid_ingest.logfmt``.
 """
 
 from __future__ import annotations

@@ -1,27 +1,6 @@
 """The bag's time line for a field log: one time per sentence, never going back.
 
-Each line gets its *own* time when it carries one: the logger's prefix (or a TAG
-block's ``c:``) first, else, for a GNSS sentence with a time (GGA, RMC, GLL, ZDA, GNS,
-GST), the GNSS time: date and time for RMC/ZDA, a time of day placed on the running
-date for the others (``tod_difference``: within 12 h of the last one, so midnight rolls
-over). A new own time later than the current epoch opens a new epoch; the lines since
-the previous epoch (those without a time, and those of the same epoch) are spread
-evenly over it, in their order (at most ``gap`` s apart; over a gap 1 ms apart).
-
-The rules, as reported in the summary:
-
-- *gap*: consecutive epochs more than ``gap`` s (default 2 s) apart.
-- *backward jump*: an own time earlier than the current epoch. The line keeps its place
-  in the input order and is stamped in the current epoch (the bag's time never goes
-  back; the drivers then see the repeated sentences' old times and reject them as
-  stale, as live). If the earlier time base goes on for ``resync`` s (default 10 s) of
-  its own time, it is taken as a new time base (*time reset*): the offset that keeps the
-  time line continuous is added from then on.
-- *duplicate epoch*: a second time-carrying sentence of the same talker and type with
-  the same time (two multiplexer inputs, a repeated block); kept raw, counted.
-
-Memory is bounded: at most ``max_pending`` lines wait for the next epoch (then they are
-placed 1 ms apart and the wait starts again).
+Design notes: ``docs/design/ingest.md``, section ``morvarid_ingest.timeline``.
 """
 
 from __future__ import annotations

@@ -5,20 +5,7 @@ full), capacity ``capacity_wh / nominal_voltage`` Ah (8 kWh -> 158.7 Ah). Open-c
 voltage vs state of charge from a typical NMC cell curve (``OCV_TABLE``, linear
 interpolation); terminal voltage V = OCV(soc) - I R_int.
 
-Thrust -> electrical power (the model chosen here; the paper gives no motor data):
-actuator-disc momentum theory for each propeller of diameter ``prop_diameter`` (disc
-area A) advancing at the speed through the water ``va`` (Fossen's u_r; negative or
-reverse thrust use |T| and |va|):
-
-    v_i = (-va + sqrt(va^2 + 2 |T| / (rho A))) / 2        induced velocity
-    P_elec = |T| (va + v_i) / efficiency                 per thruster
-
-with ``efficiency`` (propeller figure of merit x motor x controller) 0.5. For 2 x 60 N
-at 1.2 m/s that is about 380 W, plus ``hotel_power`` (IPC, sensors, radio: 60 W):
-about 18 h on a full pack. A constant ``charge_power`` (W, solar) can be added.
-The current is I = (P_elec - P_charge) / V, solved with the terminal voltage of the
-previous step (one fixed-point step; R_int is small). State of charge is integrated
-with Coulomb counting: soc' = -I / (3600 Ah), clamped to [0, 1].
+Design notes: ``docs/design/model.md``, section ``morvarid_model.battery``.
 """
 
 from __future__ import annotations

@@ -4,17 +4,7 @@ State ``s = [x, y, psi, u, v, r]``: position in the ``map`` ENU plane (m), yaw p
 (rad, 0 = East, counter-clockwise positive: REP-103, the paper's "from East"), and the
 body-frame velocity over ground nu = [u, v, r] (FLU: u forward, v to port, r CCW).
 
-The water current ``vc = (Vc_east, Vc_north)`` is constant or slowly varying in the
-map frame and enters through the relative velocity nu_r = nu - R(psi)^T [vc, 0]
-(Fossen 2011 eq 10.1-10.3): hydrodynamic damping and Coriolis act on nu_r, so
-
-    eta' = R(psi) nu                                   (eq 2)
-    nu_r' = M^-1 (tau + tau_w - C(nu_r) nu_r - D(nu_r) nu_r)   (eq 5)
-    nu'  = nu_r' + nu_c',   nu_c' = [r v_c, -r u_c, 0] for a constant earth-fixed current
-
-with M = diag(m11, m22, m33), the C terms of Do et al. 2004 (the paper prints
-+(m11/m22) u r in v'; the sign here is Do's and Fossen's: -(m11/m22) u r), and
-D(nu) nu = d1 x + d2 |x| x + d3 x^3 per axis.
+Design notes: ``docs/design/model.md``, section ``morvarid_model.dynamics``.
 """
 
 from __future__ import annotations

@@ -4,22 +4,7 @@ Everything here is a pure, seeded function of time, so a trajectory depends only
 parameters and the seed, never on the order or rate of the calls (the same ``t`` gives
 the same value from any caller).
 
-- Current (ENU, m/s): ``c(t) = c0 + A [sin(w t + phi_e), sin(w t + phi_n)]``, a constant
-  plus a slowly varying part of amplitude ``current_var_amplitude`` per axis and period
-  ``current_var_period``; it enters the hull through the relative velocity (Fossen 2011
-  ch. 10, ``dynamics.f``). Its time variation is slow against the hull's time constants
-  (about 10 s surge), so ``dynamics.f``'s constant-current assumption holds per step.
-- Disturbance tau_w(t) = [X_w, Y_w, N_w] (body frame, N, N, N m): the paper's bounded
-  environmental forces of eq 5. Wind gusts and wave forces are each a sum of
-  ``n_components`` sinusoids with seeded random frequencies (gusts: periods
-  ``gust_period_min..max``; waves: ``wave_period_min..max``), phases and positive
-  weights that sum to one, so ``|X_w| <= gust_force + wave_force`` (same for Y with the
-  force bounds and N with the moment bounds) by construction. This is a bounded
-  disturbance model, not a wind/wave spectrum tied to a direction: the paper gives none.
-- Water temperature (deg C): ``T0 + amplitude sin(2 pi t / period + phase)``, for the
-  echo sounders' MTW sentence.
-
-Defaults are all zero disturbance, so calm water means calm.
+Design notes: ``docs/design/model.md``, section ``morvarid_model.environment``.
 """
 
 from __future__ import annotations

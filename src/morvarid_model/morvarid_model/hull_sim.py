@@ -1,23 +1,6 @@
 """The pure fixed-step hull simulator shared by sim_hull_node, the EKF and guidance tests.
 
-One ``step(cmd_port, cmd_stbd)`` advances the simulated boat by exactly ``dt``:
-
-1. thrusters: deadband, gain error, saturation, first-order lag integrated exactly
-   (``thrusters.Thrusters``); the step's force is the lag's exact mean thrust over the
-   step, so the result is second-order accurate in the lag as well;
-2. eq 4 (``rates.tau``, with the thruster misalignment) gives tau;
-3. environment at the step's start time: current c(t) (ENU) and tau_w(t) (body);
-4. one classical RK4 step of eq 2 + 5 (``rates.deriv``), forces held over the step.
-
-The RK4 here is a scalar (plain float) transcription of ``dynamics.rk4_step``: for a
-6-vector, numpy's per-call overhead (array creation, ufunc dispatch on size-6 arrays)
-costs more than the arithmetic, and the target is >= 2000x real time at 100 Hz on one
-core (``bench/bench_model.py`` measures it). A test checks that it matches
-``dynamics.rk4_step`` to rounding. Yaw psi is kept continuous (not wrapped), so turns
-can be counted; wrap with ``morvarid_common.angles.wrap_pi`` where a [-pi, pi) angle is needed.
-
-Everything is deterministic: the same parameters, seed, x0 and command sequence give
-bit-identical trajectories.
+Design notes: ``docs/design/model.md``, section ``morvarid_model.hull_sim``.
 """
 
 from __future__ import annotations

@@ -7,18 +7,7 @@ overhead on tiny arrays costs more than the arithmetic (``bench/bench_model.py``
 ``bench/bench_ekf.py``). Model and sign conventions: ``dynamics`` (Fossen 2011 eq
 10.1-10.3 for the current, Do et al. 2004 for C(nu)).
 
-- ``deriv``: eq 2 + 5 rates (x', y', u', v', r'); psi' = r.
-- ``rates``: the same rates and their analytic partial derivatives (the Jacobian).
-- ``still_water_rates``: ``rates`` with no current, without the vanishing partials.
-- ``deriv_array``: ``deriv`` on numpy arrays (many trajectories or hulls at once).
-
-The three are generated from one text of the equations (``_EQ5``, ``_EQ2`` and the
-partials below), so each fast path is straight-line code with no call inside it.
-- ``thrust_lines`` / ``tau``: eq 4 with the thrust lines' misalignment.
-
-The hull's ``model`` (``params.HullParams``): ``diagonal`` is the paper's eq 5;
-``coupled`` adds Fossen's linear sway-yaw cross damping (``dvr`` = Y_r, ``drv`` = N_v),
-zero for the diagonal model, so one text serves both.
+Design notes: ``docs/design/model.md``, section ``morvarid_model.rates``.
 """
 
 from __future__ import annotations

@@ -1,20 +1,6 @@
 """Seabed depth fields for the simulated echo sounders (depth below the water surface, m).
 
-Two kinds, both with ``depth(east, north)`` on the ``map`` ENU plane (scalars or numpy
-arrays, positive down, never below ``min_depth``):
-
-- ``ShelfSeabed``: a default sloping shelf like the Caspian's south coast off the
-  paper's start point (the shore is to the south, so depth grows to the North):
-  ``d = depth0 + slope_north * n + slope_east * e + relief(e, n)``, where the relief is
-  a seeded sum of ``n_relief`` smooth 2-D sinusoids (wavelengths ``relief_wavelength_min
-  ..max``, random directions and phases, positive weights summing to one) scaled to
-  ``relief_amplitude``: smooth, bounded and reproducible.
-- ``GridSeabed``: a regular grid of depths loaded from a ``.npy`` (2-D array) or ``.csv``
-  (comma separated rows, ``#`` comments) file, rows along North and columns along East
-  (``depths[i, j]`` at ``(east0 + j * spacing, north0 + i * spacing)``), bilinear
-  interpolation inside, the nearest edge value outside (documented clamping rather
-  than an exception, so a boat that leaves the surveyed patch still gets soundings).
-  Interpolation is by hand: it is four lines of numpy, and scipy is not a dependency.
+Design notes: ``docs/design/model.md``, section ``morvarid_model.seabed``.
 """
 
 from __future__ import annotations

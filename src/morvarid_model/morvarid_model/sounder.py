@@ -1,19 +1,7 @@
 """A SIMULATED single-beam echo sounder's error model (pure; used by morvarid_sim and by
 morvarid_bathy's synthetic surveys, so both draw from the same model).
 
-One ping, from the seabed ``depth(east, north)`` and the transducer's position and
-depth below the surface at the true ping time:
-
-- footprint: the first return is the shallowest slant range inside the beam cone of
-  half angle ``beam_width_deg / 2`` (sampled on the axis and on ``rings`` circles of
-  ``spokes`` points);
-- noise: Gaussian of sigma ``sqrt(a^2 + (b d)^2)`` (the S-44 form of ``a + b d``);
-- gross errors, one at most per ping (a separate random stream): ``dropout_rate`` no
-  bottom, ``spike_rate`` a return ``spike_min..spike_max`` m off (fish, bubbles: shoal
-  three times in four), ``double_echo_rate`` the second bottom echo (2 d + draft);
-- latency: the caller stamps the ping ``latency`` s late (the sounder's own delay).
-
-Defaults are plausible for a 200 kHz survey sounder but are SIMULATED values.
+Design notes: ``docs/design/model.md``, section ``morvarid_model.sounder``.
 """
 
 from __future__ import annotations

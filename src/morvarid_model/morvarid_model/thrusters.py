@@ -5,18 +5,7 @@ limits each to 150 N (``max_thrust``) and the boat later got motors of about 400
 (``THRUSTERS_400N``). Reverse thrust of a propeller is weaker than forward thrust, so
 the negative limit is ``reverse_ratio * max_thrust``.
 
-Per side, the command ``c`` (N) becomes the actual thrust T through
-
-    c_d = 0 if |c| < deadband else c                    (deadband)
-    c_g = gain * c_d                                     (per-side gain error)
-    T*  = clamp(c_g, -reverse_ratio max_thrust, max_thrust)   (saturation)
-    tc T' = T* - T                                       (first-order motor/propeller lag)
-
-integrated exactly over a step with the command held: T(t+dt) = T* + (T - T*) e^{-dt/tc}.
-``misalignment`` (rad, + CCW) is carried here because it is a thruster installation
-property; it acts through ``dynamics.thrust_to_tau`` (both thrust lines yawed). The gain
-errors and the misalignment are the paper's suspected causes of its constant cross-track
-offset. A non-finite command counts as zero and is counted in ``bad_commands``.
+Design notes: ``docs/design/model.md``, section ``morvarid_model.thrusters``.
 """
 
 from __future__ import annotations
