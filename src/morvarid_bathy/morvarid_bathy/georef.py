@@ -8,7 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pymap3d
+from morvarid_common import angles, geodesy
+from morvarid_common.angles import wrap_pi
 from pyproj import CRS, Transformer
 from pyproj.aoi import AreaOfInterest
 from pyproj.database import query_utm_crs_info
@@ -110,11 +111,11 @@ class AttitudeSeries:
 
 
 def _wrap(a):
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+    return wrap_pi(np.asarray(a))
 
 
 def yaw_from_quaternion(qx, qy, qz, qw):
-    return np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return angles.yaw_from_quaternion(qx, qy, qz, qw, atan2=np.arctan2)
 
 
 def roll_pitch_from_quaternion(qx, qy, qz, qw):
@@ -150,9 +151,9 @@ class Geodesy:
         self._to_utm = Transformer.from_crs(CRS.from_epsg(4326), self.crs, always_xy=True)
 
     def enu_to_geodetic(self, e, n, u=0.0):
-        lat, lon, h = pymap3d.enu2geodetic(
+        lat, lon, h = geodesy.enu_to_geodetic(
             np.asarray(e, float), np.asarray(n, float), np.asarray(u, float),
-            self.lat0, self.lon0, self.h0,
+            (self.lat0, self.lon0, self.h0),
         )  # fmt: skip
         return np.asarray(lat), np.asarray(lon), np.asarray(h)
 
