@@ -24,10 +24,7 @@ KINDS = ("sweep", "batch")
 MODES = ("grid", "random")
 BATCH_TASKS = ("report", "bathy", "identify")
 # what a task on a bag is not yet able to do, and why (the error a spec gets)
-NOT_AVAILABLE = {
-    "identify": "task 'identify' is not available: no identification command exists yet "
-    "(hull parameter identification from bags is a separate issue)",
-}
+NOT_AVAILABLE: dict[str, str] = {}
 # sweep parameters besides the Scenario fields: the current as speed and direction
 CURRENT_POLAR = ("current_speed", "current_direction_deg")
 

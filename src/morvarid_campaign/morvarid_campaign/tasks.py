@@ -6,8 +6,9 @@ the point's id, index, task, parameters and seed, ``status`` ``ok`` or ``error``
 metrics (flat scalars) and ``wall_s``. Tasks: ``closed_loop`` (a simulated scenario of
 ``morvarid_ekf.scenario``: per-line true cross-track RMSE and the worst and mean line,
 the estimate's RMSE, the fixed-frame mean, the EKF's and raw fixes' position error),
-``report`` (``morvarid report``'s per-line statistics of a bag) and ``bathy``
-(``morvarid bathy`` on bags into ``out_dir/jobs/<id>/``: its report.json's numbers).
+``report`` (``morvarid report``'s per-line statistics of a bag), ``bathy``
+(``morvarid bathy`` on bags into ``out_dir/jobs/<id>/``: its report.json's numbers) and
+``identify`` (``morvarid identify``: the hull file's parameters and standard errors).
 """
 
 from __future__ import annotations
@@ -92,6 +93,37 @@ def bathy(args: dict, out: Path) -> dict:
     return m
 
 
+def identify(args: dict, out: Path) -> dict:
+    """``morvarid identify`` on the job's bags, the hull file in ``out_dir/jobs/<id>/``:
+    each parameter's value, standard error and whether it is identified."""
+    import yaml
+    from morvarid_ident import identify as cmd
+
+    out.mkdir(parents=True, exist_ok=True)
+    hull = out / "hull.yaml"
+    argv = [*args["bags"], "--out", str(hull)]
+    for k, v in sorted((args.get("options") or {}).items()):
+        flag = f"--{k.replace('_', '-')}"
+        argv += [flag] if v is True else [] if v is False else [flag, str(v)]
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = cmd.main(argv)
+    if code != 0:
+        why = " | ".join(ln for ln in err.getvalue().splitlines() if ln.strip())
+        raise RuntimeError(f"morvarid identify exited {code}: {why}")
+    doc = yaml.safe_load(hull.read_text())
+    ident = doc["identification"]
+    m: dict = {"simulated": doc["source"] == "simulated"}
+    for name, p in ident["parameters"].items():
+        m[f"{name}"] = float(p["value"])
+        m[f"{name}.se"] = float(p["se"])
+        m[f"{name}.identified"] = bool(p["identified"])
+    m["misalignment_deg"] = float(doc["thrusters"]["misalignment_deg"])
+    m["condition_number"] = float(ident["condition_number"])
+    m["unidentified"] = float(len(ident["unidentified"]))
+    return m
+
+
 def _flat(d: dict, prefix: str = "", depth: int = 2) -> dict:
     out = {}
     for k, v in d.items():
@@ -103,7 +135,7 @@ def _flat(d: dict, prefix: str = "", depth: int = 2) -> dict:
     return out
 
 
-TASKS = {"closed_loop": closed_loop, "report": report, "bathy": bathy}
+TASKS = {"closed_loop": closed_loop, "report": report, "bathy": bathy, "identify": identify}
 
 
 def run_point(point: dict, out_dir: str) -> dict:

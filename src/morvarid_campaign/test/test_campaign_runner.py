@@ -152,6 +152,29 @@ def test_batch_reports_bags_and_records_what_bathy_refuses(tmp_path):
     assert "no sonar" in t["error"][2]  # the bathy command's own reason (these bags have none)
 
 
+def test_a_batch_identifies_the_hull_of_a_simulated_bag(tmp_path):
+    from morvarid_ident import manoeuvres as mn
+    from morvarid_ident import scenarios as sc
+    from morvarid_ident import simbag
+
+    bag = tmp_path / "bags" / "zigzag"
+    m = mn.sequence(mn.speed_steps(levels=(40.0, 100.0), step=25.0), mn.zigzag(cycles=2))
+    t, s, c = simbag.record_manoeuvre(m, sc.TRUE_DIAGONAL, env=sc.SEA)
+    simbag.write_bag(bag, t, s, c, meta=simbag.truth_meta(sc.TRUE_DIAGONAL, sc.THRUSTERS_150N,
+                                                          sc.SEA))  # fmt: skip
+    spec = spec_from_dict(
+        {"kind": "batch", "batch": {"jobs": [{"task": "identify", "bag": "zigzag"}]}},
+        tmp_path / "bags",
+    )
+    s = run_campaign(spec, tmp_path / "out", workers=0, progress=False)
+    assert s["complete"] and s["ok"] == 1, s
+    t = pq.read_table(tmp_path / "out" / "results.parquet").to_pydict()
+    assert t["simulated"] == [True]
+    true_m11 = sc.TRUE_DIAGONAL.m11
+    assert abs(t["m11"][0] - true_m11) <= 0.05 * true_m11 and t["m11.identified"] == [True]
+    assert t["m11.se"][0] > 0 and (tmp_path / "out" / "jobs").is_dir()
+
+
 def test_a_torn_last_line_is_skipped_and_does_not_swallow_the_next(sweep_spec, tmp_path):
     pts = expand(sweep_spec)[:3]
     run_points(pts[:1], tmp_path, workers=0, progress=False)

@@ -98,15 +98,15 @@ def test_malformed_sweeps_are_refused_with_the_reason(edit, reason, small_sweep)
         spec_from_dict(d)
 
 
-def test_batch_jobs_and_identify_not_available(tmp_path):
+def test_batch_jobs_and_unknown_tasks(tmp_path):
     spec = spec_from_dict(
         {"kind": "batch", "batch": {"bags": ["b1", "b2"], "tasks": ["report"]}}, tmp_path
     )
     pts = expand(spec)
     assert [p.params["bag"] for p in pts] == ["b1", "b2"]
     assert pts[0].args["bags"] == [str(tmp_path.resolve() / "b1")]
-    with pytest.raises(SpecError, match="'identify' is not available"):
-        spec_from_dict({"batch": {"jobs": [{"task": "identify", "bag": "b1"}]}})
+    (job,) = expand(spec_from_dict({"batch": {"jobs": [{"task": "identify", "bag": "b1"}]}}))
+    assert job.task == "identify"
     with pytest.raises(SpecError, match="unknown task"):
         spec_from_dict({"batch": {"jobs": [{"task": "sing", "bag": "b1"}]}})
 
