@@ -24,6 +24,7 @@ import numpy as np
 from .spec import CURRENT_POLAR, CampaignSpec
 
 SWEEP_TASK = "closed_loop"
+GRAPH_TASK = "graph"  # a sampled sweep point again, through morvarid launch sim
 
 
 @dataclass(frozen=True)
@@ -127,6 +128,12 @@ def expand(spec: CampaignSpec) -> list[Point]:
                 seed = point_seed(h)
                 args = {**scenario_args(params, fixed), "seed": seed}
                 points.append(Point(len(points), h[:16], SWEEP_TASK, params, args, seed))
+        # the graph sample: the first graph_sample points by id (a stable choice)
+        for p in sorted(points, key=lambda q: q.id)[: sw.graph_sample]:
+            h = digest({"task": GRAPH_TASK, "of": p.id, "speedup": sw.graph_speedup})
+            params = {**p.params, "of": p.id}
+            args = {**p.args, "speedup": sw.graph_speedup}
+            points.append(Point(len(points), h[:16], GRAPH_TASK, params, args, p.seed))
         return points
     for job in spec.jobs:
         params = {

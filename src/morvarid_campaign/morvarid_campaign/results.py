@@ -26,7 +26,7 @@ from .points import Point
 from .spec import CampaignSpec
 
 HEAD = ("id", "index", "task")
-SIMULATED_TASKS = ("closed_loop",)
+SIMULATED_TASKS = ("closed_loop", "graph")
 TAIL = ("seed", "status", "error")
 TIMING_COLUMNS = ("wall_s",)
 NOT_TABLE = ("traceback", "worker", "code")  # kept in points.jsonl only

@@ -41,6 +41,7 @@ class SweepSpec:
     replicates: int = 1
     samples: int = 0  # random: number of parameter draws
     graph_sample: int = 0  # points also run through the full graph (morvarid launch sim)
+    graph_speedup: float = 4.0  # their --speedup
 
 
 @dataclass(frozen=True)
@@ -148,12 +149,18 @@ def _sweep(d: dict, known: dict) -> SweepSpec:
     graph = d.get("graph_sample", 0)
     if not isinstance(graph, int) or graph < 0:
         raise SpecError(f"sweep.graph_sample must be an integer >= 0, got {graph!r}")
-    if graph:
+    speedup = d.get("graph_speedup", 4.0)
+    if not isinstance(speedup, int | float) or isinstance(speedup, bool) or speedup < 0:
+        raise SpecError(f"sweep.graph_speedup must be a number >= 0, got {speedup!r}")
+    if graph and ("mission" in params or fixed.get("mission", "") is None):
         raise SpecError(
-            "sweep.graph_sample is not available yet: running points through the full "
-            "graph is bench/bench_guidance_graph.py's (docs/campaigns.md, 'Not yet')"
+            "sweep.graph_sample needs one mission file for every point (the graph's planner "
+            "plans from its corners; a boustrophedon 'mission: null' has none)"
         )
-    return SweepSpec(mode, copy.deepcopy(params), copy.deepcopy(fixed), replicates, samples, graph)
+    return SweepSpec(
+        mode, copy.deepcopy(params), copy.deepcopy(fixed), replicates, samples, graph,
+        float(speedup),
+    )  # fmt: skip
 
 
 def _batch(d: Any, base: Path) -> tuple[BatchJob, ...]:

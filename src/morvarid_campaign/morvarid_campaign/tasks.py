@@ -49,6 +49,49 @@ def closed_loop(args: dict, _out: Path) -> dict:  # simulated: results.SIMULATED
     return m
 
 
+def graph(args: dict, out: Path) -> dict:  # simulated: results.SIMULATED_TASKS
+    """A sweep point through the full graph: ``morvarid launch sim`` with the point's law,
+    current, misalignment and seed on its mission (on a leased ROS domain), then the
+    report of its bag, with ``closed_loop``'s metric names (the graph always runs the EKF)."""
+    import subprocess
+    import sys
+
+    from morvarid_common.testing import allocate_domain_id
+    from morvarid_report.report import analyse, load_run
+
+    out.mkdir(parents=True, exist_ok=True)
+    mission = out / "mission.yaml"
+    mission.write_text(args["mission"])
+    run_dir, log_path = out / "run", out / "launch.log"
+    exe = Path(sys.executable).with_name("morvarid")
+    ce, cn = float(args.get("current_east", 0.0)), float(args.get("current_north", 0.0))
+    lease = allocate_domain_id()
+    try:
+        cmd = [str(exe), "launch", "sim", "--mission", str(mission),
+               "--guidance", str(args.get("algorithm", "alos")), "--current", f"{ce},{cn}",
+               "--misalignment", str(float(args.get("misalignment_deg", 0.0))),
+               "--seed", str(int(args["seed"]) % 2**31), "--speedup", str(args["speedup"]),
+               "--domain-id", str(lease.domain_id), "--shore-port", "0", "--no-status",
+               "--run-dir", str(run_dir)]  # fmt: skip
+        with open(log_path, "w") as log:
+            rc = subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=7200)
+    finally:
+        lease.close()
+    if rc != 0:
+        raise RuntimeError(f"morvarid launch sim exited {rc} (log {log_path})")
+    rep = analyse(load_run(run_dir / "bag"))
+    rmse = [_num(ln.truth.rmse) if ln.truth is not None else NAN for ln in rep.lines]
+    finite = [v for v in rmse if math.isfinite(v)]
+    m = {f"rmse_line{k}": v for k, v in enumerate(rmse)}
+    m["rmse_max"] = max(finite) if finite else NAN
+    m["rmse_mean"] = sum(finite) / len(finite) if finite else NAN
+    est = [_num(ln.estimate.rmse) for ln in rep.lines]
+    m["est_rmse_max"] = max(est) if est else NAN
+    pos = [_num(ln.position_error.rms) for ln in rep.lines if ln.position_error]
+    m["ekf_pos_rms"] = max(pos) if pos else NAN
+    return m
+
+
 def report(args: dict, _out: Path) -> dict:
     from morvarid_report.report import analyse, load_run
 
@@ -97,6 +140,7 @@ def identify(args: dict, out: Path) -> dict:
     """``morvarid identify`` on the job's bags, the hull file in ``out_dir/jobs/<id>/``:
     each parameter's value, standard error and whether it is identified."""
     import yaml
+
     from morvarid_ident import identify as cmd
 
     out.mkdir(parents=True, exist_ok=True)
@@ -135,7 +179,13 @@ def _flat(d: dict, prefix: str = "", depth: int = 2) -> dict:
     return out
 
 
-TASKS = {"closed_loop": closed_loop, "report": report, "bathy": bathy, "identify": identify}
+TASKS = {
+    "closed_loop": closed_loop,
+    "graph": graph,
+    "report": report,
+    "bathy": bathy,
+    "identify": identify,
+}
 
 
 def run_point(point: dict, out_dir: str) -> dict:

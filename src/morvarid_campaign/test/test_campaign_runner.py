@@ -14,11 +14,12 @@ import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
+import pytest
 import yaml
 from morvarid_campaign.cli import main, run_campaign
 from morvarid_campaign.points import Point, expand
 from morvarid_campaign.runner import read_records, run_points
-from morvarid_campaign.spec import spec_from_dict
+from morvarid_campaign.spec import SpecError, spec_from_dict
 
 from morvarid_campaign import tasks
 
@@ -183,3 +184,36 @@ def test_a_torn_last_line_is_skipped_and_does_not_swallow_the_next(sweep_spec, t
     assert set(read_records(tmp_path)) == {pts[0].id}
     run_points(pts, tmp_path, workers=0, progress=False)
     assert set(read_records(tmp_path)) == {p.id for p in pts}
+
+
+def test_a_graph_sample_runs_a_sweep_point_through_morvarid_launch_sim(tmp_path):
+    mission = (
+        Path(__file__).resolve().parents[2] / "morvarid_bringup/test/data/missions/short_box.yaml"
+    )
+    spec = spec_from_dict(
+        {
+            "kind": "sweep",
+            "sweep": {
+                "mode": "grid",
+                "parameters": {"algorithm": ["alos"], "current_north": [0.1]},
+                "fixed": {"mission": str(mission)},
+                "graph_sample": 1,
+                "graph_speedup": 4.0,
+            },
+        },
+        tmp_path,
+    )
+    pts = expand(spec)
+    assert [p.task for p in pts] == ["closed_loop", "graph"]
+    assert pts[1].params["of"] == pts[0].id and pts[1].seed == pts[0].seed
+    s = run_campaign(spec, tmp_path / "out", workers=0, progress=False)
+    assert s["complete"] and s["ok"] == 2, s
+    t = pq.read_table(tmp_path / "out" / "results.parquet").to_pydict()
+    assert t["task"] == ["closed_loop", "graph"] and t["simulated"] == [True, True]
+    pure, graph = t["rmse_max"]
+    assert 0.0 < graph < 1.0 and 0.0 < pure < 1.0  # both hold the short lines in 0.1 m/s
+    run = tmp_path / "out" / "jobs"
+    assert any(run.rglob("launch.log")) and any(run.rglob("metadata.yaml"))
+    with pytest.raises(SpecError, match="needs one mission file"):
+        spec_from_dict({"sweep": {"parameters": {"algorithm": ["los"]},
+                                  "fixed": {"mission": None}, "graph_sample": 1}})  # fmt: skip
