@@ -10,6 +10,7 @@
   <exec_depend>morvarid_common</exec_depend>
   <exec_depend>morvarid_ekf</exec_depend>
   <exec_depend>morvarid_guidance</exec_depend>
+  <exec_depend>morvarid_ident</exec_depend>
   <exec_depend>morvarid_model</exec_depend>
   <exec_depend>morvarid_report</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

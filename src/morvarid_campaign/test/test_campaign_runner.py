@@ -187,9 +187,7 @@ def test_a_torn_last_line_is_skipped_and_does_not_swallow_the_next(sweep_spec, t
 
 
 def test_a_graph_sample_runs_a_sweep_point_through_morvarid_launch_sim(tmp_path):
-    mission = (
-        Path(__file__).resolve().parents[2] / "morvarid_bringup/test/data/missions/short_box.yaml"
-    )
+    mission = Path(__file__).parent / "data" / "small_box.yaml"
     spec = spec_from_dict(
         {
             "kind": "sweep",
@@ -198,7 +196,7 @@ def test_a_graph_sample_runs_a_sweep_point_through_morvarid_launch_sim(tmp_path)
                 "parameters": {"algorithm": ["alos"], "current_north": [0.1]},
                 "fixed": {"mission": str(mission)},
                 "graph_sample": 1,
-                "graph_speedup": 4.0,
+                "graph_speedup": 8.0,
             },
         },
         tmp_path,

@@ -87,7 +87,8 @@ def test_the_default_mission_file_is_read_by_the_driver(small_sweep):
         (lambda d: d.update(seed=-1), "seed must be"),
         (lambda d: d.update(colour="red"), "unknown keys"),
         (lambda d: d["sweep"].update(mode="random"), "samples"),
-        (lambda d: d["sweep"].update(graph_sample=2), "graph_sample is not available"),
+        (lambda d: d["sweep"].update(graph_sample=2), "needs one mission file"),
+        (lambda d: d["sweep"].update(graph_speedup=-1), "graph_speedup must be"),
         (lambda d: d.update(kind="batch"), "needs a 'batch'"),
     ],
 )

@@ -22,7 +22,9 @@ def test_replay_reparse_of_a_field_bag_runs_the_ekf(launch, tmp_path):
     ing.add_file(HUMMINBIRD)
     summary = ing.close()
     lat, lon = summary["datum"]
-    run = launch("replay", str(field), "--reparse", "true", "--rate", "4")
+    # rate 2, not 4: at load the EKF (timer odometry, heading from the course) broke the
+    # track into pieces shorter than a line in one suite run
+    run = launch("replay", str(field), "--reparse", "true", "--rate", "2")
     rc = run.wait(240.0)
     out = run.output()
     assert rc == 0, out[-3000:]
@@ -43,7 +45,7 @@ def test_replay_reparse_of_a_field_bag_runs_the_ekf(launch, tmp_path):
     p = first.pose.pose.position
     assert math.hypot(p.x, p.y) < 50.0
     rep = report.analyse(report.load_run(run.run_dir / "bag"))
-    assert len(rep.lines) == 1 and rep.lines[0].estimate.n > 10
+    assert len(rep.lines) == 1 and rep.lines[0].estimate.n > 10, [ln.as_dict() for ln in rep.lines]
     assert rep.lines[0].estimate.rmse < 5.0  # m from its own best-fit line
     # the re-run's recording carries its map datum: bathy places the EKF's soundings
     # on the river (not at the default Caspian datum)
