@@ -102,6 +102,17 @@ DIAGNOSTICS = "diagnostics"
 BATHY_SOUNDINGS = "bathy/soundings"
 BATHY_GRID = "bathy/grid"
 BATHY_SHALLOW_WATER = "bathy/shallow_water"
+LIDAR_SCAN = "lidar/scan"
+ULTRASONIC_COUNT = 8
+
+
+def ultrasonic(index: int) -> str:
+    """``ultrasonic/<index>/range``: one of the ring's eight sensors (0 = bow, clockwise)."""
+    return f"ultrasonic/{index}/range"
+
+
+ULTRASONIC_RANGES = tuple(ultrasonic(i) for i in range(ULTRASONIC_COUNT))
+OBSTACLES = "obstacles"
 
 
 @dataclass(frozen=True)
@@ -195,6 +206,15 @@ TOPICS: tuple[Topic, ...] = (
           note="mean depth per cell scaled 0..100 over depth_min..depth_max; -1 no data"),
     Topic(BATHY_SHALLOW_WATER, "std_msgs/msg/Bool", LATCHED, "bathy node",
           note="true: under-keel clearance below min_ukc (the arbiter's failsafe)"),
+    Topic(LIDAR_SCAN, "sensor_msgs/msg/LaserScan", SENSOR, "lidar driver or sim",
+          note="frame lidar_link; 360 deg"),
+    *(
+        Topic(n, "sensor_msgs/msg/Range", SENSOR, "ultrasonic driver or sim",
+              note="frame ultrasonic_<i>_link; ULTRASOUND")
+        for n in ULTRASONIC_RANGES
+    ),
+    Topic(OBSTACLES, "sensor_msgs/msg/PointCloud2", RELIABLE, "obstacle node",
+          note="frame map; tracks: x, y, z, radius, vx, vy, age, id (obstacles.TRACK_FIELDS)"),
 )  # fmt: skip
 
 BY_NAME: dict[str, Topic] = {t.name: t for t in TOPICS}
