@@ -40,6 +40,7 @@ from dataclasses import replace
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
+from morvarid_common.angles import wrap_pi
 from morvarid_ekf.estimator import (
     Estimator,
     GnssFix,
@@ -47,7 +48,7 @@ from morvarid_ekf.estimator import (
     ImuSample,
     ThrustCommand,
 )
-from morvarid_ekf.filter import HullEkf, wrap
+from morvarid_ekf.filter import HullEkf
 from morvarid_ekf.synthetic import simulate_survey
 from morvarid_model.environment import EnvironmentParams
 
@@ -167,7 +168,7 @@ def run_filterpy(cfg: EkfConfig, run, record: bool):
 
     def heading_residual(a, b):
         r = a - b
-        r[0, 0] = wrap(r[0, 0])
+        r[0, 0] = wrap_pi(r[0, 0])
         return r
 
     def imu_h():
@@ -262,7 +263,7 @@ def main() -> int:
         ekf = ekf or e
         assert n1 == n2
         dx = np.array(xs_ours) - np.array(xs_fp)
-        dx[:, 2] = [wrap(v) for v in dx[:, 2]]
+        dx[:, 2] = [wrap_pi(v) for v in dx[:, 2]]
         dP = np.array(Ps_ours) - np.array(Ps_fp)
         max_dx = float(np.max(np.abs(dx)))
         max_dP = float(np.max(np.abs(dP)))

@@ -94,7 +94,7 @@ def true_track(
         for i in range(1, n):
             a = math.pi * i / n
             add(x_end + sgn * r_turn * math.sin(a), y_end + r_turn - r_turn * math.cos(a),
-                wrap(head + sgn * a), sgn * v / r_turn, -1, math.nan, math.nan)  # fmt: skip
+                wrap_pi(head + sgn * a), sgn * v / r_turn, -1, math.nan, math.nan)  # fmt: skip
     n = len(cols["x"])
     return TrueTrack(
         t=t0 + np.arange(n) / rate,
@@ -107,9 +107,6 @@ def true_track(
         s=np.asarray(cols["s"]),
         e=np.asarray(cols["e"]),
     )
-
-
-wrap = wrap_pi  # to [-pi, pi) (``morvarid_common.angles``)
 
 
 # ---------------------------------------------------------------------------------------

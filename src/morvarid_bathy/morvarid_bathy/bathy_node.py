@@ -15,6 +15,7 @@ import array
 
 import numpy as np
 from morvarid_common import contract, qos
+from morvarid_common.angles import yaw_from_quaternion
 from morvarid_common.config import declare_config
 from morvarid_common.diagnostics import DiagnosticsTimer, Status
 from morvarid_common.runner import run_node
@@ -25,7 +26,6 @@ from sensor_msgs.msg import PointCloud2, PointField, Range
 from std_msgs.msg import Bool
 
 from . import vessel
-from .georef import yaw_from_quaternion
 from .live import LiveBathy, LiveConfig
 
 _FIELDS = [

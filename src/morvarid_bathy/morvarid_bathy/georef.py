@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from morvarid_common import angles, geodesy
+from morvarid_common import geodesy
 from morvarid_common.angles import wrap_pi
 from pyproj import CRS, Transformer
 from pyproj.aoi import AreaOfInterest
@@ -75,7 +75,7 @@ class PoseSeries:
         out = {
             "x": np.interp(t, self.t, self.x),
             "y": np.interp(t, self.t, self.y),
-            "yaw": _wrap(np.interp(t, self.t, self.yaw_unwrapped)),
+            "yaw": wrap_pi(np.interp(t, self.t, self.yaw_unwrapped)),
         }
         for name in ("var_x", "var_y", "cov_xy", "var_yaw", "speed"):
             v = getattr(self, name)
@@ -107,21 +107,7 @@ class AttitudeSeries:
         ts = np.asarray(self.t, float)[order]
         r = np.unwrap(np.asarray(self.roll, float)[order])
         p = np.asarray(self.pitch, float)[order]
-        return _wrap(np.interp(t, ts, r)), np.interp(t, ts, p)
-
-
-def _wrap(a):
-    return wrap_pi(np.asarray(a))
-
-
-def yaw_from_quaternion(qx, qy, qz, qw):
-    return angles.yaw_from_quaternion(qx, qy, qz, qw, atan2=np.arctan2)
-
-
-def roll_pitch_from_quaternion(qx, qy, qz, qw):
-    roll = np.arctan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
-    pitch = np.arcsin(np.clip(2.0 * (qw * qy - qz * qx), -1.0, 1.0))
-    return roll, pitch
+        return wrap_pi(np.interp(t, ts, r)), np.interp(t, ts, p)
 
 
 class Geodesy:

@@ -78,3 +78,41 @@ def test_the_helpers_named_below_the_table_exist():
     assert len(refs) >= 8
     for ref in refs:
         _resolve(ref)
+
+
+# The helpers of "one home each": no other module of src defines or imports them.
+_HOMES = {
+    "wrap": "morvarid_common/angles.py",
+    "yaw_from_quaternion": "morvarid_common/angles.py",
+    "roll_pitch_from_quaternion": "morvarid_common/angles.py",
+    "quaternion_from_yaw": "morvarid_common/angles.py",
+    "pymap3d": "morvarid_common/geodesy.py",
+}
+
+
+def _product_modules():
+    for p in sorted((REPO / "src").glob("*/*/**/*.py")):
+        if "/test/" not in p.as_posix() and ".venv" not in p.parts:
+            yield p
+
+
+def test_angle_and_geodesy_helpers_have_one_home():
+    stray = []
+    for p in _product_modules():
+        rel = p.relative_to(REPO / "src").as_posix().split("/", 1)[1]
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.FunctionDef):
+                name = node.name.lstrip("_")
+                key = "wrap" if name in ("wrap", "wrap_angle", "wrap_pi") else name
+                if key in _HOMES and _HOMES[key] != rel:
+                    stray.append(f"{rel}: def {node.name}")
+            elif isinstance(node, (ast.Import, ast.ImportFrom)):
+                mods = (
+                    [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module]
+                )
+                if "pymap3d" in mods and rel != _HOMES["pymap3d"]:
+                    stray.append(f"{rel}: imports pymap3d")
+            elif isinstance(node, ast.Constant) and node.value == 36.856451:
+                if rel != "morvarid_common/contract.py":
+                    stray.append(f"{rel}: the default datum as a literal")
+    assert stray == []

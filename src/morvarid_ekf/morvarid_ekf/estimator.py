@@ -16,9 +16,10 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 
 from .config import EkfConfig
-from .filter import HullEkf, UpdateResult, wrap
+from .filter import HullEkf, UpdateResult
 from .model import PSI, R, U, V
 
 SENSORS = ("gnss", "gnss_vel", "compass", "imu")
@@ -316,7 +317,7 @@ class Estimator:
             return None
         last = recent[-cfg.init_cog_samples :]
         mean = math.atan2(sum(math.sin(c) for c in last), sum(math.cos(c) for c in last))
-        if max(abs(wrap(c - mean)) for c in last) > math.radians(cfg.init_cog_spread_deg):
+        if max(abs(wrap_pi(c - mean)) for c in last) > math.radians(cfg.init_cog_spread_deg):
             return None
         return Heading(float(fix.t), mean, math.radians(cfg.init_cog_sigma_deg) ** 2)
 
@@ -326,7 +327,7 @@ class Estimator:
         x, P = ekf.default_prior()
         t0 = float(fix.t)
         var_h = cfg.compass_sigma**2 if head.var is None else head.var
-        x[PSI] = wrap(head.yaw)
+        x[PSI] = wrap_pi(head.yaw)
         P[PSI, PSI] = var_h + (cfg.init_yaw_rate_sigma * (head.t - t0)) ** 2
         vel = self._latest.get("gnss_vel")
         if vel is not None and abs(vel.t - t0) <= cfg.init_sync_s:

@@ -28,9 +28,6 @@ from .model import PSI, ProcessModel, StateLayout, U, V, X, Y
 TWO_PI = 2.0 * math.pi
 
 
-wrap = wrap_pi  # an angle wrapped to [-pi, pi) (``morvarid_common.angles``)
-
-
 class UpdateResult(NamedTuple):
     """Outcome of one measurement update."""
 
@@ -300,7 +297,7 @@ class HullEkf:
             P += Q
         psi = x.item(PSI)
         if not -math.pi <= psi < math.pi:
-            x[PSI] = wrap(psi)
+            x[PSI] = wrap_pi(psi)
         self.x = x
         if plain and kern is None:  # F P F^T + Q is symmetric only to rounding: make it exact
             P = P + P.T
@@ -333,7 +330,7 @@ class HullEkf:
         """
         nu = (np.asarray(z, dtype=float) - hx).tolist()
         for i in angle_rows:
-            nu[i] = wrap(nu[i])
+            nu[i] = wrap_pi(nu[i])
         if self._kern is not None:
             return self._kernel_update(H, np.asarray(R, dtype=float), nu, gate)
         L = H.dot(self.P)
@@ -398,7 +395,7 @@ class HullEkf:
         N = Kt.T.dot(Gt)
         psi = x.item(PSI)
         if not -math.pi <= psi < math.pi:
-            x[PSI] = wrap(psi)
+            x[PSI] = wrap_pi(psi)
         self.x = x
         P = N + N.T  # bitwise symmetric ...
         P += self.P  # ... and so is P + it (a new array: the old P is not touched)
@@ -543,7 +540,7 @@ class HullEkf:
         """Compass yaw (rad, ENU, 0 = East, CCW+); innovation wrapped."""
         if var is None:
             var = self.cfg.compass_sigma**2
-        nu = [wrap(yaw - self.x.item(PSI))]
+        nu = [wrap_pi(yaw - self.x.item(PSI))]
         if self._kern is not None:
             return self._kernel_update(self._H_head, self._diag_R(var), nu, self.cfg.gate_compass)
         # H = e_psi: L = H P is the psi row of P (a view), S = P[psi, psi] + var
@@ -643,7 +640,7 @@ class HullEkf:
 
     def reset_heading(self, yaw: float) -> None:
         """Forget the heading (variance back to pi^2, cross-covariances zeroed)."""
-        self.x[PSI] = wrap(yaw)
+        self.x[PSI] = wrap_pi(yaw)
         self._forget((PSI,), math.pi**2)
 
     def _forget(self, idx, var: float) -> None:

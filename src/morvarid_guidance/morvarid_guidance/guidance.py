@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 from morvarid_common.config import param
 from morvarid_model.params import HullParams, resolve_hull
 
@@ -31,7 +32,6 @@ from .laws import (
     search_ball_points,
     search_ball_thrusts,
     thrusts_to_wrench,
-    wrap,
 )
 from .path import KIND_CODES, TrackPath
 from .planner import Plan
@@ -418,7 +418,7 @@ class Guidance:
             law.set_crab(0.0)
             return
         for heading, crab in reversed(self._memory):
-            if abs(wrap(angle - heading)) < math.radians(20):
+            if abs(wrap_pi(angle - heading)) < math.radians(20):
                 law.set_crab(crab)
                 return
         law.set_crab(self._crab_for(angle))
@@ -436,7 +436,7 @@ class Guidance:
         its direction, and hands its own crab to the lead-in (same direction)."""
         tr = self.track
         first = tr.angle[min(self._n_transit, tr.n_pieces - 1)]
-        aligned = abs(wrap(float(tr.angle[proj.index]) - first)) < math.radians(1.0)
+        aligned = abs(wrap_pi(float(tr.angle[proj.index]) - first)) < math.radians(1.0)
         return -101 if aligned else -100
 
     # ------------------------------------------------------------------ update
@@ -522,7 +522,7 @@ class Guidance:
                 psi_d = self._law().heading(e, proj.angle, dt, adapt=adapt)
             else:  # turn: frozen state, crab along the arc from the drift estimate
                 crab = self._crab_for(proj.angle) if c.warm_start else 0.0
-                psi_d = wrap(proj.angle - crab - math.atan2(e, c.lookahead))
+                psi_d = wrap_pi(proj.angle - crab - math.atan2(e, c.lookahead))
             tau_r = self.heading_ctl.update(psi_d, psi, r, dt, r_d, ur, vr)
         out = GuidanceOutput(
             tau_u=float(tau_u),
@@ -553,13 +553,13 @@ class Guidance:
         if self._hold_inside:
             psi_d, u_d = self._hold_heading, 0.0
         else:
-            err = wrap(bearing - psi)
+            err = wrap_pi(bearing - psi)
             approach = min(c.hold_speed_max, c.hold_gain * max(0.0, d - c.hold_radius))
             if abs(err) <= math.radians(100) or d > c.hold_reverse_distance:
                 psi_d = bearing
                 u_d = approach * max(0.0, math.cos(err))
             else:  # close behind: back up to it, stern first
-                psi_d = wrap(bearing + math.pi)
+                psi_d = wrap_pi(bearing + math.pi)
                 u_d = -min(approach, 0.5 * c.hold_speed_max)
         ur, vr, uc, vc = self._relative(psi, u, v)
         tau_u = self.speed_ctl.update(u_d, u, dt, v, r, uc, vc)

@@ -13,13 +13,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 from morvarid_model.params import HullParams
 from morvarid_model.rates import tau, thrust_lines
-
-
-def wrap(a: float) -> float:
-    """Wrap an angle to [-pi, pi]."""
-    return math.remainder(a, 2.0 * math.pi)
 
 
 def _damp(x: float, d1: float, d2: float, d3: float) -> float:
@@ -29,7 +25,7 @@ def _damp(x: float, d1: float, d2: float, d3: float) -> float:
 # ---------------------------------------------------------------------- LOS family
 def los_heading(e: float, path_angle: float, lookahead: float) -> float:
     """Lookahead-based LOS: psi_d = pi_p - atan(e / Delta) (e + to port)."""
-    return wrap(path_angle - math.atan2(e, lookahead))
+    return wrap_pi(path_angle - math.atan2(e, lookahead))
 
 
 @dataclass
@@ -47,7 +43,7 @@ class ILOS:
             ee = e + self.sigma * self.e_int
             self.e_int += dt * d * e / (ee * ee + d * d)
             self.e_int = min(max(self.e_int, -self.int_max), self.int_max)
-        return wrap(path_angle - math.atan((e + self.sigma * self.e_int) / d))
+        return wrap_pi(path_angle - math.atan((e + self.sigma * self.e_int) / d))
 
     @property
     def crab(self) -> float:
@@ -74,7 +70,7 @@ class ALOS:
         if adapt and dt > 0:
             self.beta_hat += dt * self.gamma * d / math.sqrt(d * d + e * e) * e
             self.beta_hat = min(max(self.beta_hat, -self.beta_max), self.beta_max)
-        return wrap(path_angle - self.beta_hat - math.atan2(e, d))
+        return wrap_pi(path_angle - self.beta_hat - math.atan2(e, d))
 
     @property
     def crab(self) -> float:
@@ -186,7 +182,7 @@ def search_ball_thrusts(
     - "right" is e < 0 (e + to port); right of the path needs a turn to port, i.e. more
       starboard thrust (eq 4 with ENU signs).
     - |delta| is the angle between the desired direction (eq 13) and the path,
-      |wrap(delta - path_angle)|: delta itself is an absolute direction, so |delta|
+      |wrap_pi(delta - path_angle)|: delta itself is an absolute direction, so |delta|
       would be 180 deg on every East->West line.
     - the heading term restores the heading on both sides: with psi counter-clockwise,
       the term is -3 (psi - path_angle) in the port-turn difference. The printed right
@@ -197,8 +193,8 @@ def search_ball_thrusts(
     """
     side = 1.0 if e < 0.0 else -1.0
     z1 = g.k_z * abs(e)
-    ddeg = math.degrees(abs(wrap(delta - path_angle)))
-    psi_err = math.degrees(wrap(psi - path_angle))
+    ddeg = math.degrees(abs(wrap_pi(delta - path_angle)))
+    psi_err = math.degrees(wrap_pi(psi - path_angle))
     rate_err = math.degrees(r - r_ref)
     half_diff = g.force_unit * (
         side * (z1 + g.k_delta * ddeg) - g.k_psi * psi_err - g.k_r * rate_err
@@ -224,7 +220,7 @@ class HeadingGains:
 
 
 class HeadingController:
-    """tau_r = kp e_psi + ki int e_psi - kd (r - r_d) + ff, e_psi = wrap(psi_d - psi).
+    """tau_r = kp e_psi + ki int e_psi - kd (r - r_d) + ff, e_psi = wrap_pi(psi_d - psi).
 
     The hull of Table 2 (m22 > m11) has a destabilising Munk moment (m11 - m22) u v in
     eq 5; the model feed-forward cancels it with the estimated u, v, so the PID sees
@@ -252,7 +248,7 @@ class HeadingController:
         v: float = 0.0,
     ) -> float:
         g, h = self.g, self.hull
-        err = wrap(psi_d - psi)
+        err = wrap_pi(psi_d - psi)
         ff = 0.0
         if g.model_ff:
             ff = _damp(r_d, h.dr, h.dr2, h.dr3) - (h.m11 - h.m22) * u * v

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from morvarid_common.angles import wrap_pi as wrap
 from morvarid_guidance.laws import (
     ALOS,
     ILOS,
@@ -19,7 +20,6 @@ from morvarid_guidance.laws import (
     search_ball_points,
     search_ball_thrusts,
     thrusts_to_wrench,
-    wrap,
 )
 from morvarid_guidance.mixer import allocate
 from morvarid_guidance.path import KIND_CODES, TrackPath

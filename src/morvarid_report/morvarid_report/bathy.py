@@ -33,14 +33,9 @@ from morvarid_bathy import (
     vessel,
 )
 from morvarid_bathy import grid as gridmod
-from morvarid_bathy.georef import (
-    AttitudeSeries,
-    Geodesy,
-    PoseSeries,
-    roll_pitch_from_quaternion,
-    yaw_from_quaternion,
-)
+from morvarid_bathy.georef import AttitudeSeries, Geodesy, PoseSeries
 from morvarid_common import contract as C
+from morvarid_common.angles import roll_pitch_from_quaternion, yaw_from_quaternion
 from morvarid_common.timeutil import stamp_or_log_time as _stamp
 
 from morvarid_bag import bag as bagmod

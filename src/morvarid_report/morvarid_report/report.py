@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from morvarid_common import contract
+from morvarid_common.angles import wrap_pi, yaw_from_quaternion
 from morvarid_common.timeutil import stamp_or_log_time as _stamp
 
 from morvarid_bag import bag as bagmod
@@ -81,7 +82,7 @@ def _odom_rows(rows) -> Track | None:
     a = np.asarray(rows, dtype=float)
     order = np.argsort(a[:, 0], kind="stable")
     a = a[order]
-    psi = stats.yaw_from_quaternion(a[:, 3], a[:, 4], a[:, 5], a[:, 6])
+    psi = yaw_from_quaternion(a[:, 3], a[:, 4], a[:, 5], a[:, 6])
     return Track(a[:, 0], a[:, 1], a[:, 2], psi, a[:, 7], a[:, 8], a[:, 9])
 
 
@@ -355,7 +356,7 @@ def analyse(
         ty, _ = stats.interp_aligned(truth.t, truth.y, est.t, max_gap)
         tpsi, _ = stats.interp_angle(truth.t, truth.psi, est.t, max_gap)
         pos_err = np.where(okx, np.hypot(est.x - tx, est.y - ty), np.nan)
-        head_err = np.where(okx, np.degrees(stats.wrap_angle(est.psi - tpsi)), np.nan)
+        head_err = np.where(okx, np.degrees(wrap_pi(est.psi - tpsi)), np.nan)
     else:
         truth = None
         pos_err = head_err = None
@@ -535,7 +536,7 @@ def compare_estimates(a, b, max_gap: float = 0.5, windows=None, skip_s: float = 
     bpsi, _ = stats.interp_angle(eb.t, eb.psi, ea.t, max_gap)
     ok &= inside
     dpos = np.hypot(ea.x - bx, ea.y - by)
-    dhdg = np.abs(np.degrees(stats.wrap_angle(ea.psi - bpsi)))
+    dhdg = np.abs(np.degrees(wrap_pi(ea.psi - bpsi)))
 
     def summary(mask) -> dict:
         m = mask & ok

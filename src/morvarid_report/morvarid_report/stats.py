@@ -14,7 +14,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from morvarid_common import angles
 from morvarid_common.angles import wrap_pi
 
 
@@ -184,7 +183,7 @@ def lines_from_path(points, min_length: float = 20.0, angle_tol_deg: float = 0.5
     runs = []
     first = 0
     for i in range(1, len(legs) + 1):
-        if i == len(legs) or abs(_wrap(ang[i] - ang[first])) > tol:
+        if i == len(legs) or abs(wrap_pi(ang[i] - ang[first])) > tol:
             runs.append((first, i))  # legs first..i-1 -> points first..i
             first = i
     lines = []
@@ -197,15 +196,6 @@ def lines_from_path(points, min_length: float = 20.0, angle_tol_deg: float = 0.5
                 )
             )
     return lines
-
-
-def _wrap(a):
-    return wrap_pi(np.asarray(a))
-
-
-def wrap_angle(a):
-    """Wrap to [-pi, pi)."""
-    return _wrap(a)
 
 
 def along_cross(xy, line: SurveyLine):
@@ -237,7 +227,7 @@ def select_on_line(
     s, e = along_cross(xy, line)
     mask = (s >= lead_in) & (s <= line.length - lead_out) & (np.abs(e) <= corridor)
     if course is not None:
-        dpsi = np.abs(_wrap(np.asarray(course, dtype=float) - line.heading))
+        dpsi = np.abs(wrap_pi(np.asarray(course, dtype=float) - line.heading))
         mask &= dpsi <= heading_tol
     return mask
 
@@ -253,7 +243,7 @@ def course_over_ground(psi, u=None, v=None, min_speed: float = 0.1):
     u = np.asarray(u, dtype=float)
     v = np.asarray(v, dtype=float)
     crab = np.where(np.hypot(u, v) >= min_speed, np.arctan2(v, u), 0.0)
-    return _wrap(psi + crab)
+    return wrap_pi(psi + crab)
 
 
 # ---------------------------------------------------------------------------------------
@@ -287,10 +277,4 @@ def interp_angle(t_src, a_src, t_query, max_gap: float = 0.5):
     order = np.argsort(t_src, kind="stable")
     un = np.unwrap(np.asarray(a_src, dtype=float)[order])
     y, valid = interp_aligned(t_src[order], un, t_query, max_gap)
-    return np.where(valid, _wrap(y), np.nan), valid
-
-
-def yaw_from_quaternion(x, y, z, w):
-    """Yaw (rad, ENU, about z) of quaternions (arrays), REP-103."""
-    x, y, z, w = (np.asarray(a, dtype=float) for a in (x, y, z, w))
-    return angles.yaw_from_quaternion(x, y, z, w, atan2=np.arctan2)
+    return np.where(valid, wrap_pi(y), np.nan), valid

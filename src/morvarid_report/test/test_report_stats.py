@@ -108,13 +108,6 @@ def test_interp_aligned_refuses_gaps_and_extrapolation():
     assert ok[0] and abs(abs(a[0]) - math.pi) < 1e-9  # through +-pi, not through 0
 
 
-def test_yaw_from_quaternion():
-    for yaw in (-3.0, -1.0, 0.0, 0.5, 2.5):
-        assert stats.yaw_from_quaternion(0, 0, math.sin(yaw / 2), math.cos(yaw / 2)) == (
-            pytest.approx(yaw)
-        )
-
-
 def test_error_summary():
     s = stats.error_summary([3.0, -4.0])
     assert s.n == 2 and s.mean == -0.5 and s.rms == pytest.approx(math.sqrt(12.5))
