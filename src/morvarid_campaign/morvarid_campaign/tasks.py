@@ -30,17 +30,23 @@ def _num(x: Any) -> float:
     return NAN if x is None else float(x)
 
 
+def _line_metrics(true_rmse, est_rmse) -> dict:
+    """Per-line true RMSE, their worst and mean, the worst estimate RMSE (NaN lines left out)."""
+    rmse = [_num(v) for v in true_rmse]
+    finite = [v for v in rmse if math.isfinite(v)]
+    est = [v for v in map(_num, est_rmse) if math.isfinite(v)]
+    m = {f"rmse_line{k}": v for k, v in enumerate(rmse)}
+    m["rmse_max"] = max(finite) if finite else NAN
+    m["rmse_mean"] = sum(finite) / len(finite) if finite else NAN
+    m["est_rmse_max"] = max(est) if est else NAN
+    return m
+
+
 def closed_loop(args: dict, _out: Path) -> dict:  # simulated: results.SIMULATED_TASKS
     from morvarid_ekf.scenario import Scenario, run_scenario
 
     r = run_scenario(Scenario(**args))
-    rmse = [_num(v) for v in r["true_rmse"]]
-    finite = [v for v in rmse if math.isfinite(v)]
-    m = {f"rmse_line{k}": v for k, v in enumerate(rmse)}
-    m["rmse_max"] = max(finite) if finite else NAN
-    m["rmse_mean"] = sum(finite) / len(finite) if finite else NAN
-    est = [v for v in map(_num, r["est_rmse"]) if math.isfinite(v)]
-    m["est_rmse_max"] = max(est) if est else NAN
+    m = _line_metrics(r["true_rmse"], r["est_rmse"])
     fm = [abs(v) for v in map(_num, r["fixed_mean"]) if math.isfinite(v)]
     m["fixed_mean_absmax"] = max(fm) if fm else NAN
     m["ekf_pos_rms"] = _num(r.get("ekf_pos"))
@@ -56,7 +62,7 @@ def graph(args: dict, out: Path) -> dict:  # simulated: results.SIMULATED_TASKS
     import subprocess
     import sys
 
-    from morvarid_common.testing import allocate_domain_id
+    from morvarid_common.domains import allocate_domain_id
     from morvarid_report.report import analyse, load_run
 
     out.mkdir(parents=True, exist_ok=True)
@@ -80,13 +86,10 @@ def graph(args: dict, out: Path) -> dict:  # simulated: results.SIMULATED_TASKS
     if rc != 0:
         raise RuntimeError(f"morvarid launch sim exited {rc} (log {log_path})")
     rep = analyse(load_run(run_dir / "bag"))
-    rmse = [_num(ln.truth.rmse) if ln.truth is not None else NAN for ln in rep.lines]
-    finite = [v for v in rmse if math.isfinite(v)]
-    m = {f"rmse_line{k}": v for k, v in enumerate(rmse)}
-    m["rmse_max"] = max(finite) if finite else NAN
-    m["rmse_mean"] = sum(finite) / len(finite) if finite else NAN
-    est = [_num(ln.estimate.rmse) for ln in rep.lines]
-    m["est_rmse_max"] = max(est) if est else NAN
+    m = _line_metrics(
+        [ln.truth.rmse if ln.truth is not None else None for ln in rep.lines],
+        [ln.estimate.rmse for ln in rep.lines],
+    )
     pos = [_num(ln.position_error.rms) for ln in rep.lines if ln.position_error]
     m["ekf_pos_rms"] = max(pos) if pos else NAN
     return m

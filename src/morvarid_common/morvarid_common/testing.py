@@ -4,27 +4,19 @@
 device), ``NodeTestContext`` and ``NodeProcesses``; pytest fixtures are in
 ``morvarid_bringup.testing``.
 
-``allocate_domain_id()`` hands out a ROS_DOMAIN_ID no other test or run on this machine
-holds, by taking an exclusive ``fcntl`` lock on ``/tmp/morvarid-domain-locks/<id>``;
-the lock is released when the returned handle is closed or the process dies, so a
-crashed test never leaks its id. Used by the pytest fixtures in
-``morvarid_bringup.testing`` and by in-process node tests (``rclpy.init(context=ctx,
-domain_id=...)``).
+``allocate_domain_id`` (re-exported from ``morvarid_common.domains``) gives each test
+its own ROS_DOMAIN_ID.
 """
 
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import os
-import random
 import time
 import tty
 from pathlib import Path
 
-LOCK_DIR = Path(os.environ.get("MORVARID_DOMAIN_LOCK_DIR", "/tmp/morvarid-domain-locks"))
-# 0 is the default domain a user's own tools sit on; keep tests away from it.
-DOMAIN_RANGE = range(30, 102)
+from .domains import DOMAIN_RANGE, LOCK_DIR, DomainLease, allocate_domain_id  # noqa: F401
 
 
 def wait_for(pred, timeout: float = 10.0, step: float = 0.01) -> bool:
@@ -67,44 +59,6 @@ class FakePty:
         from .framing import with_checksum
 
         self.write("".join(with_checksum(p) + "\r\n" for p in payloads).encode())
-
-
-class DomainLease:
-    """A held ROS_DOMAIN_ID; ``close()`` (or garbage collection) releases it."""
-
-    def __init__(self, domain_id: int, fd: int):
-        self.domain_id = domain_id
-        self._fd = fd
-
-    def close(self) -> None:
-        if self._fd >= 0:
-            os.close(self._fd)
-            self._fd = -1
-
-    def __enter__(self) -> DomainLease:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        self.close()
-
-
-def allocate_domain_id() -> DomainLease:
-    """Lock and return a free ROS_DOMAIN_ID in 30..101."""
-    LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    ids = list(DOMAIN_RANGE)
-    random.shuffle(ids)
-    for domain_id in ids:
-        fd = os.open(LOCK_DIR / str(domain_id), os.O_CREAT | os.O_RDWR, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            continue
-        return DomainLease(domain_id, fd)
-    raise RuntimeError("no free ROS_DOMAIN_ID in 30..101: too many concurrent test runs")
 
 
 class NodeTestContext:
