@@ -13,7 +13,12 @@ NMEA_MAX_LENGTH = 80  # 82 characters including CR LF (NMEA 0183 v4.11, 5.3)
 _TERMINATORS = re.compile(rb"[\r\n\x00]+")
 _CUT = re.compile(rb"[\r\n\x00$!]")
 _START = re.compile(rb"[$!]")
-_TAG_BLOCK = re.compile(rb"\\([^\\$!]*)\\$")
+# A TAG block: backslash, content with no backslash or sentence start, backslash. One
+# pattern for both readers: the byte stream's (a block at the end of a prefix) and the
+# recorded line's (``split_tag_block``: a block at the start of a line).
+_TAG = r"\\([^\\$!]*)\\"
+_TAG_BLOCK = re.compile((_TAG + "$").encode())
+_TAG_AT_START = re.compile(_TAG)
 
 
 class Frame(NamedTuple):
@@ -233,14 +238,12 @@ def split_tag_block(text: str) -> TagBlock | None:
     """A recorded line that starts with a TAG block (``\\<code>:<value>[,...]*hh\\``,
     as ``tag_block`` writes it) -> its fields and the sentence after it; None when it
     has none, it is not closed, or its checksum is missing or wrong."""
-    if not text.startswith("\\"):
+    m = _TAG_AT_START.match(text)
+    if m is None:
         return None
-    end = text.find("\\", 1)
-    if end < 0:
-        return None
-    content = text[1:end]
+    content = m.group(1)
     star = content.rfind("*")
     if star < 0 or len(content) - star != 3:
         return None
     fields = parse_tag_block(content)
-    return None if fields is None else TagBlock(fields, text[end + 1 :])
+    return None if fields is None else TagBlock(fields, text[m.end() :])
