@@ -73,25 +73,27 @@ def line_statistics(
         y = y[sel]
         if frame == "fixed":
             y = y * fixed_sign(plan, k)
-        if y.size == 0:
-            nan = float("nan")
-            out.append(LineStats(k, ln.direction, 0, nan, nan, nan, nan, nan, nan))
-            continue
-        mean = float(y.mean())
-        out.append(
-            LineStats(
-                line=k,
-                direction=ln.direction,
-                n=int(y.size),
-                range=float(y.max() - y.min()),
-                min=float(y.min()),
-                max=float(y.max()),
-                mean=mean,
-                sd=float(np.sqrt(np.mean((y - mean) ** 2))),
-                rmse=float(np.sqrt(np.mean(y**2))),
-            )
-        )
+        out.append(LineStats(k, ln.direction, **offset_statistics(y)))
     return out
+
+
+def offset_statistics(y) -> dict:
+    """n, range, min, max, mean, SD (1/n) and RMSE (1/n) of signed offsets ``y`` (NaN
+    statistics when there are none): the paper's Table 3 columns, for every caller."""
+    y = np.asarray(y, dtype=float).ravel()
+    if y.size == 0:
+        nan = float("nan")
+        return dict(n=0, range=nan, min=nan, max=nan, mean=nan, sd=nan, rmse=nan)
+    mean = float(y.mean())
+    return dict(
+        n=int(y.size),
+        range=float(y.max() - y.min()),
+        min=float(y.min()),
+        max=float(y.max()),
+        mean=mean,
+        sd=float(np.sqrt(np.mean((y - mean) ** 2))),
+        rmse=float(np.sqrt(np.mean(y**2))),
+    )
 
 
 def turn_overshoot(xy: np.ndarray, plan: Plan) -> list[float]:

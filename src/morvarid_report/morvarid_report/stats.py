@@ -1,6 +1,6 @@
 """Per-line survey statistics of the paper (Table 3), as pure numpy functions.
 
-``line_stats`` delegates the arithmetic to ``morvarid_guidance.line_stats`` (one
+``line_stats`` takes the arithmetic from ``morvarid_guidance.line_stats`` (one
 implementation in the workspace); this module adds what the report needs around it:
 sample selection from a recorded track, line extraction from a recorded plan or path,
 time alignment of the EKF estimate with ground truth.
@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from morvarid_common.angles import wrap_pi
+from morvarid_guidance.line_stats import offset_statistics
 
 
 @dataclass(frozen=True)
@@ -42,29 +43,10 @@ class LineStats:
 
 
 def line_stats(e) -> LineStats:
-    """Range, min, max, mean, SD (1/n) and RMSE (1/n) of signed offsets ``e``.
-
-    The arithmetic is ``morvarid_guidance.line_stats.line_statistics`` (the guidance
-    package's Table 3 implementation, so the workspace has one): the offsets are handed
-    to it as positions on one zero-length East line (along-track 0, offset = e), with
-    every sample assigned to that line; the report does its own sample selection
-    (``select_on_line``) beforehand. Non-finite offsets are dropped first.
-    """
-    from types import SimpleNamespace
-
-    from morvarid_guidance.line_stats import line_statistics
-
+    """Range, min, max, mean, SD (1/n) and RMSE (1/n) of signed offsets ``e``
+    (``morvarid_guidance.line_stats.offset_statistics``); non-finite offsets dropped."""
     e = np.asarray(e, dtype=float).ravel()
-    e = e[np.isfinite(e)]
-    one_line = SimpleNamespace(
-        line_spacing=0.0,
-        lines=[SimpleNamespace(heading=0.0, start=(0.0, 0.0), length=0.0, direction="")],
-    )
-    xy = np.column_stack([np.zeros(e.size), e])
-    (s,) = line_statistics(
-        xy, one_line, line_of_sample=np.zeros(e.size, dtype=int), skip_start=0.0, skip_end=0.0
-    )
-    return LineStats(s.n, s.range, s.min, s.max, s.mean, s.sd, s.rmse)
+    return LineStats(**offset_statistics(e[np.isfinite(e)]))
 
 
 @dataclass(frozen=True)
