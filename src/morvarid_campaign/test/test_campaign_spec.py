@@ -119,3 +119,15 @@ def test_load_spec_reports_bad_files(tmp_path):
     bad.write_text("sweep: [unclosed\n")
     with pytest.raises(SpecError, match="not valid YAML"):
         load_spec(bad)
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted(
+        (__import__("pathlib").Path(__file__).parents[3] / "bench" / "campaigns").glob("*.yaml")
+    ),
+    ids=lambda p: p.name,
+)
+def test_every_committed_campaign_spec_loads_and_expands(path):
+    pts = expand(load_spec(path))
+    assert pts and len({p.id for p in pts}) == len(pts)
