@@ -29,14 +29,15 @@ MANOEUVRE = {
     "du3": "speed steps (steady runs at several speeds)",
     "m22": "a 20/20 zig-zag (sway accelerations)",
     "dv": "a 20/20 zig-zag (sway speed)",
-    "dv2": "a 20/20 zig-zag and turning circles (large sway speeds)",
-    "dv3": "a 20/20 zig-zag and turning circles (large sway speeds)",
+    "dv2": "larger sway speeds than the thrusters make (else hold it: --fix)",
+    "dv3": "larger sway speeds than the thrusters make (else hold it: --fix)",
     "m33": "a 20/20 zig-zag (yaw accelerations)",
     "dr": "a 20/20 zig-zag and turning circles both ways",
-    "dr2": "turning circles both ways at two or more rates",
-    "dr3": "turning circles both ways at two or more rates",
-    "dvr": "a 20/20 zig-zag (sway-yaw coupling)",
-    "drv": "a 20/20 zig-zag (sway-yaw coupling)",
+    "dr2": "turning circles both ways at two or more rates (else hold it: --fix)",
+    "dr3": "turning circles both ways at two or more rates (else hold it: --fix)",
+    "dvr": "a pivot turn (thrust opposite on the two sides: yaw with no Coriolis force "
+    "m11 u r to hide Y_r) and turning circles at a second speed",
+    "drv": "a pivot turn and turning circles at a second speed (sway-yaw coupling)",
     "misalignment": "straight runs on opposite headings",
     "gain_diff": "straight runs on opposite headings",
     "current_east": "straight runs on opposite headings",
@@ -53,10 +54,17 @@ class Spec:
     model: str = "diagonal"
     current: bool = False
     base: HullParams = MORVARID
+    fixed: tuple[str, ...] = ()  # hull terms held at the base's values (not estimated)
+
+    def __post_init__(self):
+        bad = set(self.fixed) - set(HULL_NAMES + COUPLED_NAMES)
+        if bad:
+            raise ValueError(f"only hull terms can be fixed, not {sorted(bad)}")
 
     @property
     def names(self) -> tuple[str, ...]:
         n = HULL_NAMES + (COUPLED_NAMES if self.model == "coupled" else ()) + THRUST_NAMES
+        n = tuple(x for x in n if x not in self.fixed)
         return n + (CURRENT_NAMES if self.current else ())
 
     def scale(self) -> np.ndarray:
@@ -177,6 +185,9 @@ def equation_error(spec: Spec, series: list[Series], thrusters: ThrusterParams) 
         }  # fmt: skip
         rows = [np.column_stack([cols[n][a] for n in names]) for a in range(3)]
         rr = [T, z, (ts - tp) * 0.5 * b.thruster_sep]
+        for n in spec.fixed:  # a held term is known: its force moves to the right side
+            if n in HULL_NAMES or spec.model == "coupled":
+                rr = [rr[a] - getattr(b, n) * cols[n][a] for a in range(3)]
         for a, m in enumerate((b.m11, b.m22, b.m33)):
             blocks.append(rows[a] / m)
             rhs.append(rr[a] / m)
@@ -261,6 +272,27 @@ def _tolerance(names, theta, scale) -> np.ndarray:
     return np.array(out)
 
 
+def _held_cov(spec: Spec, seg: Segments, theta, Jd, Hinv, sigma: float) -> np.ndarray:
+    """Covariance (z units) the held terms add to the estimated ones: each held at its
+    base value with a relative sigma ``sigma``, through the fit's
+    sensitivity dz/dz_held = -H^-1 J' J_held (the data Jacobian of the held columns)."""
+    full = replace(spec, fixed=())
+    th = full.start()
+    for i, n in enumerate(spec.names):
+        th[full.names.index(n)] = theta[i]
+    sc_f = full.scale()
+    idx = [full.names.index(n) for n in spec.fixed]
+    z = th / sc_f
+    h = 1e-5
+    stack = np.vstack([z + h * np.eye(len(z))[idx], z - h * np.eye(len(z))[idx]])
+    pred = simulate(full, stack * sc_f, seg.x0, seg.thrust, seg.dt)[:, :, 1:, :]
+    r = ((pred - seg.states[None, :, 1:, :]) / SIGMA).reshape(len(stack), -1)
+    Jh = (r[: len(idx)] - r[len(idx) :]).T / (2 * h)
+    sig = sigma * np.abs(th[idx]) / sc_f[idx]
+    S = -Hinv @ (Jd.T @ Jh)
+    return (S * sig**2) @ S.T
+
+
 def output_error(
     spec: Spec,
     series: list[Series],
@@ -270,8 +302,10 @@ def output_error(
     thrusters: ThrusterParams = THRUSTERS_150N,
     first_guess: np.ndarray | None = None,
     max_nfev: int = 60,
+    held_sigma: float = 0.5,
 ) -> Result:
-    """Fit the simulated segments to the recorded ones (see the module text)."""
+    """Fit the simulated segments to the recorded ones (see the module text); the
+    ``spec.fixed`` terms held with a relative uncertainty ``held_sigma``."""
     from scipy.optimize import least_squares
 
     seg = segments(series, segment, thrusters)
@@ -329,9 +363,12 @@ def output_error(
     B = g.T @ g * (S / max(1, S - 1))
     cov = np.maximum(s2 * Hi, Hi @ B @ Hi)
     cov = 0.5 * (cov + cov.T)
-    se_z = np.sqrt(np.maximum(np.diag(cov), 0.0))
     Ai = np.linalg.pinv(A, rcond=1e-12)
     cov_d = np.maximum(s2 * Ai, Ai @ B @ Ai)
+    if spec.fixed and held_sigma > 0:  # the held terms' uncertainty, carried on
+        cov = cov + _held_cov(spec, seg, z * sc, Jd, Hi, held_sigma)
+        cov_d = cov_d + _held_cov(spec, seg, z * sc, Jd, Ai, held_sigma)
+    se_z = np.sqrt(np.maximum(np.diag(cov), 0.0))
     data_se = np.sqrt(np.maximum(np.diag(cov_d), 0.0)) * sc
     d = np.where(se_z > 0, se_z, 1.0)
     corr = cov / np.outer(d, d)

@@ -45,6 +45,7 @@ def result_dict(res: Result, bags: list[str], simulated: bool) -> dict:
             "model": res.spec.model,
             "segments": res.segments,
             "parameters": params,
+            "held": {n: float(getattr(res.spec.base, n)) for n in res.spec.fixed},
             "correlation": {
                 "names": list(res.names),
                 "matrix": np.round(res.corr, 3).tolist(),
@@ -81,6 +82,9 @@ def report_lines(res: Result) -> list[str]:
         out.append("manoeuvres that would: " + "; ".join(res.suggestions()))
     else:
         out.append("every parameter identified")
+    if res.spec.fixed:
+        out.append("held at the default hull's values (not estimated): "
+                   + ", ".join(f"{n} {getattr(res.spec.base, n):.5g}" for n in res.spec.fixed))  # fmt: skip
     return out
 
 
@@ -109,6 +113,20 @@ def main(argv=None) -> int:
         default=2.0,
         help="Savitzky-Golay window (s) for odometry states (0: none; truth: none)",
     )
+    ap.add_argument(
+        "--fix",
+        default="",
+        metavar="TERMS",
+        help="hull terms held at the default hull's values, comma separated (e.g. "
+        "dv2,dv3,dr2,dr3: what no manoeuvre of the boat pins)",
+    )
+    ap.add_argument(
+        "--held-sigma",
+        type=float,
+        default=0.5,
+        help="relative uncertainty of the --fix terms, carried into the others' standard "
+        "errors (default 0.5)",
+    )
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
     a = ap.parse_args(argv)
     try:
@@ -117,9 +135,11 @@ def main(argv=None) -> int:
                   for s in series]  # fmt: skip
         from morvarid_model.params import MORVARID, MORVARID_COUPLED
 
-        spec = Spec(model=a.model, current=a.current,
+        fixed = tuple(x.strip() for x in a.fix.split(",") if x.strip())
+        spec = Spec(model=a.model, current=a.current, fixed=fixed,
                     base=MORVARID_COUPLED if a.model == "coupled" else MORVARID)  # fmt: skip
-        res = output_error(spec, series, segment=a.segment, prior=a.prior)
+        res = output_error(spec, series, segment=a.segment, prior=a.prior,
+                           held_sigma=a.held_sigma)  # fmt: skip
     except (ValueError, OSError, BagError) as exc:
         print(f"morvarid identify: {exc}", file=sys.stderr)
         return 1

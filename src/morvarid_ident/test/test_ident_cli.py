@@ -78,3 +78,25 @@ def test_identify_bad_bag_is_a_clear_error(tmp_path, capsys):
     assert morvarid(["identify", str(tmp_path / "none"), "--out", str(tmp_path / "h.yaml")]) == 1
     assert "morvarid identify:" in capsys.readouterr().err
     assert morvarid(["resim", str(tmp_path / "none")]) == 1
+
+
+def test_identify_fix_holds_terms_and_carries_their_uncertainty(short_bag, tmp_path, capsys):
+    out, free = tmp_path / "held.yaml", tmp_path / "free.yaml"
+    assert morvarid(["identify", str(short_bag), "--out", str(out), "--fix", "dv3,dr3"]) == 0
+    assert "held at the default hull's values" in capsys.readouterr().out
+    doc = yaml.safe_load(out.read_text())
+    ident = doc["identification"]
+    assert set(ident["held"]) == {"dv3", "dr3"}
+    assert not {"dv3", "dr3"} & set(ident["parameters"])
+    hull = resolve_hull(str(out))
+    from morvarid_model.params import MORVARID
+
+    assert (hull.dv3, hull.dr3) == (MORVARID.dv3, MORVARID.dr3)  # held: the default's
+    # held with a 50 % sigma: dr's standard error is larger than with dr3 taken as known
+    assert morvarid(["identify", str(short_bag), "--out", str(free), "--fix", "dv3,dr3",
+                     "--held-sigma", "0"]) == 0  # fmt: skip
+    capsys.readouterr()
+    tight = yaml.safe_load(free.read_text())["identification"]["parameters"]["dr"]["se"]
+    assert ident["parameters"]["dr"]["se"] > tight > 0
+    assert morvarid(["identify", str(short_bag), "--out", str(out), "--fix", "gain_diff"]) == 1
+    assert "only hull terms can be fixed" in capsys.readouterr().err
