@@ -31,6 +31,9 @@ class Series:
     source: str  # the topic the states came from
     simulated: bool
     name: str = ""
+    # the recorded commands as they came, (m, 3) [t, port, stbd] (each the latest of its
+    # side at t): ``series_thrust`` steps the thruster lag through them exactly
+    events: np.ndarray | None = None
 
     @property
     def dt(self) -> float:
@@ -102,7 +105,13 @@ def read_bag(path, source: str = "auto", rate: float = 10.0) -> Series:
         return c[np.clip(i, 0, len(c) - 1), 1]
 
     cmd = np.column_stack([held(cp), held(cs)])
-    return Series(t, states, cmd, topic, simulated, str(path))
+    te = np.union1d(cp[:, 0], cs[:, 0])
+
+    def latest(c):
+        return c[np.clip(np.searchsorted(c[:, 0], te, side="right") - 1, 0, len(c) - 1), 1]
+
+    events = np.column_stack([te, latest(cp), latest(cs)])
+    return Series(t, states, cmd, topic, simulated, str(path), events)
 
 
 def actual_thrust(cmd: np.ndarray, dt: float, thrusters: ThrusterParams = THRUSTERS_150N):
@@ -112,6 +121,37 @@ def actual_thrust(cmd: np.ndarray, dt: float, thrusters: ThrusterParams = THRUST
     for k, (p, s) in enumerate(cmd):
         th.step(float(p), float(s), dt)
         out[k] = th.mean_port, th.mean_stbd
+    return out
+
+
+def series_thrust(series: Series, thrusters: ThrusterParams = THRUSTERS_150N) -> np.ndarray:
+    """Mean actual thrust (n, 2) over each grid step of a series (gains 1).
+
+    With the recorded command events, the lag is stepped through each command from its
+    own log time (a command held from its arrival until the next, however they fall on
+    the grid: the mixer publishes at 20-50 Hz on a 10 Hz grid); before the first event
+    the first command. Without events (a hand-made series): ``actual_thrust`` of the
+    grid's held commands.
+    """
+    ev = series.events
+    if ev is None or len(ev) == 0:
+        return actual_thrust(series.cmd, series.dt, thrusters)
+    th = Thrusters(replace(thrusters, gain_port=1.0, gain_stbd=1.0, misalignment=0.0))
+    t = series.t
+    out = np.empty((len(t), 2))
+    j = max(0, int(np.searchsorted(ev[:, 0], t[0], side="right")) - 1)
+    for k in range(len(t)):
+        a, b = t[k], t[k] + series.dt
+        acc_p = acc_s = 0.0
+        while a < b - 1e-12:
+            while j + 1 < len(ev) and ev[j + 1, 0] <= a + 1e-12:
+                j += 1  # ev[j]: the latest command at or before a
+            e = min(b, ev[j + 1, 0]) if j + 1 < len(ev) else b
+            th.step(float(ev[j, 1]), float(ev[j, 2]), e - a)
+            acc_p += th.mean_port * (e - a)
+            acc_s += th.mean_stbd * (e - a)
+            a = e
+        out[k] = acc_p / series.dt, acc_s / series.dt
     return out
 
 

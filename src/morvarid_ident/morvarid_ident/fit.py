@@ -15,7 +15,7 @@ from morvarid_model.params import MORVARID, HullParams
 from morvarid_model.rates import ThrustLines, deriv_array, hull_coeffs, tau
 from morvarid_model.thrusters import THRUSTERS_150N, ThrusterParams
 
-from .data import Series, actual_thrust
+from .data import Series, series_thrust
 
 HULL_NAMES = ("m11", "m22", "m33", "du", "du2", "du3", "dv", "dv2", "dv3", "dr", "dr2", "dr3")
 COUPLED_NAMES = ("dvr", "drv")
@@ -45,6 +45,8 @@ MANOEUVRE = {
 }
 # state weights of the output error: 1 / (a typical error) of x, y, psi, u, v, r
 SIGMA = np.array([0.5, 0.5, 0.02, 0.02, 0.02, 0.005])
+# weight of the zero prior on a segment's start offset (SIGMA units: sigma 10 SIGMA)
+START_PRIOR = 0.1
 
 
 @dataclass(frozen=True)
@@ -112,15 +114,15 @@ def _lanes(spec: Spec, theta: np.ndarray):
 def simulate(spec: Spec, theta: np.ndarray, x0: np.ndarray, thrust: np.ndarray, dt: float):
     """Open-loop eq 2 + 4 + 5 for L parameter sets and S starts at once.
 
-    ``theta`` (L, p), ``x0`` (S, 6), ``thrust`` (S, n, 2) the nominal actual thrust per
+    ``theta`` (L, p), ``x0`` (S, 6) or per lane (L, S, 6), ``thrust`` (S, n, 2) the nominal actual thrust per
     step; returns (L, S, n + 1, 6) states (RK4 at ``dt``, ``hull_sim.rk4_rates``).
     """
     theta = np.atleast_2d(theta)
     k, lines, gp, gs, ce, cn = _lanes(spec, theta)
     L, (S, n, _) = theta.shape[0], thrust.shape
-    s = [np.broadcast_to(x0[:, j], (L, S)).astype(float) for j in range(6)]
+    s = [np.broadcast_to(x0[..., j], (L, S)).astype(float) for j in range(6)]
     out = np.empty((L, S, n + 1, 6))
-    out[:, :, 0] = x0[None]
+    out[:, :, 0] = x0
     for j in range(n):
         fu, fv, fr = tau(gp * thrust[None, :, j, 0], gs * thrust[None, :, j, 1], lines)
         s = rk4_rates(s, fu, fv, fr, ce, cn, dt, k, deriv=deriv_array)
@@ -146,7 +148,7 @@ def segments(series: list[Series], length: float, thrusters: ThrusterParams) -> 
     n = max(2, int(round(length / dt)))
     x0, th, st = [], [], []
     for s in series:
-        tn = actual_thrust(s.cmd, dt, thrusters)
+        tn = series_thrust(s, thrusters)
         for i0 in range(0, len(s.t) - n - 1, n):
             x0.append(s.states[i0])
             th.append(tn[i0 : i0 + n])
@@ -166,7 +168,7 @@ def equation_error(spec: Spec, series: list[Series], thrusters: ThrusterParams) 
     blocks, rhs = [], []
     for s in series:
         dt = s.dt
-        tn = actual_thrust(s.cmd, dt, thrusters)
+        tn = series_thrust(s, thrusters)
         tn = 0.5 * (tn + np.vstack([tn[:1], tn[:-1]]))  # the thrust about each sample
         tp, ts = tn[:, 0], tn[:, 1]
         T = tp + ts
@@ -272,7 +274,7 @@ def _tolerance(names, theta, scale) -> np.ndarray:
     return np.array(out)
 
 
-def _held_cov(spec: Spec, seg: Segments, theta, Jd, Hinv, sigma: float) -> np.ndarray:
+def _held_cov(spec: Spec, seg: Segments, theta, Jd, Hinv, sigma: float, w) -> np.ndarray:
     """Covariance (z units) the held terms add to the estimated ones: each held at its
     base value with a relative sigma ``sigma``, through the fit's
     sensitivity dz/dz_held = -H^-1 J' J_held (the data Jacobian of the held columns)."""
@@ -285,7 +287,8 @@ def _held_cov(spec: Spec, seg: Segments, theta, Jd, Hinv, sigma: float) -> np.nd
     z = th / sc_f
     h = 1e-5
     stack = np.vstack([z + h * np.eye(len(z))[idx], z - h * np.eye(len(z))[idx]])
-    pred = simulate(full, stack * sc_f, seg.x0, seg.thrust, seg.dt)[:, :, 1:, :]
+    x0 = seg.x0 + (w.reshape(-1, 6) * SIGMA if len(w) else 0.0)
+    pred = simulate(full, stack * sc_f, x0, seg.thrust, seg.dt)[:, :, 1:, :]
     r = ((pred - seg.states[None, :, 1:, :]) / SIGMA).reshape(len(stack), -1)
     Jh = (r[: len(idx)] - r[len(idx) :]).T / (2 * h)
     sig = sigma * np.abs(th[idx]) / sc_f[idx]
@@ -303,9 +306,11 @@ def output_error(
     first_guess: np.ndarray | None = None,
     max_nfev: int = 60,
     held_sigma: float = 0.5,
+    free_start: bool = False,
 ) -> Result:
     """Fit the simulated segments to the recorded ones (see the module text); the
-    ``spec.fixed`` terms held with a relative uncertainty ``held_sigma``."""
+    ``spec.fixed`` terms held with a relative uncertainty ``held_sigma``; with
+    ``free_start`` each segment's start state is estimated too (EKF states)."""
     from scipy.optimize import least_squares
 
     seg = segments(series, segment, thrusters)
@@ -318,56 +323,73 @@ def output_error(
                         for n in spec.names])  # fmt: skip
     meas = seg.states[:, 1:, :]
     h = 1e-5
+    S = seg.x0.shape[0]
+    q = 6 * S if free_start else 0  # the segments' start offsets, in SIGMA units
+    w_start = np.full(q, START_PRIOR)
+    eye6 = np.eye(6)
 
-    def resid(z_lanes):
-        pred = simulate(spec, z_lanes * sc, seg.x0, seg.thrust, seg.dt)[:, :, 1:, :]
-        r = (pred - meas[None]) / SIGMA
-        return r.reshape(len(z_lanes), -1)
+    def resid(zf):
+        z, w = zf[:p], zf[p:].reshape(-1, 6)
+        x0 = seg.x0 + (w * SIGMA if q else 0.0)
+        zs = [z, *(z + h * np.eye(p)), *(z - h * np.eye(p))]
+        x0s = [x0] * len(zs)
+        if q:  # one lane per start component moves it in every segment (each its own)
+            zs += [z] * 12
+            x0s += [x0 + sg * h * eye6[c] * SIGMA for sg in (1, -1) for c in range(6)]
+        pred = simulate(spec, np.array(zs) * sc, np.array(x0s), seg.thrust, seg.dt)
+        r = (pred[:, :, 1:, :] - meas[None]) / SIGMA
+        return r.reshape(len(zs), -1)
 
     cache: dict = {}
 
-    def lanes(z):
-        key = z.tobytes()
+    def lanes(zf):
+        key = zf.tobytes()
         if key not in cache:
             cache.clear()
-            stack = np.vstack([z, z + h * np.eye(p), z - h * np.eye(p)])
-            cache[key] = resid(stack)
+            r = resid(zf)
+            jd = (r[1 : p + 1] - r[p + 1 : 2 * p + 1]).T / (2 * h)
+            if q:
+                dw = (r[2 * p + 1 : 2 * p + 7] - r[2 * p + 7 :]) / (2 * h)  # (6, N)
+                jw = np.zeros((S, dw.shape[1] // S, S, 6))
+                blocks = dw.reshape(6, S, -1).transpose(1, 2, 0)  # (S, rows, 6)
+                jw[np.arange(S), :, np.arange(S), :] = blocks
+                jd = np.hstack([jd, jw.reshape(dw.shape[1], q)])
+            cache[key] = (r[0], jd)
         return cache[key]
 
-    def fun(z):
-        rd = lanes(z)[0]
-        return np.concatenate([rd, w_prior * (z - z_prior)])
+    def fun(zf):
+        return np.concatenate([lanes(zf)[0], w_prior * (zf[:p] - z_prior), w_start * zf[p:]])
 
-    def jac(z):
-        r = lanes(z)
-        jd = (r[1 : p + 1] - r[p + 1 :]).T / (2 * h)
-        return np.vstack([jd, np.diag(w_prior)])
+    def jac(zf):
+        jd = lanes(zf)[1]
+        return np.vstack([jd, np.diag(np.concatenate([w_prior, w_start]))])
 
-    z0 = np.maximum(theta0 / sc, lo / sc + 1e-9)
-    sol = least_squares(fun, z0, jac=jac, bounds=(lo / sc, np.inf), x_scale=1.0,
+    z0 = np.concatenate([np.maximum(theta0 / sc, lo / sc + 1e-9), np.zeros(q)])
+    lo_f = np.concatenate([lo / sc, np.full(q, -np.inf)])
+    sol = least_squares(fun, z0, jac=jac, bounds=(lo_f, np.inf), x_scale=1.0,
                         max_nfev=max_nfev, method="trf")  # fmt: skip
-    z = sol.x
-    r_all = lanes(z)
-    rd = r_all[0]
-    Jd = (r_all[1 : p + 1] - r_all[p + 1 :]).T / (2 * h)
+    zf = sol.x
+    z = zf[:p]
+    rd, Jf = lanes(zf)
+    Jd = Jf[:, :p]
     n_res = rd.size
-    s2 = float(rd @ rd) / max(1, n_res - p)
-    A = Jd.T @ Jd
-    H = A + np.diag(w_prior**2)
+    s2 = float(rd @ rd) / max(1, n_res - p - q)
+    A = Jf.T @ Jf + np.diag(np.concatenate([np.zeros(p), w_start**2]))
+    H = A + np.diag(np.concatenate([w_prior**2, np.zeros(q)]))
     Hi = np.linalg.pinv(H)
     # segment-clustered sandwich: residuals of one segment are one correlated block
-    S = seg.x0.shape[0]
     per = rd.reshape(S, -1)
-    Jseg = Jd.reshape(S, -1, p)
+    Jseg = Jf.reshape(S, -1, p + q)
     g = np.einsum("sn,snp->sp", per, Jseg)
     B = g.T @ g * (S / max(1, S - 1))
     cov = np.maximum(s2 * Hi, Hi @ B @ Hi)
-    cov = 0.5 * (cov + cov.T)
     Ai = np.linalg.pinv(A, rcond=1e-12)
     cov_d = np.maximum(s2 * Ai, Ai @ B @ Ai)
     if spec.fixed and held_sigma > 0:  # the held terms' uncertainty, carried on
-        cov = cov + _held_cov(spec, seg, z * sc, Jd, Hi, held_sigma)
-        cov_d = cov_d + _held_cov(spec, seg, z * sc, Jd, Ai, held_sigma)
+        cov = cov + _held_cov(spec, seg, z * sc, Jf, Hi, held_sigma, zf[p:])
+        cov_d = cov_d + _held_cov(spec, seg, z * sc, Jf, Ai, held_sigma, zf[p:])
+    cov, cov_d = cov[:p, :p], cov_d[:p, :p]  # the hull's (the starts marginalised)
+    cov = 0.5 * (cov + cov.T)
     se_z = np.sqrt(np.maximum(np.diag(cov), 0.0))
     data_se = np.sqrt(np.maximum(np.diag(cov_d), 0.0)) * sc
     d = np.where(se_z > 0, se_z, 1.0)

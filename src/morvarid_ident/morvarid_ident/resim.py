@@ -17,7 +17,7 @@ import numpy as np
 from morvarid_bag.bag import BagError
 from morvarid_model.params import MORVARID, HullParams, load_hull_file
 
-from .data import Series, actual_thrust, read_bag
+from .data import Series, read_bag, series_thrust
 from .fit import Spec, simulate
 
 TIMES = (30.0, 60.0, 120.0)
@@ -49,7 +49,7 @@ def resim(series: Series, hull: HullParams = MORVARID, misalignment=0.0, gains=(
             "current_east": current[0], "current_north": current[1]}  # fmt: skip
     for n, v in vals.items():
         theta[spec.names.index(n)] = v
-    thrust = actual_thrust(series.cmd, series.dt) * (0.5 * (gains[0] + gains[1]))
+    thrust = series_thrust(series) * (0.5 * (gains[0] + gains[1]))
     return simulate(spec, theta[None], series.states[:1], thrust[None, :-1], series.dt)[0, 0]
 
 

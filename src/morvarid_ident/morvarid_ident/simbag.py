@@ -112,8 +112,9 @@ def write_bag(
             if truth:
                 w.write("/" + contract.SIM_GROUND_TRUTH, ns + 1000,
                         ser(odometry(tt, *states[i]), ODOM))  # fmt: skip
-            w.write("/" + contract.THRUSTER_PORT, ns + 2_000_000, float64_msg(cmd[i, 0]))
-            w.write("/" + contract.THRUSTER_STBD, ns + 2_000_000, float64_msg(cmd[i, 1]))
+            # the command applied from t on (as the simulator did), logged at t
+            w.write("/" + contract.THRUSTER_PORT, ns, float64_msg(cmd[i, 0]))
+            w.write("/" + contract.THRUSTER_STBD, ns, float64_msg(cmd[i, 1]))
 
 
 def truth_meta(hull: HullParams, thrusters: ThrusterParams, env: EnvironmentParams | None):
