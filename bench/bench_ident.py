@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import yaml
@@ -29,6 +30,9 @@ from morvarid_ident.resim import divergence, resim
 from morvarid_model.params import MORVARID, MORVARID_COUPLED
 
 from morvarid_ident import scenarios as sc
+from morvarid_ident import simbag
+
+HELD = ("dv2", "dv3", "dr2", "dr3")  # what no manoeuvre of these thrusters pins
 
 
 def table(res, truth) -> tuple[int, int, int]:
@@ -69,6 +73,8 @@ def main() -> None:
         ("validation", "validation", sc.TRUE_DIAGONAL),
         ("coupled_excitation", "excitation", sc.TRUE_COUPLED),
         ("coupled_validation", "validation", sc.TRUE_COUPLED),
+        ("coupled_excitation2", "coupled_excitation", sc.TRUE_COUPLED),
+        ("calm_validation", "calm_validation", sc.TRUE_DIAGONAL),
         ("misaligned", "misaligned_survey", sc.TRUE_DIAGONAL),
         ("zigzag_mission", "zigzag_mission", sc.TRUE_DIAGONAL),
         ("circles_mission", "circles_mission", sc.TRUE_DIAGONAL),
@@ -83,6 +89,12 @@ def main() -> None:
         ("excitation, diagonal hull", "excitation", Spec(), truth_of(sc.TRUE_DIAGONAL)),
         ("excitation, coupled hull (--model coupled)", "coupled_excitation",
          Spec(model="coupled", base=MORVARID_COUPLED), truth_of(sc.TRUE_COUPLED)),
+        ("coupled hull, excitation + circles at 100 N + pivot turn (--model coupled)",
+         "coupled_excitation2", Spec(model="coupled", base=MORVARID_COUPLED),
+         truth_of(sc.TRUE_COUPLED)),
+        ("the same, --fix dv2,dv3,dr2,dr3 (held at the defaults, 10-30 % off the truth)",
+         "coupled_excitation2:held", Spec(model="coupled", base=MORVARID_COUPLED, fixed=HELD),
+         truth_of(sc.TRUE_COUPLED)),
         ("survey, 2 deg misalignment, 0.15 m/s cross current (--current)", "misaligned",
          Spec(current=True), truth_of(sc.TRUE_DIAGONAL, math.radians(2.0), (0.0, -0.15))),
     )  # fmt: skip
@@ -96,7 +108,7 @@ def main() -> None:
     )
     for title, bag, spec, truth in cases:
         t0 = time.perf_counter()
-        res = output_error(spec, [bags[b] for b in bag.split("+")])
+        res = output_error(spec, [bags[b] for b in bag.split(":")[0].split("+")])
         fits[bag] = res
         print(f"\n== {title}: {res.segments} segments, {res.nfev} evaluations, "
               f"{time.perf_counter() - t0:.1f} s, condition {res.condition:.3g}")  # fmt: skip
@@ -109,18 +121,37 @@ def main() -> None:
           f"({r.current[0]:+.4f}, {r.current[1]:+.4f}) m/s (true (0, -0.15), error "
           f"{math.hypot(r.current[0], r.current[1] + 0.15):.4f} m/s)")  # fmt: skip
 
-    print("\n== resim of the validation manoeuvre (not the one identified from), open loop")
-    for label, bag, res, default in (
-        ("diagonal", "validation", fits["excitation"], MORVARID),
-        ("coupled", "coupled_validation", fits["coupled_excitation"], MORVARID),
+    print("\n== resim of the validation manoeuvre (not the one identified from), open loop;"
+          " 'true' = the true hull itself (the floor the unmodelled sea sets)")  # fmt: skip
+    for label, bag, res, true in (
+        ("diagonal, sea", "validation", fits["excitation"], sc.TRUE_DIAGONAL),
+        ("diagonal, calm", "calm_validation", fits["excitation"], sc.TRUE_DIAGONAL),
+        ("coupled, sea", "coupled_validation", fits["coupled_excitation"], sc.TRUE_COUPLED),
     ):
         s = bags[bag]
         d_id = divergence(s, resim(s, res.hull, res.misalignment, res.gains))
-        d_def = divergence(s, resim(s, default))
+        d_def = divergence(s, resim(s, MORVARID))
+        d_true = divergence(s, resim(s, true))
+        d_hull = divergence(s, resim(s, res.hull))  # eq 5's parameters, thrusters exact
         for t in d_id:
             ratio = d_def[t]["position_m"] / max(d_id[t]["position_m"], 1e-9)
             print(f"  {label} true hull, {t:4.0f} s: identified {d_id[t]['position_m']:7.2f} m, "
-                  f"default {d_def[t]['position_m']:7.2f} m ({ratio:.0f}x)")  # fmt: skip
+                  f"default {d_def[t]['position_m']:7.2f} m ({ratio:.0f}x), true "
+                  f"{d_true[t]['position_m']:7.2f} m, identified hull without its thruster "
+                  f"errors {d_hull[t]['position_m']:7.2f} m")  # fmt: skip
+    print("  the diagonal hull in the sea over six sea seeds, at 60 s (validation manoeuvre):")
+    for seed in range(1, 7):
+        env = replace(sc.SEA, seed=seed)
+        t, st, c = simbag.record_manoeuvre(sc.validation(), sc.TRUE_DIAGONAL, sc.THRUSTERS_150N,
+                                           env)  # fmt: skip
+        simbag.write_bag(tmp / f"val_seed{seed}", t, st, c)
+        s = read_bag(tmp / f"val_seed{seed}")
+        r = fits["excitation"]
+        row = {k: divergence(s, resim(s, *h))[60.0]["position_m"] for k, h in (
+            ("identified", (r.hull, r.misalignment, r.gains)), ("default", (MORVARID,)),
+            ("true", (sc.TRUE_DIAGONAL,)))}  # fmt: skip
+        print(f"    seed {seed}: identified {row['identified']:6.2f} m, default "
+              f"{row['default']:6.2f} m, true {row['true']:6.2f} m")  # fmt: skip
 
     print("\n== EKF dead-reckoning a 30 s GNSS outage (60-90 s of the validation manoeuvre)")
     for label, true_hull, res in (

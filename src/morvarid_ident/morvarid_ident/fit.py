@@ -45,6 +45,9 @@ MANOEUVRE = {
 }
 # state weights of the output error: 1 / (a typical error) of x, y, psi, u, v, r
 SIGMA = np.array([0.5, 0.5, 0.02, 0.02, 0.02, 0.005])
+# for the EKF's states: u and v there carry the EKF's own (default) hull model, so the
+# fit leans on the position, heading and yaw rate (gyro) it has from the sensors
+SIGMA_ODOMETRY = np.array([0.5, 0.5, 0.02, 1.0, 1.0, 0.005])
 # weight of the zero prior on a segment's start offset (SIGMA units: sigma 10 SIGMA)
 START_PRIOR = 0.1
 
@@ -274,7 +277,7 @@ def _tolerance(names, theta, scale) -> np.ndarray:
     return np.array(out)
 
 
-def _held_cov(spec: Spec, seg: Segments, theta, Jd, Hinv, sigma: float, w) -> np.ndarray:
+def _held_cov(spec: Spec, seg: Segments, theta, Jd, Hinv, sigma: float, w, sg) -> np.ndarray:
     """Covariance (z units) the held terms add to the estimated ones: each held at its
     base value with a relative sigma ``sigma``, through the fit's
     sensitivity dz/dz_held = -H^-1 J' J_held (the data Jacobian of the held columns)."""
@@ -287,9 +290,9 @@ def _held_cov(spec: Spec, seg: Segments, theta, Jd, Hinv, sigma: float, w) -> np
     z = th / sc_f
     h = 1e-5
     stack = np.vstack([z + h * np.eye(len(z))[idx], z - h * np.eye(len(z))[idx]])
-    x0 = seg.x0 + (w.reshape(-1, 6) * SIGMA if len(w) else 0.0)
+    x0 = seg.x0 + (w.reshape(-1, 6) * sg if len(w) else 0.0)
     pred = simulate(full, stack * sc_f, x0, seg.thrust, seg.dt)[:, :, 1:, :]
-    r = ((pred - seg.states[None, :, 1:, :]) / SIGMA).reshape(len(stack), -1)
+    r = ((pred - seg.states[None, :, 1:, :]) / sg).reshape(len(stack), -1)
     Jh = (r[: len(idx)] - r[len(idx) :]).T / (2 * h)
     sig = sigma * np.abs(th[idx]) / sc_f[idx]
     S = -Hinv @ (Jd.T @ Jh)
@@ -307,11 +310,15 @@ def output_error(
     max_nfev: int = 60,
     held_sigma: float = 0.5,
     free_start: bool = False,
+    sigma: np.ndarray | None = None,
 ) -> Result:
     """Fit the simulated segments to the recorded ones (see the module text); the
     ``spec.fixed`` terms held with a relative uncertainty ``held_sigma``; with
-    ``free_start`` each segment's start state is estimated too (EKF states)."""
+    ``free_start`` each segment's start state is estimated too (EKF states); ``sigma``
+    the state weights (default ``SIGMA``; ``SIGMA_ODOMETRY`` for EKF states)."""
     from scipy.optimize import least_squares
+
+    sg = SIGMA if sigma is None else np.asarray(sigma, dtype=float)
 
     seg = segments(series, segment, thrusters)
     theta0 = equation_error(spec, series, thrusters) if first_guess is None else first_guess
@@ -324,20 +331,20 @@ def output_error(
     meas = seg.states[:, 1:, :]
     h = 1e-5
     S = seg.x0.shape[0]
-    q = 6 * S if free_start else 0  # the segments' start offsets, in SIGMA units
+    q = 6 * S if free_start else 0  # the segments' start offsets, in sigma units
     w_start = np.full(q, START_PRIOR)
     eye6 = np.eye(6)
 
     def resid(zf):
         z, w = zf[:p], zf[p:].reshape(-1, 6)
-        x0 = seg.x0 + (w * SIGMA if q else 0.0)
+        x0 = seg.x0 + (w * sg if q else 0.0)
         zs = [z, *(z + h * np.eye(p)), *(z - h * np.eye(p))]
         x0s = [x0] * len(zs)
         if q:  # one lane per start component moves it in every segment (each its own)
             zs += [z] * 12
-            x0s += [x0 + sg * h * eye6[c] * SIGMA for sg in (1, -1) for c in range(6)]
+            x0s += [x0 + sign * h * eye6[c] * sg for sign in (1, -1) for c in range(6)]
         pred = simulate(spec, np.array(zs) * sc, np.array(x0s), seg.thrust, seg.dt)
-        r = (pred[:, :, 1:, :] - meas[None]) / SIGMA
+        r = (pred[:, :, 1:, :] - meas[None]) / sg
         return r.reshape(len(zs), -1)
 
     cache: dict = {}
@@ -386,8 +393,8 @@ def output_error(
     Ai = np.linalg.pinv(A, rcond=1e-12)
     cov_d = np.maximum(s2 * Ai, Ai @ B @ Ai)
     if spec.fixed and held_sigma > 0:  # the held terms' uncertainty, carried on
-        cov = cov + _held_cov(spec, seg, z * sc, Jf, Hi, held_sigma, zf[p:])
-        cov_d = cov_d + _held_cov(spec, seg, z * sc, Jf, Ai, held_sigma, zf[p:])
+        cov = cov + _held_cov(spec, seg, z * sc, Jf, Hi, held_sigma, zf[p:], sg)
+        cov_d = cov_d + _held_cov(spec, seg, z * sc, Jf, Ai, held_sigma, zf[p:], sg)
     cov, cov_d = cov[:p, :p], cov_d[:p, :p]  # the hull's (the starts marginalised)
     cov = 0.5 * (cov + cov.T)
     se_z = np.sqrt(np.maximum(np.diag(cov), 0.0))
@@ -404,6 +411,6 @@ def output_error(
             top = np.argsort(-np.abs(vec))[:3]
             nulls.append((float(s / sv[0]), {spec.names[j]: round(float(vec[j]), 3) for j in top}))
     identified = data_se <= _tolerance(spec.names, theta, sc)
-    rms = np.sqrt(np.mean(((rd.reshape(S, -1, 6)) * SIGMA) ** 2, axis=(0, 1)))
+    rms = np.sqrt(np.mean(((rd.reshape(S, -1, 6)) * sg) ** 2, axis=(0, 1)))
     return Result(spec, spec.names, theta, se_z * sc, corr, identified, data_se, theta0, sv,
                   cond, nulls, rms, S, int(sol.nfev))  # fmt: skip

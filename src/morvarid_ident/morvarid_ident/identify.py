@@ -18,7 +18,7 @@ import numpy as np
 from morvarid_bag.bag import BagError
 
 from .data import read_bag, smoothed
-from .fit import Result, Spec, output_error
+from .fit import SIGMA_ODOMETRY, Result, Spec, output_error
 
 
 def result_dict(res: Result, bags: list[str], simulated: bool) -> dict:
@@ -127,6 +127,13 @@ def main(argv=None) -> int:
         help="relative uncertainty of the --fix terms, carried into the others' standard "
         "errors (default 0.5)",
     )
+    ap.add_argument(
+        "--free-start",
+        action="store_true",
+        help="estimate each segment's start state too (slower; for EKF states, whose "
+        "single samples carry the EKF's own errors; with odometry the fit then weighs "
+        "u and v, the EKF's model, 50x less)",
+    )
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
     a = ap.parse_args(argv)
     try:
@@ -135,11 +142,13 @@ def main(argv=None) -> int:
                   for s in series]  # fmt: skip
         from morvarid_model.params import MORVARID, MORVARID_COUPLED
 
+        odo = not any(s.source.endswith("ground_truth") for s in series)
         fixed = tuple(x.strip() for x in a.fix.split(",") if x.strip())
         spec = Spec(model=a.model, current=a.current, fixed=fixed,
                     base=MORVARID_COUPLED if a.model == "coupled" else MORVARID)  # fmt: skip
         res = output_error(spec, series, segment=a.segment, prior=a.prior,
-                           held_sigma=a.held_sigma)  # fmt: skip
+                           held_sigma=a.held_sigma, free_start=a.free_start,
+                           sigma=SIGMA_ODOMETRY if odo and a.free_start else None)  # fmt: skip
     except (ValueError, OSError, BagError) as exc:
         print(f"morvarid identify: {exc}", file=sys.stderr)
         return 1

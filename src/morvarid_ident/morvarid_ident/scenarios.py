@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from morvarid_model.environment import EnvironmentParams
+from morvarid_model.environment import CALM, EnvironmentParams
 from morvarid_model.params import MORVARID, MORVARID_COUPLED, HullParams
 from morvarid_model.thrusters import THRUSTERS_150N, ThrusterParams
 
@@ -50,6 +50,14 @@ def excitation() -> mn.Manoeuvre:
                        mn.zigzag(angle_deg=10.0, diff=80.0))  # fmt: skip
 
 
+def coupled_excitation() -> mn.Manoeuvre:
+    """The excitation plus turning circles at a second speed (100 N a side) and a pivot
+    turn (thrust opposite on the two sides, 0 mean): the yaw without the surge speed
+    whose Coriolis force m11 u r hides the cross damping Y_r (``dvr``)."""
+    return mn.sequence(excitation(), mn.turning_circles(thrust=100.0, diff=90.0),
+                       mn.turning_circles(thrust=0.0, diff=100.0, duration=100.0))  # fmt: skip
+
+
 def validation() -> mn.Manoeuvre:
     """A different manoeuvre for resim and the EKF (not the one identified from)."""
     return mn.sequence(mn.speed_steps(levels=(50.0, 90.0), step=20.0),
@@ -57,8 +65,8 @@ def validation() -> mn.Manoeuvre:
 
 
 def write(path, kind: str, hull: HullParams, seed: int = 1) -> dict:
-    """Write one simulated bag: ``survey``, ``excitation``, ``validation``,
-    ``misaligned_survey``, or the planner's ``zigzag_mission`` / ``circles_mission`` in
+    """Write one simulated bag: ``survey``, ``excitation``, ``coupled_excitation``,
+    ``validation`` (in the sea), ``calm_validation`` (no sea), ``misaligned_survey``, or the planner's ``zigzag_mission`` / ``circles_mission`` in
     ``AREA`` (closed loop); returns its truth (``simbag.truth_meta``)."""
     thr: ThrusterParams = THRUSTERS_150N
     env = SEA
@@ -72,8 +80,11 @@ def write(path, kind: str, hull: HullParams, seed: int = 1) -> dict:
 
         plan = excitation_plan(AREA, kind.split("_")[0])
         t, s, c = simbag.record_plan(plan, hull, thr, env)
-    elif kind in ("excitation", "validation"):
-        m = excitation() if kind == "excitation" else validation()
+    elif kind in ("excitation", "validation", "coupled_excitation", "calm_validation"):
+        m = {"excitation": excitation, "coupled_excitation": coupled_excitation}.get(
+            kind, validation
+        )()
+        env = CALM if kind == "calm_validation" else env
         t, s, c = simbag.record_manoeuvre(m, hull, thr, env)
     else:
         raise ValueError(f"unknown bag kind {kind!r}")

@@ -62,6 +62,21 @@ def test_excitation_identifies_the_coupled_hull(coupled_fit):
     assert {"m11", "m22", "m33", "drv"} <= set(ids)
 
 
+def test_a_pivot_turn_and_held_higher_orders_identify_the_coupled_sway_yaw_damping(
+    tmp_path_factory, coupled_fit
+):
+    """dv, dr, dvr: the plain excitation leaves them open (dv2..dr3 take their share);
+    with circles at a second speed, a pivot turn and dv2, dv3, dr2, dr3 held at the
+    defaults (10-30 % off the truth, their sigma carried), the data pin them."""
+    assert {"dv", "dr", "dvr"} <= set(coupled_fit.unidentified)
+    bag = _bag(tmp_path_factory, "coupled_excitation", sc.TRUE_COUPLED)
+    held = ("dv2", "dv3", "dr2", "dr3")
+    res = output_error(Spec(model="coupled", base=MORVARID_COUPLED, fixed=held), [bag])
+    ids = _check_recovered(res, sc.TRUE_COUPLED)
+    assert {"m11", "m22", "m33", "dv", "dr", "dvr", "drv"} <= set(ids)
+    assert not set(held) & set(res.names)
+
+
 def test_a_plain_survey_cannot_identify_the_damping_the_excitation_can(
     tmp_path_factory, diagonal_fit
 ):
@@ -85,12 +100,19 @@ def test_resim_and_gnss_outage_with_the_identified_hull(
 ):
     true, res = (sc.TRUE_DIAGONAL, diagonal_fit) if case == "diagonal" else (
         sc.TRUE_COUPLED, coupled_fit)  # fmt: skip
-    val = _bag(tmp_path_factory, "validation", true)
-    d_id = divergence(val, resim(val, res.hull, res.misalignment, res.gains))
+    if case == "coupled":  # the stable hull replays the sea's bag with its whole file
+        val = _bag(tmp_path_factory, "validation", true)
+        d_id = divergence(val, resim(val, res.hull, res.misalignment, res.gains))
+    else:
+        # the diagonal hull is directionally unstable: in the sea (forces no bag records)
+        # even the true hull leaves the track by 3-16 m in 60 s open loop, and in calm
+        # water the file's thruster errors (-0.05 deg, 0.13 %, biased by the sea) take it
+        # 10 m off; what is checked is eq 5's identified parameters in calm water
+        val = _bag(tmp_path_factory, "calm_validation", true)
+        d_id = divergence(val, resim(val, res.hull))
     d_def = divergence(val, resim(val, MORVARID))
     assert d_def[60.0]["position_m"] > 5 * d_id[60.0]["position_m"]
-    if case == "coupled":  # the directionally stable hull replays open loop within 2 m
-        assert d_id[60.0]["position_m"] < 2.0
+    assert d_id[60.0]["position_m"] < 2.0
     f = tmp_path / "hull.yaml"
     f.write_text(yaml.safe_dump(result_dict(res, ["test"], True)))
     e_id = outage_error(true, str(f), sc.validation())
