@@ -102,3 +102,28 @@ def test_equation_error_first_guess_on_calm_noise_free_data(tmp_path):
     for n in ("m11", "m22", "m33", "du", "dv", "dr"):
         assert got[n] == pytest.approx(getattr(true, n), rel=0.05), n
     assert abs(got["misalignment"]) < math.radians(0.2)
+
+
+def test_free_start_takes_the_ekf_like_start_errors_out(tmp_path):
+    """States whose v carries an error (as an EKF's with the wrong hull): started from
+    them, the fit's masses go wrong; with each segment's start estimated they do not."""
+    from dataclasses import replace
+
+    from morvarid_ident.fit import SIGMA_ODOMETRY, output_error
+
+    m = mn.sequence(mn.speed_steps(levels=(40.0, 100.0), step=25.0), mn.zigzag(cycles=2))
+    t, s, c = simbag.record_manoeuvre(m, sc.TRUE_DIAGONAL)
+    simbag.write_bag(tmp_path / "b", t, s, c)
+    series = read_bag(tmp_path / "b")
+    rng = np.random.default_rng(4)
+    wander = np.cumsum(rng.normal(0.0, 0.004, len(series.t)))  # a slow 0.02-0.05 m/s error
+    bad = replace(series, states=series.states + np.outer(wander, [0, 0, 0, 0, 1, 0]))
+
+    def worst(res):
+        return max(abs(res.value(n) / getattr(sc.TRUE_DIAGONAL, n) - 1)
+                   for n in ("m11", "m22", "m33"))  # fmt: skip
+
+    plain = output_error(Spec(), [bad], max_nfev=20)
+    free = output_error(Spec(), [bad], max_nfev=20, free_start=True, sigma=SIGMA_ODOMETRY)
+    assert worst(free) < 0.5 * worst(plain)
+    assert worst(free) < 0.03
