@@ -107,8 +107,8 @@ ULTRASONIC_COUNT = 8
 
 
 def ultrasonic(index: int) -> str:
-    """``ultrasonic/<index>/range``: one of the ring's eight sensors (0 = bow, clockwise)."""
-    return f"ultrasonic/{index}/range"
+    """``ultrasonic/range_<index>``: one of the ring's eight sensors (0 = bow, clockwise)."""
+    return f"ultrasonic/range_{index}"  # a ROS name token must not start with a digit
 
 
 ULTRASONIC_RANGES = tuple(ultrasonic(i) for i in range(ULTRASONIC_COUNT))
