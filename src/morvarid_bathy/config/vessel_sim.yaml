@@ -13,6 +13,9 @@ vessel:
   waterline_z: 0.0
   # odometry/filtered is the GNSS antenna's position (the EKF applies no lever arm)
   position_reference: antenna
+  # hull draft (m below the waterline): the simulated shore is where the seabed is at
+  # or above it; the transducers sit at the keel, so the same 0.3 m
+  draft: 0.3
 
 gnss_antenna:
   lever_arm: [0.0, 0.0, 0.0]  # the simulator measures the base_link origin
@@ -51,6 +54,24 @@ transducers:
     sigma_b: 0.001
     min_range: 0.3
     max_range: 100.0
+
+# obstacle sensors (issue 17), SIMULATED mounts in base_link: [x, y, z (m), yaw (deg,
+# CCW +)]. The 2-D lidar on the mast above the bow; the ultrasonic ring's eight sensors
+# at the rail, index 0 = bow then clockwise seen from above (frames ultrasonic_<i>_link)
+lidar:
+  frame_id: lidar_link
+  mount: [0.5, 0.0, 1.2, 0.0]
+ultrasonic:
+  frame_prefix: ultrasonic
+  mounts:
+    - [1.5, 0.0, 0.3, 0.0]      # 0 bow
+    - [1.3, -0.9, 0.3, -45.0]   # 1 starboard bow
+    - [0.0, -1.0, 0.3, -90.0]   # 2 starboard beam
+    - [-1.3, -0.9, 0.3, -135.0] # 3 starboard quarter
+    - [-1.5, 0.0, 0.3, 180.0]   # 4 stern
+    - [-1.3, 0.9, 0.3, 135.0]   # 5 port quarter
+    - [0.0, 1.0, 0.3, 90.0]     # 6 port beam
+    - [1.3, 0.9, 0.3, 45.0]     # 7 port bow
 
 # transducer sinkage with speed through the water (m, + down); the 3-DOF simulator has
 # none

@@ -139,6 +139,28 @@ class Budget:
 
 
 @dataclass(frozen=True)
+class SensorMount:
+    """An obstacle sensor's mount in base_link: position (m) and yaw (deg, CCW +)."""
+
+    frame_id: str
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    yaw_deg: float = 0.0
+
+    @property
+    def xy_yaw(self) -> tuple[float, float, float]:
+        """(x, y, yaw rad) in base_link: what a 2-D sensor model needs."""
+        return self.xyz[0], self.xyz[1], math.radians(self.yaw_deg)
+
+
+def _mount(where: str, frame_id: str, value) -> SensorMount:
+    """``[x, y, z, yaw_deg]`` -> ``SensorMount``."""
+    if not isinstance(value, list | tuple) or len(value) != 4:
+        raise VesselConfigError(f"{where} must be [x, y, z, yaw_deg] in base_link, got {value!r}")
+    x, y, z, yaw = (_finite(f"{where}[{i}]", v) for i, v in enumerate(value))
+    return SensorMount(frame_id, (x, y, z), yaw)
+
+
+@dataclass(frozen=True)
 class VesselConfig:
     name: str
     simulated: bool
@@ -152,7 +174,18 @@ class VesselConfig:
     sound_speed: SoundSpeed = field(default_factory=SoundSpeed)
     water_level: WaterLevel = field(default_factory=WaterLevel)
     budget: Budget = field(default_factory=Budget)
+    # obstacle sensors (issue 17): the 2-D lidar and the ultrasonic ring (0 = bow, clockwise)
+    lidar: SensorMount | None = None
+    ultrasonic: tuple[SensorMount, ...] = ()
+    draft: float = float("nan")  # hull draft, m; nan = the deepest transducer's
     source: str = ""  # the file it was read from
+
+    @property
+    def hull_draft(self) -> float:
+        """The hull's draft (m): ``vessel.draft``, else the deepest transducer's draft."""
+        if math.isfinite(self.draft):
+            return self.draft
+        return max(t.draft for t in self.transducers)
 
     def validate(self) -> None:
         if not self.transducers:
@@ -223,10 +256,15 @@ def from_dict(doc: dict, source: str = "") -> VesselConfig:
     top = _take(
         doc,
         "vessel file",
-        {"vessel", "gnss_antenna", "transducers", "squat", "sound_speed", "water_level", "budget"},
-    )
+        {
+            "vessel", "gnss_antenna", "transducers", "squat", "sound_speed", "water_level",
+            "budget", "lidar", "ultrasonic",
+        },
+    )  # fmt: skip
     v = _take(
-        top.get("vessel"), "vessel", {"name", "simulated", "position_reference", "waterline_z"}
+        top.get("vessel"),
+        "vessel",
+        {"name", "simulated", "position_reference", "waterline_z", "draft"},
     )
     if "name" not in v:
         raise VesselConfigError("vessel.name is required")
@@ -258,6 +296,10 @@ def from_dict(doc: dict, source: str = "") -> VesselConfig:
     squat = _take(top.get("squat"), "squat", {"speeds", "values"})
     speeds = tuple(_finite("squat.speeds", s) for s in squat.get("speeds", [0.0]))
     values = tuple(_finite("squat.values", s) for s in squat.get("values", [0.0]))
+    lidar, ultrasonic = _obstacle_sensors(top)
+    draft = _finite("vessel.draft", v["draft"]) if "draft" in v else float("nan")
+    if not (math.isnan(draft) or draft >= 0):
+        raise VesselConfigError(f"vessel.draft must be >= 0, got {draft}")
     cfg = VesselConfig(
         name=str(v["name"]),
         simulated=bool(v["simulated"]),
@@ -270,10 +312,33 @@ def from_dict(doc: dict, source: str = "") -> VesselConfig:
         sound_speed=_section(SoundSpeed, top.get("sound_speed"), "sound_speed"),
         water_level=_section(WaterLevel, top.get("water_level"), "water_level"),
         budget=_section(Budget, top.get("budget"), "budget"),
+        lidar=lidar,
+        ultrasonic=ultrasonic,
+        draft=draft,
         source=source,
     )
     cfg.validate()
     return cfg
+
+
+def _obstacle_sensors(top: dict) -> tuple[SensorMount | None, tuple[SensorMount, ...]]:
+    """The ``lidar: {frame_id, mount}`` and ``ultrasonic: {mounts: [...]}`` sections."""
+    lidar = None
+    if top.get("lidar") is not None:
+        d = _take(top["lidar"], "lidar", {"frame_id", "mount"})
+        if "mount" not in d:
+            raise VesselConfigError("lidar.mount is required ([x, y, z, yaw_deg])")
+        lidar = _mount("lidar.mount", str(d.get("frame_id", "lidar_link")), d["mount"])
+    ring: list[SensorMount] = []
+    if top.get("ultrasonic") is not None:
+        d = _take(top["ultrasonic"], "ultrasonic", {"frame_prefix", "mounts"})
+        prefix = str(d.get("frame_prefix", "ultrasonic"))
+        mounts = d.get("mounts") or []
+        if not isinstance(mounts, list):
+            raise VesselConfigError("ultrasonic.mounts must be a list of [x, y, z, yaw_deg]")
+        for i, m in enumerate(mounts):
+            ring.append(_mount(f"ultrasonic.mounts[{i}]", f"{prefix}_{i}_link", m))
+    return lidar, tuple(ring)
 
 
 def load(path) -> VesselConfig:
