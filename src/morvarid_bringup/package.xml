@@ -18,6 +18,7 @@
   <exec_depend>morvarid_bag</exec_depend>
   <exec_depend>morvarid_report</exec_depend>
   <exec_depend>morvarid_foxglove</exec_depend>
+  <exec_depend>morvarid_obstacles</exec_depend>
   <exec_depend>morvarid_campaign</exec_depend>
   <exec_depend>morvarid_ident</exec_depend>
   <exec_depend>rclpy</exec_depend>

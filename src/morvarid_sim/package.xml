@@ -18,7 +18,6 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pymap3d</test_depend>
-  <test_depend>morvarid_bathy</test_depend>
   <exec_depend>python3-pynmea2</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 

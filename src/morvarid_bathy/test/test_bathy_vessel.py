@@ -32,6 +32,19 @@ def test_simulated_boat_file_matches_the_simulator_geometry():
     assert v.antenna_lever_arm == (0.0, 0.0, 0.0)  # the simulator's fix is of base_link
 
 
+def test_obstacle_sensor_mounts_match_the_simulator():
+    v = vessel.load(vessel.default_path())
+    sim = SimConfig()
+    assert v.lidar is not None and v.lidar.frame_id == sim.lidar_frame
+    assert [*v.lidar.xyz, v.lidar.yaw_deg] == pytest.approx(sim.lidar_mount)
+    ring = yaml.safe_load(sim.ultrasonic_mounts)
+    assert len(v.ultrasonic) == len(ring) == 8
+    for i, (m, s) in enumerate(zip(v.ultrasonic, ring, strict=True)):
+        assert m.frame_id == f"ultrasonic_{i}_link"
+        assert [*m.xyz, m.yaw_deg] == pytest.approx(s)
+    assert v.hull_draft == pytest.approx(sim.hull_draft)
+
+
 def test_published_offsets_are_the_sonar_drivers_offsets():
     v = vessel.load(vessel.default_path())
     doc = yaml.safe_load(config_file("morvarid_drivers", "sonar.yaml").read_text())
@@ -53,6 +66,9 @@ def test_published_offsets_are_the_sonar_drivers_offsets():
         (lambda d: d["squat"].update(speeds=[0.0, 2.0, 1.0], values=[0, 0, 0]), "increase"),
         (lambda d: d["vessel"].update(position_reference="mast"), "position_reference"),
         (lambda d: d.update(extra={}), "unknown keys"),
+        (lambda d: d["lidar"].update(mount=[0, 0, 1]), "yaw_deg"),
+        (lambda d: d["ultrasonic"].update(mounts=[[0, 0, 0, "aft"]]), "must be a number"),
+        (lambda d: d["vessel"].update(draft=-1), "vessel.draft"),
     ],
 )
 def test_bad_vessel_files_are_refused_with_a_reason(doc, edit, words):

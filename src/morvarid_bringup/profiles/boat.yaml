@@ -1,5 +1,5 @@
 name: boat
-description: on the boat - the four drivers and the motor board on the real serial ports, EKF, planner, guidance, mixer, mode arbiter, shore link, bathy (live soundings, shallow-water alarm), recorder
+description: on the boat - the four drivers and the motor board on the real serial ports, EKF, planner, guidance, mixer, mode arbiter, shore link, bathy (live soundings, shallow-water alarm), obstacle tracking, recorder
 use_sim_time: false
 # Which nodes are critical to control (docs/interfaces.md, "Critical and non-critical
 # nodes"): gnss, compass, imu, ekf, planner, guidance, mixer and mode_arbiter keep
@@ -62,6 +62,14 @@ nodes:
     executable: bathy_node
     # the survey chain live: soundings, a coarse depth grid, the shallow-water alarm
     # (the mode arbiter's failsafe); not critical to control
+    on_exit: restart
+    max_restarts: 5
+    restart_delay: 1.0
+  obstacles:
+    package: morvarid_obstacles
+    executable: obstacle_node
+    # the lidar's and the ultrasonic ring's returns tracked in map on `obstacles`
+    # (docs/design/obstacles.md); mounts from the vessel file
     on_exit: restart
     max_restarts: 5
     restart_delay: 1.0

@@ -1,5 +1,5 @@
 name: sim
-description: simulated survey - simulated hull, the four real drivers and the motor board on its ptys, EKF, planner, guidance, mixer, mode arbiter, shore link, bathy (live soundings, shallow-water alarm), recorder
+description: simulated survey - simulated hull, the four real drivers and the motor board on its ptys, EKF, planner, guidance, mixer, mode arbiter, shore link, bathy (live soundings, shallow-water alarm), obstacle tracking with --obstacles, recorder
 use_sim_time: true
 # Critical to control as on the boat (boat.yaml, docs/interfaces.md): every node but
 # the recorder fails the run when it dies. The recorder's on_exit: restart works with
@@ -83,6 +83,15 @@ nodes:
     on_exit: restart
     max_restarts: 5
     restart_delay: 1.0
+  obstacles:
+    package: morvarid_obstacles
+    executable: obstacle_node
+    # started by --obstacles FILE: the simulated lidar and ultrasonic ring see the file's
+    # obstacles and the shore; this node tracks them on `obstacles` (docs/design/obstacles.md)
+    optional: true
+    on_exit: restart
+    max_restarts: 5
+    restart_delay: 1.0
   recorder:
     package: morvarid_bag
     executable: recorder_node
@@ -105,6 +114,10 @@ nodes:
     max_restarts: 5
     restart_delay: 1.0
 options:
+  obstacles:
+    set: [sim_hull.obstacles_file]
+    enables: obstacles
+    help: obstacle file (YAML circles and polygons, docs/design/obstacles.md) the simulated lidar and ultrasonic ring see, with obstacle_node tracking them
   foxglove:
     set: [foxglove.port]
     enables: foxglove

@@ -21,6 +21,8 @@ from morvarid_common import contract
 from morvarid_common.config import param
 from morvarid_model.params import resolve_hull
 
+from .obstacle_sensors import LidarParams, UltrasonicParams
+
 DEVICES = ("gnss", "compass", "imu", "sonar_port", "sonar_center", "sonar_stbd")
 SONARS = ("sonar_port", "sonar_center", "sonar_stbd")
 
@@ -66,6 +68,19 @@ def parse_dropouts(text: str) -> list[tuple[str, float, float]]:
         if not t1 < t2:
             raise ValueError(f"device_dropouts: need t1 < t2, got {item!r}")
         out.append((dev, t1, t2))
+    return out
+
+
+def parse_mounts(text: str, name: str = "ultrasonic_mounts") -> list[tuple[float, ...]]:
+    """``"[[x, y, z, yaw_deg], ...]"`` -> [(x, y, yaw rad), ...] in base_link."""
+    out = []
+    for item in _parse_yaml_list(text, name):
+        if not (isinstance(item, list | tuple) and len(item) == 4):
+            raise ValueError(f"{name}: each mount is [x, y, z, yaw_deg], got {item!r}")
+        x, y, _, yaw = (float(v) for v in item)
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            raise ValueError(f"{name}: need finite values, got {item!r}")
+        out.append((x, y, math.radians(yaw)))
     return out
 
 
@@ -219,6 +234,37 @@ class SimConfig:
     sonar_double_echo_rate: float = param(0.002, "share of pings giving the second echo")
     sonar_dropout_rate: float = param(0.005, "share of pings with no bottom")
     sonar_max_range: float = param(100.0, "sounder range scale; deeper gives no depth, m")
+    # obstacles and the obstacle sensors (obstacle_sensors.py; docs/design/obstacles.md)
+    obstacles_file: str = param(
+        "",
+        "obstacle file (YAML circles and polygons): the simulated lidar and ultrasonic "
+        "ring publish when given, seeing them and the shore; '' = neither sensor",
+    )
+    hull_draft: float = param(0.3, "hull draft, m: the shore is where the seabed is at or above it")
+    lidar_frame: str = param("lidar_link", "simulated lidar's frame (the vessel file's lidar)")
+    lidar_mount: list[float] = param(
+        [0.5, 0.0, 1.2, 0.0], "simulated lidar's mount [x, y, z, yaw_deg] in base_link"
+    )
+    ultrasonic_mounts: str = param(
+        "[[1.5, 0.0, 0.3, 0.0], [1.3, -0.9, 0.3, -45.0], [0.0, -1.0, 0.3, -90.0], "
+        "[-1.3, -0.9, 0.3, -135.0], [-1.5, 0.0, 0.3, 180.0], [-1.3, 0.9, 0.3, 135.0], "
+        "[0.0, 1.0, 0.3, 90.0], [1.3, 0.9, 0.3, 45.0]]",
+        "simulated ultrasonic ring, YAML '[[x, y, z, yaw_deg], ...]' in base_link, 0 = bow "
+        "then clockwise (frames ultrasonic_<i>_link; the vessel file's ultrasonic.mounts)",
+    )
+    lidar_rate: float = param(10.0, "simulated lidar scans per second, Hz of sim time")
+    lidar_beams: int = param(360, "simulated lidar beams over 360 deg")
+    lidar_range_max: float = param(30.0, "simulated lidar range, m")
+    lidar_noise: float = param(0.03, "simulated lidar range noise, 1 sigma, m")
+    lidar_dropout_rate: float = param(0.02, "share of simulated lidar beams with no return")
+    lidar_spurious_rate: float = param(
+        0.002, "share of simulated lidar beams with a return at a random range (spray)"
+    )
+    ultrasonic_rate: float = param(10.0, "simulated ultrasonic ring rate, Hz of sim time")
+    ultrasonic_range_max: float = param(5.0, "simulated ultrasonic range, m")
+    ultrasonic_fov_deg: float = param(30.0, "simulated ultrasonic cone, full angle, deg")
+    ultrasonic_noise: float = param(0.02, "simulated ultrasonic range noise, m")
+    ultrasonic_dropout_rate: float = param(0.02, "share of simulated echoes missed")
     # faults
     gnss_outages: str = param("", "GNSS outage windows, YAML '[[t1, t2], ...]' sim s")
     gnss_outage_mode: str = param("silent", "'silent' (no GNSS sentences) or 'nofix'")
@@ -258,6 +304,8 @@ class SimConfig:
             "compass_rate",
             "imu_rate",
             "sonar_rate",
+            "lidar_rate",
+            "ultrasonic_rate",
         ):
             rate = getattr(self, name)
             if not rate > 0:
@@ -316,6 +364,14 @@ class SimConfig:
         parse_dropouts(self.device_dropouts)
         self.sounder_errors().validate()
         parse_bumps(self.seabed_bumps)
+        lidar_params(self).validate()
+        ultrasonic_params(self).validate()
+        if len(self.lidar_mount) != 4:
+            raise ValueError(f"lidar_mount must be [x, y, z, yaw_deg], got {self.lidar_mount}")
+        if len(parse_mounts(self.ultrasonic_mounts)) > contract.ULTRASONIC_COUNT:
+            raise ValueError(f"ultrasonic_mounts: at most {contract.ULTRASONIC_COUNT} sensors")
+        if not self.hull_draft >= 0:
+            raise ValueError(f"hull_draft must be >= 0, got {self.hull_draft}")
 
     def sounder_errors(self):
         from morvarid_model.sounder import SounderErrors
@@ -329,3 +385,20 @@ class SimConfig:
     def every(self, rate: float) -> int:
         """Steps between outputs at ``rate`` Hz (rounded to whole steps, at least 1)."""
         return max(1, round(1.0 / (rate * self.dt)))
+
+
+def lidar_params(cfg: SimConfig) -> LidarParams:
+    """The simulated lidar's parameters from a ``SimConfig``."""
+    return LidarParams(
+        rate=cfg.lidar_rate, beams=cfg.lidar_beams, range_max=cfg.lidar_range_max,
+        noise=cfg.lidar_noise, dropout_rate=cfg.lidar_dropout_rate,
+        spurious_rate=cfg.lidar_spurious_rate,
+    )  # fmt: skip
+
+
+def ultrasonic_params(cfg: SimConfig) -> UltrasonicParams:
+    """The simulated ultrasonic ring's parameters from a ``SimConfig``."""
+    return UltrasonicParams(
+        range_max=cfg.ultrasonic_range_max, field_of_view_deg=cfg.ultrasonic_fov_deg,
+        noise=cfg.ultrasonic_noise, dropout_rate=cfg.ultrasonic_dropout_rate,
+    )  # fmt: skip

@@ -14,6 +14,7 @@ import math
 import os
 import tempfile
 
+import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from morvarid_common import contract, qos
 from morvarid_common.config import declare_config
@@ -25,7 +26,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import BatteryState, Imu, NavSatFix, NavSatStatus
+from sensor_msgs.msg import BatteryState, Imu, LaserScan, NavSatFix, NavSatStatus, Range
 from std_msgs.msg import Float64, String
 
 from . import board as sim_board
@@ -34,6 +35,7 @@ from .engine import SimEngine
 from .lockstep import Lockstep
 from .pacing import Pacer
 from .ptys import DeviceSet
+from .world import make_world
 
 
 def resolve_run_dir(param_value: str) -> str:
@@ -96,6 +98,9 @@ class SimHullNode(Node):
                 String, contract.SIM_BOARD_STATE, qos.LATCHED
             )
             self._board_last = (None, None)
+        self.world = make_world(cfg, self.engine.seabed)  # the obstacle sensors, or None
+        if self.world is not None:
+            self._setup_obstacle_sensors(cfg)
         self.lock: Lockstep | None = None
         if self.use_sim_time and cfg.lockstep:
             self._setup_lockstep(cfg)
@@ -114,6 +119,49 @@ class SimHullNode(Node):
             f"use_sim_time {self.use_sim_time}; devices in {self.run_dir}: "
             + ", ".join(f"{k}={v}" for k, v in self.devices.paths().items())
         )
+
+    # ------------------------------------------------------------------ obstacle sensors
+    def _setup_obstacle_sensors(self, cfg: SimConfig) -> None:
+        """The simulated lidar and ultrasonic ring on the contract's topics and frames."""
+        w = self.world
+        self._every_lidar = cfg.every(cfg.lidar_rate)
+        self._every_us = cfg.every(cfg.ultrasonic_rate)
+        self._scan_pub = self.create_publisher(
+            LaserScan, contract.LIDAR_SCAN, qos.profile(contract.LIDAR_SCAN)
+        )
+        names = contract.ULTRASONIC_RANGES[: len(w.ring.mounts)]
+        self._us_pubs = [self.create_publisher(Range, n, qos.profile(n)) for n in names]
+        self.get_logger().info(
+            f"simulated lidar ({w.lidar_frame}) and {len(names)} ultrasonic sensors: "
+            f"{len(w.obstacles)} obstacles from {cfg.obstacles_file}, shore at the draft "
+            f"{w.shore.draft} m"
+        )
+
+    def _publish_obstacle_sensors(self, k: int) -> None:
+        w, eng = self.world, self.engine
+        pose = tuple(float(v) for v in eng.sim.state[:3])
+        if k % self._every_lidar == 0:
+            p = w.lidar.params
+            msg = LaserScan(angle_min=p.angle_min, angle_increment=p.angle_increment,
+                            range_min=p.range_min, range_max=p.range_max,
+                            scan_time=1.0 / p.rate)  # fmt: skip
+            msg.angle_max = p.angle_min + p.angle_increment * (p.beams - 1)
+            self._stamp(msg.header.stamp)
+            msg.header.frame_id = w.lidar_frame
+            msg.ranges = w.lidar.scan(pose, w.obstacles, eng.t, w.shore).tolist()
+            self._scan_pub.publish(msg)
+            w.scans += 1
+        if k % self._every_us == 0 and self._us_pubs:
+            p = w.ring.params
+            ranges = w.ring.ranges(pose, w.obstacles, eng.t, w.shore)
+            for pub, frame, r in zip(self._us_pubs, w.ring_frames, ranges, strict=True):
+                msg = Range(radiation_type=Range.ULTRASOUND, min_range=p.range_min,
+                            max_range=p.range_max, range=float(r),
+                            field_of_view=math.radians(p.field_of_view_deg))  # fmt: skip
+                self._stamp(msg.header.stamp)
+                msg.header.frame_id = frame
+                pub.publish(msg)
+            w.echoes += int(np.isfinite(ranges).sum())
 
     # ------------------------------------------------------------------ lockstep
     def _setup_lockstep(self, cfg: SimConfig) -> None:
@@ -273,6 +321,8 @@ class SimHullNode(Node):
             self._publish_ground_truth()
         if k % self._every_batt == 0 and self.board is None:  # else the board sends it
             self._publish_battery()
+        if self.world is not None:
+            self._publish_obstacle_sensors(k)
 
     def _sync_presence(self) -> None:
         for name, present in self.engine.present.items():
@@ -357,6 +407,13 @@ class SimHullNode(Node):
             },
         )
         out = [sim_status]
+        if self.world is not None:
+            w = self.world
+            out.append(Status(name="device lidar and ultrasonic ring", level=OK,
+                              message="simulated obstacle sensors", values={
+                                  "obstacles_file": self.cfg.obstacles_file,
+                                  "obstacles": len(w.obstacles), "scans": w.scans,
+                                  "ultrasonic_echoes": w.echoes}))  # fmt: skip
         if self.board is not None:
             out.append(self._board_status())
         for name, dev in self.devices.devices.items():

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from morvarid_bathy import vessel
 from morvarid_common.obstacles import Circle, Polygon
 from morvarid_model.seabed import ShelfParams, ShelfSeabed
 from morvarid_sim.obstacle_sensors import (
@@ -18,6 +17,8 @@ from morvarid_sim.obstacle_sensors import (
     UltrasonicRing,
     cast,
 )
+
+from morvarid_sim.config import SimConfig, parse_mounts
 
 EXACT = LidarParams(noise=0.0, dropout_rate=0.0, spurious_rate=0.0)
 
@@ -91,16 +92,13 @@ def test_inside_the_minimum_range_is_minus_inf():
     assert r[beam(EXACT, 0.0)] == -np.inf
 
 
-def test_ultrasonic_cone_range_and_ring_mounts_of_the_vessel_file():
-    v = vessel.load(vessel.default_path())
-    assert v.lidar is not None and v.lidar.frame_id == "lidar_link"
-    assert len(v.ultrasonic) == 8 and v.ultrasonic[0].yaw_deg == 0.0
-    assert [m.frame_id for m in v.ultrasonic][:2] == ["ultrasonic_0_link", "ultrasonic_1_link"]
-    assert v.ultrasonic[2].xyz[1] < 0  # index 2: the starboard beam (clockwise)
-    assert v.hull_draft == pytest.approx(0.3)
+def test_ultrasonic_cone_and_range_on_the_ring_of_the_sim_config():
+    mounts = parse_mounts(SimConfig().ultrasonic_mounts)
+    assert len(mounts) == 8 and mounts[0][2] == 0.0
+    assert mounts[2][1] < 0  # index 2: the starboard beam (clockwise from the bow)
     p = UltrasonicParams(noise=0.0, dropout_rate=0.0)
-    ring = UltrasonicRing(p, [m.xy_yaw for m in v.ultrasonic])
-    bow = v.ultrasonic[0].xyz[0]
+    ring = UltrasonicRing(p, mounts)
+    bow = mounts[0][0]
     # 3 m ahead of the bow and 0.6 m to the side: inside the 30 deg cone of sensor 0 only
     r = ring.ranges((0, 0, 0), [Circle(bow + 3.0, 0.6, 0.3)])
     assert 2.4 < r[0] < 3.0 and np.all(np.isinf(r[1:]))
@@ -109,13 +107,10 @@ def test_ultrasonic_cone_range_and_ring_mounts_of_the_vessel_file():
     assert np.all(np.isinf(ring.ranges((0, 0, 0), [Circle(bow + 6.0, 0.0, 0.3)])))  # > 5 m
 
 
-def test_bad_mounts_are_refused():
-    doc = {
-        "vessel": {"name": "x", "simulated": True},
-        "transducers": {"c": {"lever_arm": [0, 0, -0.3], "draft": 0.3}},
-        "lidar": {"mount": [0, 0, 1]},
-    }
-    with pytest.raises(vessel.VesselConfigError, match="yaw_deg"):
-        vessel.from_dict(doc)
+def test_bad_sensor_settings_are_refused():
     with pytest.raises(ValueError, match="range_min"):
         Lidar(LidarParams(range_min=40.0))
+    with pytest.raises(ValueError, match="yaw_deg"):
+        SimConfig(ultrasonic_mounts="[[1, 0, 0]]").validate()
+    with pytest.raises(ValueError, match="lidar_mount"):
+        SimConfig(lidar_mount=[0.0, 0.0]).validate()
