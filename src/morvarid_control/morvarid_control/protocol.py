@@ -544,6 +544,34 @@ def enu_to_latlon(points, datum: dict):
     return [[round(float(a), 8), round(float(b), 8)] for a, b in zip(lat, lon, strict=True)]
 
 
+MAX_OBSTACLES = 100  # tracked obstacles per telemetry message (the nearest first)
+
+
+def obstacle_items(tracks, datum: dict, boat=None) -> list[dict]:
+    """Telemetry's ``obstacles``: each track (``morvarid_common.obstacles.Track`` in map) as
+    ``{id, lat, lon, east, north, radius, vx, vy, age}``, at most ``MAX_OBSTACLES``, the
+    nearest to ``boat`` (east, north) first when it is given."""
+    tracks = [t for t in tracks if all(map(math.isfinite, (t.x, t.y, t.radius)))]
+    if boat is not None:
+        tracks.sort(key=lambda t: math.hypot(t.x - boat[0], t.y - boat[1]) - t.radius)
+    tracks = tracks[:MAX_OBSTACLES]
+    ll = enu_to_latlon([(t.x, t.y) for t in tracks], datum)
+    return [
+        {
+            "id": int(t.id),
+            "lat": p[0],
+            "lon": p[1],
+            "east": _round(t.x, 2),
+            "north": _round(t.y, 2),
+            "radius": _round(t.radius, 2),
+            "vx": _round(t.vx, 2),
+            "vy": _round(t.vy, 2),
+            "age": _round(t.age, 1),
+        }  # fmt: skip
+        for t, p in zip(tracks, ll, strict=True)
+    ]
+
+
 def path_message(plan: dict, path_id: int, max_points: int = 2000) -> dict:
     """The ``path`` message for a ``morvarid.plan/1`` plan: lines and points in lat/lon.
 

@@ -22,6 +22,7 @@ from morvarid_common import contract
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.msgs import odometry_state
+from morvarid_common.obstacles import unpack_tracks
 from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import fill_stamp
@@ -30,7 +31,7 @@ from rclpy.node import Node
 from rclpy.qos import (
     qos_profile_sensor_data,
 )
-from sensor_msgs.msg import BatteryState, NavSatFix, Range, Temperature
+from sensor_msgs.msg import BatteryState, NavSatFix, PointCloud2, Range, Temperature
 from std_msgs.msg import Float64, String
 
 from . import protocol as P
@@ -168,6 +169,7 @@ class ShoreLinkNode(Node):
         self.create_subscription(String, contract.GUIDANCE_PROGRESS, self._on_progress, 10)
         self.create_subscription(Float64, contract.GUIDANCE_CROSS_TRACK_ERROR, self._on_cte, 10)
         self.create_subscription(String, contract.CONTROL_MODE, self._on_mode, LATCHED)
+        self.create_subscription(PointCloud2, contract.OBSTACLES, self._on_obstacles, 10)
         self.create_subscription(String, contract.CONTROL_STATUS, self._on_status, LATCHED)
         self.create_subscription(String, contract.CONTROL_RESPONSE, self._on_response, 20)
         self.create_subscription(String, contract.MISSION_STATUS, self._on_mission_status, 5)
@@ -240,6 +242,12 @@ class ShoreLinkNode(Node):
     def _on_mode(self, m: String) -> None:
         self.tel.mode = m.data[:32]
 
+    def _on_obstacles(self, m: PointCloud2) -> None:
+        try:
+            self.tel.obstacles = (self._now(), unpack_tracks(m.data))
+        except ValueError:  # not the TRACK_FIELDS layout
+            self.counters["bad_obstacles"] += 1
+
     def _json(self, text: str, what: str):
         try:
             obj = json.loads(text)
@@ -285,7 +293,6 @@ class ShoreLinkNode(Node):
             now,
             mode=self.tel.mode,
             failsafes=self.tel.failsafes,
-            obstacles=(),
             simulated=self.cfg.simulated,
             **kw,
         )

@@ -11,6 +11,8 @@ the planner (``mission/status``) and the plan previews waiting for it
 
 from __future__ import annotations
 
+from morvarid_common import contract
+
 from . import protocol as P
 
 
@@ -28,6 +30,7 @@ class Telemetry:
         self.plan_id = 0
         self.mode = None
         self.failsafes: list = []
+        self.obstacles = None  # (t, [Track]) from ``obstacles`` (obstacle_node)
 
     def fresh(self, item, now: float) -> bool:
         return item is not None and now - item[0] <= self.stale_after
@@ -56,6 +59,11 @@ class Telemetry:
             for k in ("line", "lines", "state", "fraction"):
                 kw[k] = pr.get(k)
             kw["time_left"] = pr.get("time_left_s")
+        if self.fresh(self.obstacles, now):
+            lat, lon, alt = contract.DEFAULT_DATUM
+            datum = (self.plan or {}).get("datum") or {"lat": lat, "lon": lon, "alt": alt}
+            boat = (kw["east"], kw["north"]) if "east" in kw else None
+            kw["obstacles"] = P.obstacle_items(self.obstacles[1], datum, boat)
         if self.plan is not None:
             kw["path_id"] = self.plan_id
             kw["target"] = P.line_target(self.plan, kw.get("line"))

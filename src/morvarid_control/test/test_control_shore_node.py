@@ -10,11 +10,13 @@ import time
 import pytest
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
+from morvarid_common import contract
+from morvarid_common.obstacles import Track, pack_tracks
 from morvarid_common.testing import NodeTestContext
 from morvarid_control.shore_client import MessageCollector, ShoreClient
 from morvarid_control.shore_link_node import LATCHED, ShoreLinkNode, rss_bytes
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import NavSatFix, Range
+from sensor_msgs.msg import NavSatFix, PointCloud2, Range
 from std_msgs.msg import String
 
 from morvarid_control import protocol as P
@@ -167,6 +169,19 @@ def test_authenticated_client_commands_are_relayed_and_acked(monkeypatch):
                 for key in ("heading", "speed", "water_temp", "battery_voltage", "cte", "line"):
                     assert tel[key] is None  # present, null until a source publishes it
                 assert tel["depth"].keys() == {"port", "center", "stbd"}
+                # obstacle_node's tracks (PointCloud2 in map) in the paper's "obstacles"
+                pub_obs = g.node.create_publisher(PointCloud2, contract.OBSTACLES, 10)
+                cloud = PointCloud2(height=1, width=1, point_step=32, row_step=32,
+                                    data=pack_tracks([Track(10.0, 5.0, 1.5, id=4)]))  # fmt: skip
+                tel = col.wait(
+                    lambda m: (
+                        pub_obs.publish(cloud)
+                        or (m.get("type") == "telemetry" and bool(m["obstacles"]))
+                    )
+                )
+                (o,) = tel["obstacles"]
+                assert o["id"] == 4 and o["east"] == 10.0 and o["radius"] == 1.5
+                assert o["lat"] == pytest.approx(36.856451 + 5.0 / 111_000, abs=2e-6)
                 assert {r["request"] for r in g.requests} == {"set_mode"}
             finally:
                 col.stop()

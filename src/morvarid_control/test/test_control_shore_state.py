@@ -36,6 +36,27 @@ def test_telemetry_gives_the_target_of_the_current_line_from_the_plan():
     assert tel.fields(1.0)["target"] is None and math.isfinite(tel.fields(1.0)["path_id"])
 
 
+def test_telemetry_carries_the_tracked_obstacles_nearest_first_in_lat_lon():
+    from morvarid_common.obstacles import Track
+
+    from morvarid_control import protocol as P
+
+    tel = Telemetry(stale_after=2.0)
+    tel.plan = {"datum": {"lat": 37.0, "lon": 50.0, "alt": 0.0}, "lines": []}
+    tel.odom = (10.0, 0.0, 0.0, 0.0, 1.0)
+    far, near = Track(0.0, 111.0, 2.0, 0.5, 0.0, 12.3, 7), Track(20.0, 0.0, 1.0, id=3)
+    tel.obstacles = (10.0, [far, near, Track(math.nan, 0.0, 1.0, id=9)])
+    obs = tel.fields(11.0)["obstacles"]
+    assert [o["id"] for o in obs] == [3, 7]  # nearest first, the non-finite one left out
+    assert obs[1]["lat"] == pytest.approx(37.001, abs=1e-4) and obs[1]["lon"] == 50.0
+    assert obs[1]["radius"] == 2.0 and obs[1]["vx"] == 0.5 and obs[1]["age"] == 12.3
+    assert "obstacles" not in tel.fields(12.5)  # stale: the message's empty list
+    msg = P.telemetry_message(1, 11.0, **tel.fields(11.0))
+    assert msg["obstacles"][0]["east"] == 20.0
+    many = [Track(float(i), 0.0, 0.5, id=i) for i in range(P.MAX_OBSTACLES + 20)]
+    assert len(P.obstacle_items(many, tel.plan["datum"])) == P.MAX_OBSTACLES
+
+
 def test_requests_are_answered_by_id_once_and_time_out_with_the_reason():
     rq = Requests(request_timeout=3.0, mission_timeout=10.0)
     a = rq.to_arbiter(1, "c1", "start", now=0.0)

@@ -131,8 +131,14 @@
     for (const o of obs || []) {
       const p = Array.isArray(o) ? o : [o.lat, o.lon];
       if (p[0] == null) continue;
-      L.circleMarker(p, { radius: 7, color: "#b71c1c", weight: 2, fillOpacity: 0.3 })
-        .bindTooltip("obstacle").addTo(layers.obstacles);
+      const style = { color: "#b71c1c", weight: 2, fillOpacity: 0.3 };
+      // a tracked obstacle (obstacle_node): its extent in metres, id, speed and age
+      const shape = o.radius > 0 ? L.circle(p, { radius: o.radius, ...style })
+        : L.circleMarker(p, { radius: 7, ...style });
+      const speed = o.vx == null ? null : Math.hypot(o.vx, o.vy);
+      const tip = o.id == null ? "obstacle" : `obstacle ${o.id}: r ${o.radius.toFixed(1)} m` +
+        (speed == null ? "" : `, ${speed.toFixed(1)} m/s`) + (o.age == null ? "" : `, ${o.age.toFixed(0)} s`);
+      shape.bindTooltip(tip).addTo(layers.obstacles);
     }
   }
 
