@@ -108,8 +108,9 @@ def record(obstacles, shore, seed, lidar_params=None, ring=True):
     return out, mounts
 
 
-def run_core(rec, mounts):
-    """Time the pipeline on the recorded scans: (wall s, CPU s per scan, CPU s, pipeline)."""
+def run_core(rec, mounts, on_tracks=None):
+    """Time the pipeline on the recorded scans: (wall s, CPU s per scan, CPU s, pipeline);
+    ``on_tracks(t, tracks)`` (outside the timing) sees each scan's confirmed tracks."""
     p = LidarParams()
     pipe = ObstaclePipeline(TrackerConfig(), LIDAR_MOUNT, mounts)
     walls, cpus = [], []
@@ -120,9 +121,11 @@ def run_core(rec, mounts):
         if rr is not None:
             for i, v in enumerate(rr):
                 pipe.ultrasonic(i, t, float(v))
-        pipe.scan(t, r, p.angle_min, p.angle_increment, p.range_min, p.range_max)
+        tracks = pipe.scan(t, r, p.angle_min, p.angle_increment, p.range_min, p.range_max)
         walls.append(time.perf_counter() - t0)
         cpus.append(time.thread_time() - c0)
+        if on_tracks is not None and tracks:
+            on_tracks(t, tracks)
     return np.array(walls), np.array(cpus), time.process_time() - cpu0, pipe
 
 
@@ -135,11 +138,35 @@ def run_baseline(rec):
     return time.process_time() - cpu0
 
 
+class Truth:
+    """Distance from a point to the nearest true surface: an obstacle's edge or the shore."""
+
+    def __init__(self, shore: ShoreMap):
+        from scipy.spatial import cKDTree
+
+        e, n = np.meshgrid(np.arange(-80.0, 160.0, 0.25), np.arange(-60.0, 110.0, 0.25))
+        land = shore.shallow(e.ravel(), n.ravel())
+        self.tree = cKDTree(np.column_stack((e.ravel()[land], n.ravel()[land])))
+
+    def distance(self, x: float, y: float, t: float) -> float:
+        edge = min(abs(o.at(t).distance(x, y)) for o in WORLD)
+        return min(edge, float(self.tree.query((x, y))[0]))
+
+
 def bench_core() -> list:
     t0 = time.perf_counter()
-    rec, mounts = record(WORLD, ShoreMap(ShelfSeabed(SHELF), 0.3), seed=1)
+    shore = ShoreMap(ShelfSeabed(SHELF), 0.3)
+    rec, mounts = record(WORLD, shore, seed=1)
     rec_s = time.perf_counter() - t0
-    walls, cpus, cpu, pipe = run_core(rec, mounts)
+    truth, off = Truth(shore), {}
+
+    def check(t, tracks):  # a confirmed track whose circle is 1 m or more off every surface
+        for tr in tracks:
+            d = truth.distance(tr.x, tr.y, t) - tr.radius
+            if d >= 1.0:
+                off[tr.id] = max(off.get(tr.id, 0.0), d)
+
+    walls, cpus, cpu, pipe = run_core(rec, mounts, check)
     base = run_baseline(rec)
     n = len(rec)
     c = pipe.tracker.counts
@@ -147,7 +174,9 @@ def bench_core() -> list:
     per_scan_cpu = cpu / n
     print(f"== 1. pure core on {n} recorded scans (simulated; {rec_s:.1f} s to record)")
     print(f"points per scan {c.points / n:.0f}, circles per scan {c.clusters / n:.1f}, "
-          f"tracks confirmed {c.confirmed}, created {c.created}")  # fmt: skip
+          f"tracks confirmed {c.confirmed}, created {c.created}; confirmed tracks 1 m or more "
+          f"off every true surface: {len(off)}"
+          + (f" (worst {max(off.values()):.2f} m)" if off else ""))  # fmt: skip
     print(f"wall per scan: median {np.median(ms):.3f} ms, p99 {np.percentile(ms, 99):.3f} ms, "
           f"max {ms.max():.3f} ms (target 5 ms: median {np.median(ms) / 5:.2f}x of it)")  # fmt: skip
     print(f"CPU (thread time) per scan: median {np.median(cms):.3f} ms, p99 "

@@ -1,0 +1,1 @@
+"""morvarid_obstacles: lidar scans and ultrasonic ranges into tracked obstacles in map."""

@@ -44,7 +44,13 @@ class ObstacleNode(Node):
         for i, name in enumerate(contract.ULTRASONIC_RANGES[: len(vc.ultrasonic)]):
             self.create_subscription(Range, name, lambda m, i=i: self.core.ultrasonic(
                 i, stamp_to_sec(m.header.stamp), m.range), qos.SENSOR)  # fmt: skip
-        self.diagnostics = DiagnosticsTimer(self, lambda: Status(*self.core.status()))
+        self._started = self._now()
+        self.diagnostics = DiagnosticsTimer(
+            self, lambda: Status(*self.core.status(self._now(), self._started))
+        )
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_odom(self, m: Odometry) -> None:
         yaw, v = msg_yaw(m.pose.pose.orientation), m.twist.twist.linear

@@ -73,8 +73,9 @@ class ObstaclePipeline:
             strong = None
         return self.tracker.process(t, pts, strong, links)
 
-    def status(self) -> tuple[int, str, dict]:
-        """(level, message, values) for diagnostics."""
+    def status(self, now: float, started: float, stale_after: float = 3.0):
+        """(level, message, values) for diagnostics at time ``now`` (the scans' clock):
+        WARN when no scan was tracked within ``stale_after`` s (after as long a start)."""
         c = self.tracker.counts
         n = len(self.tracker.tracks())
         values = {
@@ -91,6 +92,11 @@ class ObstaclePipeline:
             "cost_ms_mean": f"{1e3 * c.cost_s / c.scans:.3f}" if c.scans else "0",
             "cost_ms_max": f"{c.max_cost_ms:.3f}",
         }
-        if c.scans == 0:
-            return 1, "no scan tracked yet (lidar/scan and odometry/filtered)", values
+        last = self.tracker.last_time
+        if last is None:
+            if now - started <= stale_after:
+                return 0, "waiting for the first lidar scan", values
+            return 1, "no scan tracked (lidar/scan with odometry/filtered)", values
+        if now - last > stale_after:
+            return 1, f"no scan tracked for {now - last:.1f} s", values
         return 0, f"tracking {n} obstacles", values

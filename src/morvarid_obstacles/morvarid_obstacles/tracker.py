@@ -295,5 +295,10 @@ class Tracker:
         ]
 
     @property
+    def last_time(self) -> float | None:
+        """Stamp of the last scan tracked (None before the first)."""
+        return self._t
+
+    @property
     def tentative(self) -> int:
         return sum(1 for tr in self._tracks if not tr.confirmed)

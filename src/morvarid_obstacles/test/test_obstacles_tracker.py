@@ -126,7 +126,10 @@ def test_bad_input_is_counted_not_raised():
     pipe.ultrasonic(0, 0.0, math.nan)
     assert pipe.scan(0.1, r, P.angle_min, P.angle_increment, 0.3, 30.0) == []
     assert pipe.scan(0.05, r, P.angle_min, P.angle_increment, 0.3, 30.0) == []  # older
-    level, _, v = pipe.status()
+    level, _, v = pipe.status(now=0.2, started=0.0)
+    assert pipe.status(now=5.0, started=0.0)[0] == 1  # no scan for 4.9 s: WARN
+    fresh = ObstaclePipeline(TrackerConfig(), MOUNT)
+    assert fresh.status(1.0, 0.0)[0] == 0 and fresh.status(4.0, 0.0)[0] == 1
     assert v["scans_skipped_no_pose"] == 1 and v["bad_scans"] == 3 and v["bad_ranges"] == 2
     assert v["out_of_order_scans"] == 1 and v["scans"] == 1 and level == 0
     with pytest.raises(ValueError, match="min_points"):
