@@ -117,7 +117,7 @@ options:
   obstacles:
     set: [sim_hull.obstacles_file]
     enables: obstacles
-    help: obstacle file (YAML circles and polygons, docs/design/obstacles.md) the simulated lidar and ultrasonic ring see, with obstacle_node tracking them
+    help: obstacle file (YAML circles and polygons, docs/design/obstacles.md; a path, or a name in morvarid_sim/config/ such as obstacles_demo.yaml) the simulated lidar and ultrasonic ring see, with obstacle_node tracking them
   foxglove:
     set: [foxglove.port]
     enables: foxglove

@@ -284,3 +284,16 @@ def test_the_sim_profile_takes_an_identified_hull_file(tmp_path):
     opt = prof.options["hull"]
     f = tmp_path / "hull.yaml"
     assert opt.to_sets(str(f)) == [f"sim_hull.hull={f}", f"ekf.hull={f}"]
+
+
+def test_the_obstacle_option_gives_the_simulator_its_file_and_starts_the_tracker(tmp_path):
+    plain = _cli_profile(tmp_path, ["launch", "sim"])
+    assert "obstacles" not in plain.nodes and "obstacles" in plain.optional
+    assert "obstacles_file" not in plain.nodes["sim_hull"].set
+    prof = _cli_profile(tmp_path, ["launch", "sim", "--obstacles", "obstacles_demo.yaml"])
+    assert prof.nodes["sim_hull"].set["obstacles_file"] == "obstacles_demo.yaml"
+    spec = prof.nodes["obstacles"]
+    assert (spec.package, spec.executable, spec.on_exit) == (
+        "morvarid_obstacles", "obstacle_node", "restart")  # fmt: skip
+    boat = _cli_profile(tmp_path, ["launch", "boat"])
+    assert boat.nodes["obstacles"].executable == "obstacle_node"

@@ -30,16 +30,23 @@ class ObstacleWorld:
 
 
 def make_world(cfg: SimConfig, seabed) -> ObstacleWorld | None:
-    """The world of ``cfg.obstacles_file`` (None when it is ''), with the config's mounts."""
+    """The world of ``cfg.obstacles_file`` (a path, or a name in morvarid_sim/config/;
+    None when it is ''), with the config's mounts."""
     if not cfg.obstacles_file:
         return None
-    from morvarid_common.obstacles import load_obstacles
+    from pathlib import Path
 
+    from morvarid_common.obstacles import load_obstacles
+    from morvarid_common.paths import config_file
+
+    path = Path(cfg.obstacles_file)
+    if not path.exists() and path.name == cfg.obstacles_file:  # a name in config/
+        path = config_file("morvarid_sim", cfg.obstacles_file)
     x, y, _, yaw = cfg.lidar_mount
     mounts = parse_mounts(cfg.ultrasonic_mounts)
     seed = cfg.noise_seed
     return ObstacleWorld(
-        obstacles=load_obstacles(cfg.obstacles_file),
+        obstacles=load_obstacles(path),
         shore=ShoreMap(seabed, cfg.hull_draft),
         lidar=Lidar(
             lidar_params(cfg), (x, y, math.radians(yaw)), np.random.default_rng([seed, 200])

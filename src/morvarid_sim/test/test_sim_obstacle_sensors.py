@@ -17,6 +17,7 @@ from morvarid_sim.obstacle_sensors import (
     UltrasonicRing,
     cast,
 )
+from morvarid_sim.world import make_world
 
 from morvarid_sim.config import SimConfig, parse_mounts
 
@@ -114,3 +115,17 @@ def test_bad_sensor_settings_are_refused():
         SimConfig(ultrasonic_mounts="[[1, 0, 0]]").validate()
     with pytest.raises(ValueError, match="lidar_mount"):
         SimConfig(lidar_mount=[0.0, 0.0]).validate()
+
+
+def test_the_world_of_the_obstacle_file_by_path_or_by_name(tmp_path):
+    assert make_world(SimConfig(), ShelfSeabed()) is None  # no file: no obstacle sensors
+    demo = make_world(SimConfig(obstacles_file="obstacles_demo.yaml"), ShelfSeabed())
+    assert {o.name for o in demo.obstacles} >= {"buoy", "pier"}
+    assert demo.lidar_frame == "lidar_link" and len(demo.ring.mounts) == 8
+    assert demo.ring_frames[7] == "ultrasonic_7_link" and demo.shore.draft == 0.3
+    f = tmp_path / "one.yaml"
+    f.write_text("obstacles:\n  - {circle: [5.0, 0.0, 1.0]}\n")
+    w = make_world(SimConfig(obstacles_file=str(f)), ShelfSeabed())
+    r = w.lidar.scan((0.0, 0.0, 0.0), w.obstacles, 0.0, w.shore)
+    ahead = r[beam(w.lidar.params, 0.0) + np.arange(-2, 3)]  # a dropout may hide one beam
+    assert np.median(ahead[np.isfinite(ahead)]) == pytest.approx(3.5, abs=0.2)  # mount x 0.5
