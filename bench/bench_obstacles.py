@@ -48,8 +48,8 @@ SPEED = 1.1
 LIDAR_MOUNT = (0.5, 0.0, 0.0)
 WORLD = [
     Circle(20.0, 0.0, 0.6, name="buoy"),
-    Circle(60.0, 47.0, 3.0, name="moored boat"),
-    Circle(-40.0, 60.0, 2.5, vx=0.8, name="crossing boat"),
+    Circle(60.0, 72.0, 3.0, name="moored boat"),
+    Circle(-60.0, 47.5, 2.5, vx=0.8, name="crossing boat"),  # meets line 2 near x = 65
     Polygon(((100.0, -10.0), (110.0, -10.0), (110.0, 25.0), (100.0, 25.0)), name="pier"),
 ]
 # shore where the shelf reaches the 0.3 m draft: y = -15 m (+- the relief), in view on
@@ -159,12 +159,20 @@ def bench_core() -> list:
     rec, mounts = record(WORLD, shore, seed=1)
     rec_s = time.perf_counter() - t0
     truth, off = Truth(shore), {}
+    static_speed, vessel_err = [], []
+    boat = WORLD[2]
 
     def check(t, tracks):  # a confirmed track whose circle is 1 m or more off every surface
         for tr in tracks:
             d = truth.distance(tr.x, tr.y, t) - tr.radius
             if d >= 1.0:
                 off[tr.id] = max(off.get(tr.id, 0.0), d)
+            if tr.age < 2.0:
+                continue  # the filter's velocity starts at 0: judged after 2 s
+            if boat.at(t).distance(tr.x, tr.y) < 2.0:
+                vessel_err.append(math.hypot(tr.vx - boat.vx, tr.vy - boat.vy))
+            else:
+                static_speed.append(math.hypot(tr.vx, tr.vy))
 
     walls, cpus, cpu, pipe = run_core(rec, mounts, check)
     base = run_baseline(rec)
@@ -177,6 +185,11 @@ def bench_core() -> list:
           f"tracks confirmed {c.confirmed}, created {c.created}; confirmed tracks 1 m or more "
           f"off every true surface: {len(off)}"
           + (f" (worst {max(off.values()):.2f} m)" if off else ""))  # fmt: skip
+    ss, ve = np.array(static_speed), np.array(vessel_err)
+    print(f"velocity after 2 s of track: static obstacles and shore speed median "
+          f"{np.median(ss):.2f}, p95 {np.percentile(ss, 95):.2f} m/s ({len(ss)} track-scans); "
+          f"the crossing boat (0.8 m/s) error median {np.median(ve):.2f}, p95 "
+          f"{np.percentile(ve, 95):.2f} m/s ({len(ve)})")  # fmt: skip
     print(f"wall per scan: median {np.median(ms):.3f} ms, p99 {np.percentile(ms, 99):.3f} ms, "
           f"max {ms.max():.3f} ms (target 5 ms: median {np.median(ms) / 5:.2f}x of it)")  # fmt: skip
     print(f"CPU (thread time) per scan: median {np.median(cms):.3f} ms, p99 "

@@ -1,6 +1,6 @@
 """``obstacle_node`` (node name ``obstacles``): lidar scan + ultrasonic ring -> tracks.
 
-Subscribes ``odometry/filtered``, ``lidar/scan`` and ``ultrasonic/<i>/range``; on each
+Subscribes ``odometry/filtered``, ``lidar/scan`` and ``ultrasonic/range_<i>``; on each
 scan publishes the confirmed tracks on ``obstacles`` (PointCloud2 in map, fields
 ``obstacles.TRACK_FIELDS``); counts and per-scan cost on ``diagnostics``. Mounts from
 the vessel file; the pure layer is ``pipeline.ObstaclePipeline``.
