@@ -58,7 +58,7 @@ class ObstaclePipeline:
             self.counts["scans_skipped_no_pose"] += 1
             return None
         pts, beams, r = scan_points(ranges, angle_min, angle_increment, range_min, range_max,
-                                    pose, self.lidar_mount)  # fmt: skip
+                                    pose, self.lidar_mount, self.cfg.self_box)  # fmt: skip
         links = scan_links(pts, beams, r, angle_increment, self.cfg)
         fresh = [
             (r, m)

@@ -35,6 +35,11 @@ class TrackerConfig:
         "seen at this grazing angle (Borges and Aldon 2004), deg",
     )
     range_sigma: float = param(0.05, "the lidar's range noise in the breakpoint, m")
+    self_box: list[float] = param(
+        [-1.6, 1.6, -1.1, 1.1],
+        "[x_min, x_max, y_min, y_max] in base_link: lidar returns inside are the boat's own "
+        "(hull, mast, spray at the bow), not obstacles",
+    )
     min_points: int = param(2, "lidar points a cluster needs (an ultrasonic echo alone counts)")
     max_radius: float = param(
         4.0, "wider clusters (a pier, the shore) are cut into circles of at most this, m"
@@ -59,6 +64,8 @@ class TrackerConfig:
                 raise ValueError(f"{name} must be > 0")
         if self.min_points < 1 or self.confirm_hits < 1 or self.delete_misses < 1:
             raise ValueError("min_points, confirm_hits and delete_misses must be >= 1")
+        if len(self.self_box) != 4:
+            raise ValueError(f"self_box must be [x_min, x_max, y_min, y_max], got {self.self_box}")
         if self.tentative_misses < 1 or self.min_radius < 0 or self.accel_sigma < 0:
             raise ValueError("tentative_misses >= 1, min_radius and accel_sigma >= 0")
 
@@ -72,12 +79,19 @@ def _to_map(pose, mount, r, a) -> np.ndarray:
     return np.column_stack((ox + r * np.cos(th), oy + r * np.sin(th)))
 
 
-def scan_points(ranges, angle_min, angle_increment, range_min, range_max, pose, mount):
-    """(N, 2) map points of a scan's valid returns (finite, within [range_min, range_max])
-    and (N,) their beam indices and (N,) ranges."""
+def scan_points(ranges, angle_min, angle_increment, range_min, range_max, pose, mount,
+                self_box=None):  # fmt: skip
+    """(N, 2) map points of a scan's valid returns (finite, within [range_min, range_max],
+    outside ``self_box`` in base_link), (N,) their beam indices and (N,) ranges."""
     r = np.asarray(ranges, dtype=float)
     a = angle_min + angle_increment * np.arange(len(r))
     ok = np.isfinite(r) & (r >= range_min) & (r <= range_max)
+    if self_box is not None:
+        x0, x1, y0, y1 = self_box
+        with np.errstate(invalid="ignore"):
+            bx = mount[0] + r * np.cos(mount[2] + a)
+            by = mount[1] + r * np.sin(mount[2] + a)
+        ok &= ~((bx >= x0) & (bx <= x1) & (by >= y0) & (by <= y1))
     return _to_map(pose, mount, r[ok], a[ok]), np.flatnonzero(ok), r[ok]
 
 

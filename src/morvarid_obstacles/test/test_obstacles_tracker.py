@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 from morvarid_common.obstacles import Circle, Polygon, pack_tracks, unpack_tracks
 from morvarid_obstacles.pipeline import ObstaclePipeline
-from morvarid_obstacles.tracker import Tracker, TrackerConfig, cluster, measurements
+from morvarid_obstacles.tracker import (
+    Tracker,
+    TrackerConfig,
+    cluster,
+    measurements,
+    scan_points,
+)
 from morvarid_sim.obstacle_sensors import Lidar, LidarParams, UltrasonicParams, UltrasonicRing
 
 MOUNT = (0.5, 0.0, 0.0)
@@ -145,3 +151,16 @@ def test_clusters_and_the_published_layout():
     _, out = run([Circle(20.0, 0.0, 1.0)], seconds=2.0)
     back = unpack_tracks(pack_tracks(out[-1]))
     assert [(t.id, round(t.x, 3)) for t in back] == [(t.id, round(t.x, 3)) for t in out[-1]]
+
+
+def test_returns_from_the_boat_itself_are_left_out():
+    # a return 0.8 m ahead of the lidar (on the bow) and one 5 m ahead
+    r = np.full(P.beams, np.inf)
+    ahead = int(np.argmin(np.abs(P.angles())))
+    r[ahead], r[ahead + 1] = 0.8, 5.0
+    box = TrackerConfig().self_box
+    pts, beams, _ = scan_points(r, P.angle_min, P.angle_increment, P.range_min, P.range_max,
+                                (10.0, 0.0, 0.0), MOUNT, box)  # fmt: skip
+    assert beams.tolist() == [ahead + 1] and pts[0, 0] == pytest.approx(15.5, abs=0.1)
+    assert len(scan_points(r, P.angle_min, P.angle_increment, P.range_min, P.range_max,
+                           (10.0, 0.0, 0.0), MOUNT)[0]) == 2  # fmt: skip
