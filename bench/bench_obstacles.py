@@ -50,7 +50,7 @@ WORLD = [
     Circle(20.0, 0.0, 0.6, name="buoy"),
     Circle(60.0, 72.0, 3.0, name="moored boat"),
     Circle(-60.0, 47.5, 2.5, vx=0.8, name="crossing boat"),  # meets line 2 near x = 65
-    Polygon(((100.0, -10.0), (110.0, -10.0), (110.0, 25.0), (100.0, 25.0)), name="pier"),
+    Polygon(((115.0, -10.0), (125.0, -10.0), (125.0, 25.0), (115.0, 25.0)), name="pier"),
 ]
 # shore where the shelf reaches the 0.3 m draft: y = -15 m (+- the relief), in view on
 # the first line (y = 10)
@@ -93,7 +93,7 @@ class PoseError:
 
 
 def record(obstacles, shore, seed, lidar_params=None, ring=True):
-    """[(t, est pose (x, y, yaw, vx, vy), ranges, ring ranges)] along the survey."""
+    """[(t, est pose (x, y, yaw, vx, vy), ranges, ring ranges, true pose)] on the survey."""
     lidar = Lidar(lidar_params or LidarParams(), LIDAR_MOUNT, np.random.default_rng(seed))
     mounts = parse_mounts(SimConfig().ultrasonic_mounts)
     us = UltrasonicRing(UltrasonicParams(), mounts, np.random.default_rng([seed, 1]))
@@ -104,18 +104,18 @@ def record(obstacles, shore, seed, lidar_params=None, ring=True):
         r = lidar.scan(pose, obstacles, t, shore)
         rr = us.ranges(pose, obstacles, t, shore) if ring else None
         vx, vy = SPEED * math.cos(yaw), SPEED * math.sin(yaw)
-        out.append((t, (*err(pose), vx, vy), r, rr))
+        out.append((t, (*err(pose), vx, vy), r, rr, pose))
     return out, mounts
 
 
 def run_core(rec, mounts, on_tracks=None):
-    """Time the pipeline on the recorded scans: (wall s, CPU s per scan, CPU s, pipeline);
+    """Time the pipeline on the recorded scans: (wall s, CPU s per scan, CPU s, pipeline)
+    (CPU: the thread's, ``on_tracks`` left out);
     ``on_tracks(t, tracks)`` (outside the timing) sees each scan's confirmed tracks."""
     p = LidarParams()
     pipe = ObstaclePipeline(TrackerConfig(), LIDAR_MOUNT, mounts)
     walls, cpus = [], []
-    cpu0 = time.process_time()
-    for t, (x, y, yaw, vx, vy), r, rr in rec:
+    for t, (x, y, yaw, vx, vy), r, rr, truth in rec:
         t0, c0 = time.perf_counter(), time.thread_time()
         pipe.odometry(t, x, y, yaw, vx, vy, 0.0)
         if rr is not None:
@@ -124,15 +124,16 @@ def run_core(rec, mounts, on_tracks=None):
         tracks = pipe.scan(t, r, p.angle_min, p.angle_increment, p.range_min, p.range_max)
         walls.append(time.perf_counter() - t0)
         cpus.append(time.thread_time() - c0)
-        if on_tracks is not None and tracks:
-            on_tracks(t, tracks)
-    return np.array(walls), np.array(cpus), time.process_time() - cpu0, pipe
+        if on_tracks is not None:
+            on_tracks(t, tracks or [], truth)
+    cpus = np.array(cpus)
+    return np.array(walls), cpus, float(cpus.sum()), pipe
 
 
 def run_baseline(rec):
     p = LidarParams()
     cpu0 = time.process_time()
-    for _, (x, y, yaw, *_), r, _ in rec:
+    for _, (x, y, yaw, *_), r, *_ in rec:
         scan_points(r, p.angle_min, p.angle_increment, p.range_min, p.range_max, (x, y, yaw),
                     LIDAR_MOUNT)  # fmt: skip
     return time.process_time() - cpu0
@@ -161,8 +162,16 @@ def bench_core() -> list:
     truth, off = Truth(shore), {}
     static_speed, vessel_err = [], []
     boat = WORLD[2]
+    seen = {o.name: [0, 0] for o in WORLD if isinstance(o, Circle)}  # [scans covered, in view]
 
-    def check(t, tracks):  # a confirmed track whose circle is 1 m or more off every surface
+    def check(t, tracks, pose):  # a confirmed track whose circle is 1 m or more off every surface
+        for o in WORLD:  # each circle within 20 m of the lidar: is a track's circle on it?
+            if isinstance(o, Circle) and o.at(t).distance(pose[0], pose[1]) < 20.0:
+                c = o.at(t)
+                seen[o.name][1] += 1
+                seen[o.name][0] += any(
+                    math.hypot(tr.x - c.x, tr.y - c.y) - tr.radius - c.radius < 0.5 for tr in tracks
+                )
         for tr in tracks:
             d = truth.distance(tr.x, tr.y, t) - tr.radius
             if d >= 1.0:
@@ -171,7 +180,7 @@ def bench_core() -> list:
                 continue  # the filter's velocity starts at 0: judged after 2 s
             if boat.at(t).distance(tr.x, tr.y) < 2.0:
                 vessel_err.append(math.hypot(tr.vx - boat.vx, tr.vy - boat.vy))
-            else:
+            elif min(o.distance(tr.x, tr.y) for o in WORLD[:2]) < 2.0:  # buoy, moored boat
                 static_speed.append(math.hypot(tr.vx, tr.vy))
 
     walls, cpus, cpu, pipe = run_core(rec, mounts, check)
@@ -186,8 +195,11 @@ def bench_core() -> list:
           f"off every true surface: {len(off)}"
           + (f" (worst {max(off.values()):.2f} m)" if off else ""))  # fmt: skip
     ss, ve = np.array(static_speed), np.array(vessel_err)
-    print(f"velocity after 2 s of track: static obstacles and shore speed median "
-          f"{np.median(ss):.2f}, p95 {np.percentile(ss, 95):.2f} m/s ({len(ss)} track-scans); "
+    print("circles within 20 m covered by a confirmed track (within 0.5 m of its edge): " + ", ".join(
+        f"{k} {100 * a / b:.1f} % of {b} scans" for k, (a, b) in seen.items() if b))  # fmt: skip
+    print(f"velocity after 2 s of track: the buoy's and the moored boat's speed median "
+          f"{np.median(ss):.2f}, p95 {np.percentile(ss, 95):.2f} m/s ({len(ss)} track-scans; the "
+          "pier's and shore's pieces have none by design); "
           f"the crossing boat (0.8 m/s) error median {np.median(ve):.2f}, p95 "
           f"{np.percentile(ve, 95):.2f} m/s ({len(ve)})")  # fmt: skip
     print(f"wall per scan: median {np.median(ms):.3f} ms, p99 {np.percentile(ms, 99):.3f} ms, "
@@ -236,7 +248,7 @@ def bench_node(rec, seconds: float) -> None:
             c0, m0, w0 = ps.cpu_times(), me.cpu_times(), time.monotonic()
             k, t_next = 0, time.monotonic()
             while time.monotonic() - w0 < seconds:
-                t, (x, y, yaw, vx, vy), r, rr = rec[k % len(rec)]
+                t, (x, y, yaw, vx, vy), r, rr, _ = rec[k % len(rec)]
                 st = time.time()
                 stamp = (int(st), int((st % 1) * 1e9))
                 for _ in (0, 1):  # odometry at 20 Hz

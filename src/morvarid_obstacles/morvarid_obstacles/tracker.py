@@ -139,11 +139,12 @@ def cluster(points: np.ndarray, eps: float, links=None) -> tuple[int, np.ndarray
 
 
 def measurements(points, labels, n, strong, cfg: TrackerConfig) -> np.ndarray:
-    """(M, 3) circles [x, y, radius] of the clusters with enough points.
+    """(M, 4) circles [x, y, radius, piece] of the clusters with enough points.
 
     ``strong`` marks points that make a cluster on their own (ultrasonic echoes). A
     cluster wider than ``max_radius`` is cut on a map-fixed grid of cell
-    ``max_radius * sqrt(2)``, so a pier's or the shore's pieces are the same each scan.
+    ``max_radius * sqrt(2)``, so a pier's or the shore's pieces are the same each scan
+    (``piece`` 1: a part of a structure, tracked as static).
     """
     out = []
     cell = cfg.max_radius * math.sqrt(2.0)
@@ -155,7 +156,7 @@ def measurements(points, labels, n, strong, cfg: TrackerConfig) -> np.ndarray:
         c = pts.mean(axis=0)
         r = float(np.sqrt(((pts - c) ** 2).sum(axis=1).max()))
         if r <= cfg.max_radius:
-            out.append((c[0], c[1], max(r, cfg.min_radius)))
+            out.append((c[0], c[1], max(r, cfg.min_radius), 0.0))
             continue
         keys = np.floor(pts / cell).astype(np.int64)
         _, inv = np.unique(keys, axis=0, return_inverse=True)
@@ -163,8 +164,8 @@ def measurements(points, labels, n, strong, cfg: TrackerConfig) -> np.ndarray:
             p = pts[inv.ravel() == j]
             cj = p.mean(axis=0)
             rj = float(np.sqrt(((p - cj) ** 2).sum(axis=1).max()))
-            out.append((cj[0], cj[1], max(rj, cfg.min_radius)))
-    return np.array(out, dtype=float).reshape(-1, 3)
+            out.append((cj[0], cj[1], max(rj, cfg.min_radius), 1.0))
+    return np.array(out, dtype=float).reshape(-1, 4)
 
 
 @dataclass
@@ -177,6 +178,7 @@ class _Track:
     hits: int = 1
     misses: int = 0
     confirmed: bool = False
+    static: bool = False  # a piece of a structure: no velocity (see Tracker.update)
 
 
 @dataclass
@@ -237,8 +239,13 @@ class Tracker:
             tr.P = F @ tr.P @ F.T + Q
 
     def update(self, t: float, z: np.ndarray) -> None:
-        """Predict to ``t``, associate the circles ``z`` (M, 3), correct, create, delete."""
+        """Predict to ``t``, associate the circles ``z`` (M, 3 or 4: ``measurements``),
+        correct, create, delete. A piece of a structure (a pier, the shore) moves its
+        track halfway to it and sets no velocity: the pieces' centroids slide as the
+        boat's view of the structure changes, which the filter would take for motion."""
         cfg = self.cfg
+        piece = z[:, 3] > 0 if z.shape[1] > 3 else np.zeros(len(z), dtype=bool)
+        p0 = np.diag([cfg.meas_sigma**2, cfg.meas_sigma**2, 1.0, 1.0])
         if self._t is not None:
             self._predict(t - self._t)
         self._t = t
@@ -256,11 +263,18 @@ class Tracker:
         R = np.eye(2) * cfg.meas_sigma**2
         for i, j in zip(matched_t.tolist(), matched_z.tolist(), strict=True):
             tr = tracks[i]
-            S = tr.P[:2, :2] + R
-            K = tr.P[:, :2] @ np.linalg.inv(S)
-            tr.x = tr.x + K @ (z[j, :2] - tr.x[:2])
-            tr.P = tr.P - K @ tr.P[:2, :]
-            tr.radius = max(float(z[j, 2]), 0.8 * tr.radius + 0.2 * float(z[j, 2]))
+            if piece[j]:
+                c = 0.5 * (tr.x[:2] + z[j, :2])
+                tr.x, tr.P, tr.static = np.r_[c, 0.0, 0.0], p0.copy(), True
+                tr.radius = float(np.hypot(*(c - z[j, :2]))) + float(z[j, 2])
+            else:
+                if tr.static:  # no longer a piece: its velocity starts from zero again
+                    tr.P, tr.static = p0.copy(), False
+                S = tr.P[:2, :2] + R
+                K = tr.P[:, :2] @ np.linalg.inv(S)
+                tr.x = tr.x + K @ (z[j, :2] - tr.x[:2])
+                tr.P = tr.P - K @ tr.P[:2, :]
+                tr.radius = max(float(z[j, 2]), 0.8 * tr.radius + 0.2 * float(z[j, 2]))
             tr.hits += 1
             tr.misses = 0
             if not tr.confirmed and tr.hits >= cfg.confirm_hits:
@@ -278,10 +292,10 @@ class Tracker:
         self.counts.deleted += len(tracks) - len(keep)
         used = np.zeros(len(z), dtype=bool)
         used[matched_z] = True
-        p0 = np.diag([cfg.meas_sigma**2, cfg.meas_sigma**2, 1.0, 1.0])
         for j in np.flatnonzero(~used).tolist():
             x = np.array([z[j, 0], z[j, 1], 0.0, 0.0])
-            keep.append(_Track(self._next_id, x, p0.copy(), float(z[j, 2]), t))
+            keep.append(_Track(self._next_id, x, p0.copy(), float(z[j, 2]), t,
+                               static=bool(piece[j])))  # fmt: skip
             self._next_id += 1
             self.counts.created += 1
         if cfg.confirm_hits <= 1:

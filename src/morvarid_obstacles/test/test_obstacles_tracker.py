@@ -83,7 +83,9 @@ def test_a_pier_is_covered_by_circles_no_wider_than_max_radius():
     cfg = TrackerConfig()
     _, out = run([pier], seconds=30.0, cfg=cfg)
     tracks = out[-1]
-    assert len(tracks) >= 3 and all(t.radius <= cfg.max_radius + 0.5 for t in tracks)
+    assert len(tracks) >= 3 and all(t.radius <= 2 * cfg.max_radius for t in tracks)
+    # the pieces of a structure are static: their centroids slide as the view changes
+    assert sum(t.vx == 0.0 and t.vy == 0.0 for t in tracks) >= 3
     # the seen edge (y = 5, x 40..70 within range) lies within some track's circle
     for x in np.arange(42.0, 68.0, 2.0):
         if math.hypot(x - 45.0, 5.0) < P.range_max - 2:
