@@ -8,7 +8,8 @@
    (``ObstaclePipeline.scan``) is timed on them: per-scan wall time (median, p99, max)
    against the 5 ms target, and CPU seconds per scan x 10 Hz as the share of a core
    (target 5 %). Baseline in the same run: the scan's transform into map alone
-   (``scan_points``), as a ratio.
+   (``scan_points``), as a ratio. Then the worst case of the points: a basin wall all
+   round the boat.
 2. The node: obstacle_node as a process fed the recorded scans at 10 Hz, odometry at
    20 Hz and the ring at 8 x 10 Hz for ``--node-seconds`` (real time): its CPU seconds
    over the wall (psutil), against the 5 % target, beside the feeder's own.
@@ -213,6 +214,27 @@ def bench_core() -> list:
     return rec
 
 
+def bench_basin() -> None:
+    """The worst case of the points: a basin wall all round the boat (every beam a return)."""
+    p = LidarParams()
+    wall = [Polygon(((-12.0, -8.0), (14.0, -8.0), (14.0, 9.0), (-12.0, 9.0)))]
+    lidar = Lidar(p, LIDAR_MOUNT, np.random.default_rng(1))
+    pipe = ObstaclePipeline(TrackerConfig(), LIDAR_MOUNT)
+    cpus = []
+    for k in range(600):  # 60 s creeping East at 0.1 m/s
+        t, x = k / RATE, -5.0 + 0.01 * k
+        r = lidar.scan((x, 0.0, 0.0), wall, t)
+        pipe.odometry(t, x, 0.0, 0.0, 0.1, 0.0, 0.0)
+        c0 = time.thread_time()
+        tracks = pipe.scan(t, r, p.angle_min, p.angle_increment, p.range_min, p.range_max)
+        cpus.append(time.thread_time() - c0)
+    ms = 1e3 * np.array(cpus)
+    print(f"basin wall all round (600 scans, {pipe.tracker.counts.points / 600:.0f} points a "
+          f"scan, {len(tracks)} tracks): CPU per scan median {np.median(ms):.3f} ms, p99 "
+          f"{np.percentile(ms, 99):.3f} ms, max {ms.max():.3f} ms; "
+          f"{100 * ms.mean() / 1e3 * RATE:.2f} % of a core at 10 Hz")  # fmt: skip
+
+
 def bench_node(rec, seconds: float) -> None:
     """obstacle_node as a process fed at the real rates; its CPU over the wall."""
     import psutil
@@ -316,6 +338,7 @@ def main() -> int:
     a = ap.parse_args()
     print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores); all data SIMULATED")
     rec = bench_core()
+    bench_basin()
     if a.node_seconds > 0:
         bench_node(rec, a.node_seconds)
     if a.seeds > 0:

@@ -91,6 +91,16 @@ sim_hull:
     sonar_double_echo_rate: 0.002  # share of pings giving the second echo
     sonar_dropout_rate: 0.005  # share of pings with no bottom
     sonar_max_range: 100.0  # sounder range scale; deeper gives no depth, m
+    # obstacles (docs/design/obstacles.md): with a file the simulated lidar and ultrasonic
+    # ring publish (lidar/scan, ultrasonic/range_<i>); mounts as in the vessel file
+    obstacles_file: ""  # obstacle file (YAML circles and polygons); "" = neither sensor
+    hull_draft: 0.3  # hull draft, m: the shore is where the seabed is at or above it
+    lidar_rate: 10.0  # simulated lidar scans per second, Hz of sim time
+    lidar_range_max: 30.0  # simulated lidar range, m
+    lidar_noise: 0.03  # simulated lidar range noise, 1 sigma, m
+    lidar_dropout_rate: 0.02  # share of simulated lidar beams with no return
+    lidar_spurious_rate: 0.002  # share of simulated lidar beams with a random return (spray)
+    ultrasonic_rate: 10.0  # simulated ultrasonic ring rate, Hz of sim time
     gnss_outages: ""  # GNSS outage windows, YAML '[[t1, t2], ...]' sim s
     gnss_outage_mode: "silent"  # 'silent' (no GNSS sentences) or 'nofix'
     corrupt_rate: 0.0  # probability a sentence has a wrong character
