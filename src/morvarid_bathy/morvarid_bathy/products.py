@@ -127,7 +127,15 @@ def bag_available() -> bool:
         return "BAG" in env.drivers()
 
 
-def write_bag(grid: Grid, path, crs, chart_datum: str, date: str, abstract: str) -> Path:
+def write_bag(grid: Grid, path, crs, chart_datum: str, date: str, abstract: str,
+              fixed_times: bool = True) -> Path:  # fmt: skip
+    """The grid as a BAG (GDAL's driver through rasterio), elevation positive up.
+
+    HDF5 stamps each object header with the wall-clock time it was written and GDAL's
+    BAG driver has no option to turn that off; with ``fixed_times`` those stamps are
+    set to ``date`` afterwards (``fix_hdf5_times``) so a rerun gives the same bytes."""
+    import time
+
     import rasterio
     from rasterio.transform import from_origin
 
@@ -144,13 +152,55 @@ def write_bag(grid: Grid, path, crs, chart_datum: str, date: str, abstract: str)
         crs=crs.to_wkt(), transform=from_origin(sp.x0, sp.y1, sp.resolution, sp.resolution),
         nodata=NODATA_BAG,
     )  # fmt: skip
+    t_start = math.floor(time.time())
     with rasterio.open(
         path, "w", VAR_DATE=date[:10], VAR_DATETIME=date, VAR_VERT_WKT=vert,
         VAR_ABSTRACT=abstract, VAR_RES_UNIT="m", **profile,
     ) as dst:  # fmt: skip
         dst.write(elev, 1)
         dst.write(unc, 2)
+    if fixed_times:
+        fix_hdf5_times(path, t_start, math.ceil(time.time()), _epoch(date))
     return Path(path)
+
+
+# An HDF5 version-1 object header's modification time message (type 0x0012, 8 bytes,
+# no flags) and its body's version 1: the next 4 bytes are the seconds since 1970.
+_MTIME_MESSAGE = bytes.fromhex("120008000000000001000000")
+
+
+def fix_hdf5_times(path, t_from: int, t_to: int, fixed: int) -> int:
+    """Set every HDF5 object modification time written in ``[t_from, t_to]`` to
+    ``fixed`` (seconds since 1970); returns how many were set.
+
+    Version-1 object headers (what GDAL's HDF5 writes with the library's default
+    format) carry no checksum, so the 4-byte stamp can be rewritten in place. A
+    message is taken only where the header's 8-byte alignment, its type/size/version
+    bytes and a time inside the write's own window all agree."""
+    import struct
+
+    raw = bytearray(Path(path).read_bytes())
+    n, at = 0, raw.find(_MTIME_MESSAGE)
+    while at >= 0:
+        k = at + len(_MTIME_MESSAGE)
+        if at % 8 == 0 and k + 4 <= len(raw):
+            (t,) = struct.unpack_from("<I", raw, k)
+            if t_from <= t <= t_to:
+                struct.pack_into("<I", raw, k, fixed)
+                n += 1
+        at = raw.find(_MTIME_MESSAGE, at + 1)
+    if n:
+        Path(path).write_bytes(bytes(raw))
+    return n
+
+
+def _epoch(date: str) -> int:
+    import datetime as _dt
+
+    d = _dt.datetime.fromisoformat(date.replace("Z", "+00:00"))
+    if d.tzinfo is None:
+        d = d.replace(tzinfo=_dt.UTC)
+    return int(d.timestamp())
 
 
 def grid_summary(grid: Grid) -> dict:

@@ -4,6 +4,7 @@ gives the same bytes; the chain against a known (simulated) seabed."""
 from __future__ import annotations
 
 import hashlib
+import time
 
 import numpy as np
 import pytest
@@ -79,8 +80,39 @@ def test_same_input_gives_byte_identical_files(sim_vessel, made, tmp_path):
         a = hashlib.sha256((out / name).read_bytes()).hexdigest()
         b = hashlib.sha256((tmp_path / name).read_bytes()).hexdigest()
         assert a == b, f"{name} differs between two runs of the same input"
-    with rasterio.open(out / "grid.bag") as x, rasterio.open(tmp_path / "grid.bag") as y:
-        assert np.array_equal(x.read(), y.read())  # HDF5 stamps headers: arrays, not bytes
+    for name in ("grid.bag",):
+        a = hashlib.sha256((out / name).read_bytes()).hexdigest()
+        b = hashlib.sha256((tmp_path / name).read_bytes()).hexdigest()
+        assert a == b, f"{name} differs between two runs of the same input"
+
+
+def _next_second():
+    t0 = int(time.time())
+    while int(time.time()) == t0:  # a condition: the wall clock's second has turned
+        time.sleep(0.02)
+
+
+def test_bag_bytes_repeat_once_hdf5s_object_times_are_fixed(made, tmp_path):
+    _, _, g, _ = made
+    geo = georef.Geodesy(*DATUM)
+    args = (geo.crs, "LAT", "2026-01-01T00:00:00", "SIMULATED test grid")
+    raw = []
+    for k in range(2):  # without the fix: HDF5 stamps the wall clock, the bytes differ
+        _next_second()
+        raw.append(products.write_bag(g, tmp_path / f"raw{k}.bag", *args, fixed_times=False))
+    assert raw[0].read_bytes() != raw[1].read_bytes()
+    fixed = []
+    for k in range(2):
+        _next_second()
+        fixed.append(products.write_bag(g, tmp_path / f"fixed{k}.bag", *args))
+    assert fixed[0].read_bytes() == fixed[1].read_bytes()
+    # only the 4-byte stamps differ from the raw file, and it still reads as a BAG
+    a, b = raw[0].read_bytes(), fixed[0].read_bytes()
+    diff = [i for i in range(len(a)) if a[i] != b[i]]
+    assert len(a) == len(b) and 0 < len(diff) <= 4 * 8
+    with rasterio.open(fixed[0]) as x, rasterio.open(raw[0]) as y:
+        assert x.driver == "BAG" and np.array_equal(x.read(), y.read())
+        assert x.crs == y.crs and x.transform == y.transform
 
 
 def test_csv_has_every_correction_and_the_simulated_label(made):

@@ -32,10 +32,12 @@ def test_bathy_on_a_simulated_bag_with_sonars_writes_the_products(tmp_path):
     lines = (out / "soundings.csv").read_text().splitlines()
     assert lines[0].startswith("# SIMULATED")
     assert len(lines) - 3 == s["total"]
-    # the same bag and configuration give the same bytes (the BAG: HDF5 stamps headers)
+    # the same bag and configuration give the same bytes (the BAG too: its HDF5 object
+    # times are set to the survey's start)
     again = tmp_path / "again"
     assert bathy.main([str(bag_dir), "--out", str(again), "--resolution", "2"]) == 0
-    for name in ("soundings.csv", "grid.tif", "grid_cube.tif", "surface.tif", "report.json"):
+    names = ("soundings.csv", "grid.tif", "grid_cube.tif", "surface.tif", "report.json")
+    for name in (*names, "grid.bag"):
         assert (out / name).read_bytes() == (again / name).read_bytes(), name
 
 
