@@ -367,18 +367,24 @@ class Reparser:
         """``feed`` for one already framed sentence (the ingest's: checksum-checked, one
         line, the sonar's TAG block first): straight to the driver's decoder and mapper
         (``DriverCore.handle``), without framing it again; the same outputs and counts."""
+        key, outputs = self.sentence_outputs(device, text, t)
+        return [m for o in outputs for m in self._convert(device, key, o, t)]
+
+    def sentence_outputs(self, device: str, text: str, t: float) -> tuple[str | None, list]:
+        """The driver's outputs for one framed sentence (``feed_sentence`` before the ROS
+        messages): ``(core key, outputs)``, ``(None, [])`` for an unrouted sonar line."""
         from morvarid_drivers.framing import Frame
 
         key, tag = self._route(device, text)
         if key is None:
-            return []
+            return None, []
         if tag is not None:
             text = tag.sentence
         core = self.cores[key]
         if core.stats.first_t is None:
             core.stats.first_t = t
         frame = Frame(text, "too_long" if len(text) > core.assembler.max_length else None)
-        return [m for o in core.handle(frame, t) for m in self._convert(device, key, o, t)]
+        return key, core.handle(frame, t)
 
     def _convert(self, device: str, key: str, out, t: float) -> list:
         c = self.cfg[device]

@@ -105,7 +105,7 @@ class _Kind:
     look-up, a DeviceStats and three Counters; the counts are summed in ``summary``."""
 
     __slots__ = ("dev", "address", "formatter", "talker", "timed", "stats", "raw_topic",
-                 "rules", "tag", "n", "ready")  # fmt: skip
+                 "rules", "tag", "n", "ready", "driver")  # fmt: skip
 
     def __init__(self, dev, address, formatter, talker, timed, stats, raw_topic, rules, tag):
         self.dev, self.address, self.formatter, self.talker = dev, address, formatter, talker
@@ -113,15 +113,21 @@ class _Kind:
         self.tag = tag
         self.n = 0
         self.ready = False  # its raw topic added to the bag
+        # the driver that parses it (the Reparser's device), or None
+        self.driver = "sonar" if dev in SONARS else dev if dev in _DRIVERS else None
 
 
 _GARBAGE = object()  # a head that is no address
+_DRIVERS = ("gnss", "compass", "imu")
 
 
 class Ingest:
-    """One ingest run: ``add_file(path)`` for each input, then ``close()``."""
+    """One ingest run: ``add_file(path)`` for each input, then ``close()``.
 
-    def __init__(self, out, settings: Settings | None = None, progress=None):
+    ``fast_parse``: the parsed topics through ``fastparse`` (False: the drivers'
+    reference path, ``Reparser.feed_sentence``; the same bag byte for byte)."""
+
+    def __init__(self, out, settings: Settings | None = None, progress=None, fast_parse=True):
         from morvarid_bag import bag as bagmod
 
         self.settings = s = settings or Settings()
@@ -145,6 +151,11 @@ class Ingest:
             from morvarid_bag.replay import Reparser
 
             self.reparser = Reparser()
+        self.fast = None
+        if self.reparser is not None and fast_parse:
+            from .fastparse import FastParser
+
+            self.fast = FastParser(self.reparser)
         self.clock = GnssClock(self._date_midnight(s.date))
         self.timeline = Timeline(None, s.gap, s.resync, s.max_pending)
         self._kinds: dict = {}
@@ -256,7 +267,7 @@ class Ingest:
             if kind is _GARBAGE:
                 self._reject("unknown", "garbage", text)
             else:
-                accept(text, kind, c, len(text) - 3, None, own)
+                accept(text, kind, c, len(text) - 3, None, own, True)
         self.glob["lines"] += n_plain
         self._drain()
 
@@ -369,11 +380,12 @@ class Ingest:
             self._reject(kind.dev, "garbage", text)
             return
         c = comma + 1 if comma >= 0 else -1
-        self._accept(text, kind, c, 1 + len(payload), frame.tag, own_prefix)
+        self._accept(text, kind, c, 1 + len(payload), frame.tag, own_prefix, cs.status == "ok")
 
-    def _accept(self, text: str, kind: _Kind, c: int, star: int, tag, own) -> None:
+    def _accept(self, text: str, kind: _Kind, c: int, star: int, tag, own, ok: bool) -> None:
         """A checked sentence (``text[c]`` its first comma, -1 if none; ``text[star]``
-        the end of its payload): counted, timed, queued on the time line."""
+        the end of its payload; ``ok``: its ``*hh`` verified, not missing): counted,
+        timed, queued on the time line."""
         if kind.dev == "ignore":
             kind.n += 1
             return
@@ -403,8 +415,8 @@ class Ingest:
         kind.n += 1
         if kind.rules and fields is None:
             fields = text[c + 1 : star].split(",") if c >= 0 else []
-        quirk = self.timeline.add((kind, kind.tag + text if kind.tag else text, fields), own,
-                                  dup_key)  # fmt: skip
+        quirk = self.timeline.add((kind, kind.tag + text if kind.tag else text, fields, ok),
+                                  own, dup_key)  # fmt: skip
         if quirk:
             self._quirk(st, quirk)
 
@@ -462,9 +474,9 @@ class Ingest:
         self.timeline.placed = []
         out: list = []
         add = out.append
-        reparser = self.reparser
+        reparser, fast = self.reparser, self.fast
         pack = _U32.pack
-        for t, (kind, text, fields) in placed:
+        for t, (kind, text, fields, ok) in placed:
             ns = int(round(t * 1e9))
             if not kind.ready:
                 self._topic(kind.raw_topic, _STRING)
@@ -474,8 +486,11 @@ class Ingest:
             kind.stats.last_t = t
             if reparser is None:
                 continue
-            dev = "sonar" if kind.dev in SONARS else kind.dev
-            if dev in ("gnss", "compass", "imu", "sonar"):
+            dev = kind.driver
+            if dev is not None and fast is not None:
+                for topic, msgtype, raw, fix in fast.feed(dev, text, t, ok):
+                    self._write_cdr(topic, msgtype, raw, fix, ns, add)
+            elif dev is not None:
                 for topic, msg in reparser.feed_sentence(dev, text, t):
                     self._write_msg(topic, msg, ns, add)
             for rule in kind.rules:
@@ -485,13 +500,20 @@ class Ingest:
         self.writer.write_many(out)
 
     def _write_msg(self, topic: str, msg, ns: int, add) -> None:
-        msgtype = cdr._msgtype_of(msg)
-        self._topic(topic, msgtype)
-        add((topic, ns, cdr.ros_to_cdr(msg)))
-        if topic == contract.GNSS_FIX and msg.status.status >= 0:
+        fix = (
+            (msg.status.status, msg.latitude, msg.longitude) if topic == contract.GNSS_FIX else None
+        )
+        self._write_cdr(topic, cdr._msgtype_of(msg), cdr.ros_to_cdr(msg), fix, ns, add)
+
+    def _write_cdr(self, topic: str, msgtype: str, raw: bytes, fix, ns: int, add) -> None:
+        """One parsed message (``fix``: a gnss/fix's status, latitude, longitude)."""
+        if not self.writer.has_topic(topic):
+            self._topic(topic, msgtype)
+        add((topic, ns, raw))
+        if fix is not None and fix[0] >= 0:
             self.fixes += 1
-            if self.datum is None and math.isfinite(msg.latitude):
-                self.datum = (msg.latitude, msg.longitude)
+            if self.datum is None and math.isfinite(fix[1]):
+                self.datum = (fix[1], fix[2])
 
     def _field_messages(self, rule, fields, t) -> list:
         from . import fieldmap

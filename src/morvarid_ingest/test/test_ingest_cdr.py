@@ -27,7 +27,7 @@ def test_direct_cdr_equals_rosbags_on_the_real_logs(tmp_path, monkeypatch):
     monkeypatch.setattr(cdr, "ros_to_cdr", checked)
     for i, log in enumerate(("gpsd/humminbird-M37.log", "gpsd/pypilot.log",
                              "signalk/n2kd-183-merrimac.log")):  # fmt: skip
-        ing = ingest.Ingest(tmp_path / f"b{i}")
+        ing = ingest.Ingest(tmp_path / f"b{i}", fast_parse=False)  # the ROS messages path
         ing.add_file(FIELD / log)
         ing.close()
     assert {"sensor_msgs/msg/NavSatFix", "geometry_msgs/msg/TwistWithCovarianceStamped",

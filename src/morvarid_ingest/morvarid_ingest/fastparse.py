@@ -1,0 +1,327 @@
+"""The ingest's parsed topics at speed: the drivers' own mappers, fed without pynmea2's
+regex, their outputs packed straight to CDR; the same bytes as the reference path.
+
+Reference: ``Reparser.feed_sentence`` (the drivers' ``SentenceDecoder``: checksum and
+pynmea2; the mappers; ``ros_convert``'s ROS messages) then ``cdr.ros_to_cdr``. Here
+``FastDecoder`` gives the decoder's ``Sentence`` for a plain sentence of a supported type
+(fields = pynmea2's ``data``; a pynmea2 object of the same class, built without the
+regex) and hands anything else to the decoder; the mappers and ``DriverCore.handle``
+(counts, rejections) run unchanged; ``FastParser.feed`` packs each output with one
+precompiled struct per message type and frame (constant header tail and padding), and
+sends an output or value it does not cover through ``ros_convert`` + ``cdr.ros_to_cdr``.
+Held to the reference byte for byte by test_ingest_fastparse. Design notes:
+``docs/design/ingest.md``, section ``morvarid_ingest.fastparse``.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import pynmea2
+from morvarid_common import contract
+from morvarid_common.framing import nmea_checksum
+from morvarid_common.timeutil import sec_to_stamp_fields
+from morvarid_drivers.compass import Heading
+from morvarid_drivers.core import UNKNOWN_VARIANCE
+from morvarid_drivers.gnss import GnssFix, GnssTime, GnssVelocity, velocity_covariance
+from morvarid_drivers.imu import ImuSample, quaternion_from_euler
+from morvarid_drivers.nmea import HAND_PARSED, Reject, Rejected, Sentence
+from morvarid_drivers.sonar import Depth, WaterTemperature
+
+from . import cdr
+
+_HEX = frozenset("0123456789abcdefABCDEF")
+_TALKER_CLASSES = pynmea2.TalkerSentence.sentence_types
+_NAN = float("nan")
+_U = UNKNOWN_VARIANCE
+_UNMEASURED = (-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+_F32_MAX = 3.402823466e38  # the ROS message classes' float32 bound (else they raise)
+_I32 = (-(2**31), 2**31 - 1)
+
+
+class _Hint:
+    """Set by the caller for the next ``decode``: its sentence's checksum is verified."""
+
+    __slots__ = ("checked",)
+
+    def __init__(self):
+        self.checked = False
+
+
+class FastDecoder:
+    """``SentenceDecoder.decode`` (``ref``) for ``$TTFFF,...*hh`` of a supported type
+    (and ``Rejected(UNSUPPORTED)`` for one of another type), the same ``Sentence``;
+    every other text goes to ``ref.decode``."""
+
+    def __init__(self, ref, hint: _Hint, counts: dict):
+        self.ref = ref
+        self.counts = counts
+        self.supported = ref.supported
+        self.accept_missing_checksum = ref.accept_missing_checksum
+        self.hint = hint
+        self.classes = {f: _TALKER_CLASSES[f] for f in ref.supported if f in _TALKER_CLASSES}
+
+    def decode(self, text: str) -> Sentence:
+        checked, self.hint.checked = self.hint.checked, False
+        self.counts["fast"] += 1  # undone below when the reference decodes it
+        s = self._decode(text, checked)
+        if s is None:
+            self.counts["fast"] -= 1
+            self.counts["reference"] += 1
+            return self.ref.decode(text)
+        return s
+
+    def _decode(self, text: str, checked: bool) -> Sentence | None:
+        """The Sentence, or None for the reference decoder (raises as it would)."""
+        n = len(text)
+        star = n - 3
+        if n < 10 or text[0] != "$" or text[star] != "*":
+            return None
+        payload = text[1:star]
+        if payload.find(",") != 5 or "*" in payload:
+            return None
+        if not (payload.isascii() and payload.isprintable()):
+            return None
+        if not checked:
+            h, lo = text[n - 2], text[n - 1]
+            if h not in _HEX or lo not in _HEX or int(h + lo, 16) != nmea_checksum(payload):
+                return None
+        address = payload[:5].upper()
+        if not address.isalnum():
+            return None
+        if address in HAND_PARSED:
+            if address not in self.supported:
+                raise Rejected(Reject.UNSUPPORTED, address)
+            return Sentence(address, "", payload[6:].split(","), text, None, True)
+        formatter = address[2:]
+        if formatter not in self.supported:
+            raise Rejected(Reject.UNSUPPORTED, address)
+        cls = self.classes.get(formatter)
+        if cls is None or address[0] == "P":
+            return None
+        data = payload[6:].split(",")
+        msg = object.__new__(cls)  # what pynmea2.parse returns, without its regex
+        d = msg.__dict__
+        d["talker"], d["sentence_type"], d["data"] = address[:2], formatter, data
+        return Sentence(formatter, address[:2], data, text, msg, True)
+
+
+class _Layout:
+    """A CDR struct format: a header (stamp, constant frame_id), then fields, each
+    aligned to its size from the start of the payload after the encapsulation."""
+
+    def __init__(self, frame_id: str):
+        self.fmt, self.o = "<", 0
+        self.add("i")
+        self.add("I")
+        self.frame = self.string(frame_id)
+
+    def add(self, code: str, align: int | None = None) -> None:
+        size = struct.calcsize("<" + code)
+        pad = -self.o % (align or size)
+        self.fmt += "x" * pad + code
+        self.o += pad + size
+
+    def string(self, text: str) -> bytes:
+        b = text.encode("utf-8")
+        value = struct.pack("<I", len(b) + 1) + b + b"\x00"
+        self.add(f"{len(value)}s", 4)
+        return value
+
+    def struct(self) -> struct.Struct:
+        return struct.Struct(self.fmt)
+
+
+def _f32_ok(v: float) -> bool:
+    return not (v < -_F32_MAX or v > _F32_MAX) or math.isinf(v)
+
+
+class FastParser:
+    """``feed(device, text, t, checked)`` -> ``[(topic, msgtype, cdr, fix)]``, what
+    ``Reparser.feed_sentence`` + ``cdr.ros_to_cdr`` give (``fix``: (status, latitude,
+    longitude) of a gnss/fix, else None). ``checked``: the caller verified the
+    sentence's ``*hh``. Installs a ``FastDecoder`` on each of the reparser's cores."""
+
+    def __init__(self, reparser):
+        self.rp = reparser
+        self.hint = _Hint()
+        self.counts = {"fast": 0, "reference": 0}  # sentences decoded each way
+        for core in reparser.cores.values():
+            core.decoder = FastDecoder(core.decoder, self.hint, self.counts)
+        self._packers: dict = {}
+        self._vel_cov: dict = {}
+
+    def feed(self, device: str, text: str, t: float, checked: bool) -> list:
+        self.hint.checked = checked
+        key, outputs = self.rp.sentence_outputs(device, text, t)
+        self.hint.checked = False
+        res = []
+        for o in outputs:
+            packers = self._packers.get(key)
+            if packers is None:
+                packers = self._packers[key] = self._make_packers(device, key)
+            p = packers.get(type(o))
+            r = p(o, t) if p is not None else None
+            if r is not None:
+                res.append(r)
+                continue
+            for topic, msg in self.rp._convert(device, key, o, t):  # the reference
+                fix = None
+                if topic == contract.GNSS_FIX:
+                    fix = (msg.status.status, msg.latitude, msg.longitude)
+                res.append((topic, cdr._msgtype_of(msg), cdr.ros_to_cdr(msg), fix))
+        return res
+
+    def _make_packers(self, device: str, key: str) -> dict:
+        rp = self.rp
+        c = rp.cfg[device]
+        frame_id = rp.sonar_frames[key.split(":", 1)[1]] if device == "sonar" else c.frame_id
+        if device == "gnss":
+            return {GnssFix: self._navsatfix(frame_id), GnssVelocity: self._twist(frame_id),
+                    GnssTime: self._time_reference(c.time_ref_source)}  # fmt: skip
+        if device == "compass":
+            return {Heading: self._heading(frame_id)}
+        if device == "imu":
+            return {ImuSample: self._imu(frame_id)}
+        if device == "sonar":
+            return {Depth: self._range(frame_id, c), WaterTemperature: self._temperature(frame_id)}
+        return {}
+
+    # -- one packer per output type: (output, t) -> (topic, msgtype, cdr, fix) or None --
+    def _navsatfix(self, frame_id: str):
+        lay = _Layout(frame_id)
+        for code, align in (("b", 1), ("H", 2), ("12d", 8), ("B", 1)):
+            lay.add(code, align)
+        pack, head = lay.struct().pack, lay.frame
+
+        def packer(f: GnssFix, t: float):
+            sec, nsec = sec_to_stamp_fields(t)
+            if not _I32[0] <= sec <= _I32[1]:
+                return None
+            lat = _NAN if f.latitude is None else float(f.latitude)
+            lon = _NAN if f.longitude is None else float(f.longitude)
+            alt = _NAN if f.altitude is None else float(f.altitude)
+            raw = pack(sec, nsec, head, f.status, f.service, lat, lon, alt, *f.covariance,
+                       f.covariance_type)  # fmt: skip
+            return (contract.GNSS_FIX, "sensor_msgs/msg/NavSatFix", cdr.HEADER + raw,
+                    (f.status, lat, lon))  # fmt: skip
+
+        return packer
+
+    def _twist(self, frame_id: str):
+        lay = _Layout(frame_id)
+        lay.add("42d", 8)
+        pack, head = lay.struct().pack, lay.frame
+        covs = self._vel_cov
+
+        def packer(v: GnssVelocity, t: float):
+            sec, nsec = sec_to_stamp_fields(t)
+            if not _I32[0] <= sec <= _I32[1]:
+                return None
+            cov = covs.get(v.variance)
+            if cov is None:
+                cov = covs[v.variance] = tuple(velocity_covariance(v))
+            raw = pack(sec, nsec, head, float(v.east), float(v.north), 0.0, 0.0, 0.0, 0.0, *cov)
+            return (contract.GNSS_VEL, "geometry_msgs/msg/TwistWithCovarianceStamped",
+                    cdr.HEADER + raw, None)  # fmt: skip
+
+        return packer
+
+    def _time_reference(self, source: str):
+        lay = _Layout("")
+        lay.add("i")
+        lay.add("I")
+        tail = lay.string(source)
+        pack, head = lay.struct().pack, lay.frame
+
+        def packer(tr: GnssTime, t: float):
+            sec, nsec = sec_to_stamp_fields(t)
+            usec, unsec = sec_to_stamp_fields(tr.utc)
+            if not (_I32[0] <= sec <= _I32[1] and _I32[0] <= usec <= _I32[1]):
+                return None
+            raw = pack(sec, nsec, head, usec, unsec, tail)
+            return (contract.GNSS_TIME_REFERENCE, "sensor_msgs/msg/TimeReference",
+                    cdr.HEADER + raw, None)  # fmt: skip
+
+        return packer
+
+    def _heading(self, frame_id: str):
+        lay = _Layout(frame_id)
+        lay.add("37d", 8)
+        pack, head = lay.struct().pack, lay.frame
+
+        def packer(h: Heading, t: float):  # ros_convert.heading_imu
+            sec, nsec = sec_to_stamp_fields(t)
+            if not _I32[0] <= sec <= _I32[1]:
+                return None
+            x, y, z, w = quaternion_from_euler(0.0, 0.0, h.yaw)
+            if h.yaw_rate is not None:
+                rate, rate_cov = float(h.yaw_rate), (_U, 0.0, 0.0, 0.0, _U, 0.0, 0.0, 0.0,
+                                                     float(h.yaw_rate_variance))  # fmt: skip
+            else:
+                rate, rate_cov = 0.0, _UNMEASURED
+            raw = pack(sec, nsec, head, x, y, z, w, _U, 0.0, 0.0, 0.0, _U, 0.0, 0.0, 0.0,
+                       h.yaw_variance, 0.0, 0.0, rate, *rate_cov, 0.0, 0.0, 0.0,
+                       *_UNMEASURED)  # fmt: skip
+            return (contract.COMPASS_HEADING, "sensor_msgs/msg/Imu", cdr.HEADER + raw, None)
+
+        return packer
+
+    def _imu(self, frame_id: str):
+        lay = _Layout(frame_id)
+        lay.add("37d", 8)
+        pack, head = lay.struct().pack, lay.frame
+
+        def part(vec, cov, default):
+            if vec is None:
+                return (*default, *_UNMEASURED)
+            return (*(float(c) for c in vec), *(float(c) for c in cov))
+
+        def packer(s: ImuSample, t: float):  # ros_convert.imu
+            sec, nsec = sec_to_stamp_fields(t)
+            if not _I32[0] <= sec <= _I32[1]:
+                return None
+            raw = pack(sec, nsec, head,
+                       *part(s.orientation, s.orientation_covariance, (0.0, 0.0, 0.0, 1.0)),
+                       *part(s.angular_velocity, s.angular_velocity_covariance, (0.0,) * 3),
+                       *part(s.linear_acceleration, s.linear_acceleration_covariance,
+                             (0.0,) * 3))  # fmt: skip
+            return (contract.IMU_DATA, "sensor_msgs/msg/Imu", cdr.HEADER + raw, None)
+
+        return packer
+
+    def _range(self, frame_id: str, c):
+        lay = _Layout(frame_id)
+        lay.add("B")
+        lay.add("5f", 4)
+        pack, head = lay.struct().pack, lay.frame
+        fov, lo, hi = float(c.field_of_view), float(c.min_range), float(c.max_range)
+        if not all(map(_f32_ok, (fov, lo, hi))):
+            return None
+
+        def packer(d: Depth, t: float):  # ros_convert.range_msg, radiation ULTRASOUND (0)
+            sec, nsec = sec_to_stamp_fields(t)
+            depth = float(d.depth)
+            if not (_I32[0] <= sec <= _I32[1] and _f32_ok(depth)):
+                return None
+            raw = pack(sec, nsec, head, 0, fov, lo, hi, depth, 0.0)
+            return (contract.sonar_depth(d.name), "sensor_msgs/msg/Range", cdr.HEADER + raw,
+                    None)  # fmt: skip
+
+        return packer
+
+    def _temperature(self, frame_id: str):
+        lay = _Layout(frame_id)
+        lay.add("2d", 8)
+        pack, head = lay.struct().pack, lay.frame
+
+        def packer(w: WaterTemperature, t: float):
+            sec, nsec = sec_to_stamp_fields(t)
+            if not _I32[0] <= sec <= _I32[1]:
+                return None
+            raw = pack(sec, nsec, head, float(w.celsius), float(w.variance))
+            return (contract.SONAR_WATER_TEMPERATURE, "sensor_msgs/msg/Temperature",
+                    cdr.HEADER + raw, None)  # fmt: skip
+
+        return packer
