@@ -361,7 +361,11 @@ class GnssMapper:
         sep = opt_float(s.get("geo_sep"))
         if hdop is not None and hdop < 0:
             raise ValueError(f"negative HDOP {hdop}")
-        self.history.check("GGA", tod, s.text)
+        return self.gga_values(s.talker, s.text, tod, lat, lon, quality, nsat, hdop, alt, sep, t)
+
+    def gga_values(self, talker, text, tod, lat, lon, quality, nsat, hdop, alt, sep, t) -> list:
+        """``_gga`` once its fields are read (shared with the ingest's fast parser)."""
+        self.history.check("GGA", tod, text)
         self._any_gga_t = t
         utc = self.clock.resolve(tod)
         out: list = []
@@ -378,7 +382,7 @@ class GnssMapper:
         if valid:
             self._last_gga_t = t
             self._fix_tod, self._fix_src = tod, "GGA"
-        out.append(self._fix(s.talker, "GGA", lat, lon, alt, quality, nsat, hdop, tod, utc, t))
+        out.append(self._fix(talker, "GGA", lat, lon, alt, quality, nsat, hdop, tod, utc, t))
         return out
 
     def _epoch_taken(self, tod: float | None, source: str) -> bool:
@@ -391,7 +395,7 @@ class GnssMapper:
             and abs(tod_difference(tod, self._fix_tod)) < 1e-3
         )
 
-    def _fallback_fix(self, s, source, lat, lon, mode, tod, utc, t) -> list:
+    def _fallback_fix(self, talker, source, lat, lon, mode, tod, utc, t) -> list:
         """An RMC/GLL fix with status A (see the module doc), or nothing."""
         if lat is None or lon is None or self._epoch_taken(tod, source):
             if lat is not None and lon is not None:
@@ -408,7 +412,7 @@ class GnssMapper:
         if self._gsa_hdop is not None and 0.0 <= t - self._gsa_hdop[1] <= self.cfg.source_timeout:
             hdop = self._gsa_hdop[0]
         quality = MODE_QUALITY.get(mode, 1)
-        return [self._fix(s.talker, source, lat, lon, None, quality, None, hdop, tod, utc, t)]
+        return [self._fix(talker, source, lat, lon, None, quality, None, hdop, tod, utc, t)]
 
     def _gll(self, s: Sentence, t: float) -> list:
         lat = latlon(s.get("lat"), s.get("lat_dir"), True)
@@ -426,7 +430,7 @@ class GnssMapper:
             if self._epoch_taken(tod, "GLL"):
                 return []
             return [self._fix(s.talker, "GLL", lat, lon, None, 0, None, None, tod, utc, t)]
-        return self._fallback_fix(s, "GLL", lat, lon, mode, tod, utc, t)
+        return self._fallback_fix(s.talker, "GLL", lat, lon, mode, tod, utc, t)
 
     def _fix(self, talker, source, lat, lon, alt, quality, nsat, hdop, tod, utc, t) -> GnssFix:
         status = QUALITY_STATUS.get(quality, STATUS_NO_FIX) if quality is not None else -1
@@ -513,6 +517,11 @@ class GnssMapper:
             raise NoData(f"RMC status {status or 'empty'}")
         lat = latlon(s.get("lat"), s.get("lat_dir"), True)
         lon = latlon(s.get("lon"), s.get("lon_dir"), False)
+        return self.rmc_values(s.talker, tod, date, mode, sog, cog, lat, lon, t)
+
+    def rmc_values(self, talker, tod, date, mode, sog, cog, lat, lon, t) -> list:
+        """``_rmc`` after its time check and status A (shared with the ingest's fast
+        parser)."""
         out: list = []
         v = self._velocity("RMC", sog, cog, KNOT)
         if (date is None or tod is None) and v is None and lat is None:
@@ -524,7 +533,7 @@ class GnssMapper:
                 out.append(GnssTime(utc, "RMC"))
         elif tod is not None:
             utc = self.clock.resolve(tod)
-        out += self._fallback_fix(s, "RMC", lat, lon, mode, tod, utc, t)
+        out += self._fallback_fix(talker, "RMC", lat, lon, mode, tod, utc, t)
         if v is not None and self.velocity_pref.use("RMC", t):
             out.append(v)
         return out

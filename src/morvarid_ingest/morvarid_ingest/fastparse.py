@@ -20,13 +20,24 @@ import struct
 
 import pynmea2
 from morvarid_common import contract
-from morvarid_common.framing import nmea_checksum
+from morvarid_common.framing import NMEA_MAX_LENGTH, nmea_checksum, split_tag_block
 from morvarid_common.timeutil import sec_to_stamp_fields
-from morvarid_drivers.compass import Heading
+from morvarid_drivers.compass import Heading, heading_to_yaw
 from morvarid_drivers.core import UNKNOWN_VARIANCE
 from morvarid_drivers.gnss import GnssFix, GnssTime, GnssVelocity, velocity_covariance
 from morvarid_drivers.imu import ImuSample, quaternion_from_euler
-from morvarid_drivers.nmea import HAND_PARSED, Reject, Rejected, Sentence
+from morvarid_drivers.nmea import (
+    HAND_PARSED,
+    NoData,
+    Reject,
+    Rejected,
+    Sentence,
+    latlon,
+    nmea_date,
+    opt_float,
+    opt_int,
+    time_of_day,
+)
 from morvarid_drivers.sonar import Depth, WaterTemperature
 
 from . import cdr
@@ -146,31 +157,236 @@ class FastParser:
     def __init__(self, reparser):
         self.rp = reparser
         self.hint = _Hint()
-        self.counts = {"fast": 0, "reference": 0}  # sentences decoded each way
+        # sentences parsed in one step (``_fused``), decoded fast, by the reference decoder
+        self.counts = {"fused": 0, "fast": 0, "reference": 0}
+        self._routes: dict = {}  # a sonar line's TAG block -> its core key
+        self._heads: dict = {}  # (device, address) -> the fused handler, or None
         for core in reparser.cores.values():
             core.decoder = FastDecoder(core.decoder, self.hint, self.counts)
         self._packers: dict = {}
         self._vel_cov: dict = {}
 
-    def feed(self, device: str, text: str, t: float, checked: bool) -> list:
+    def feed(self, device: str, text: str, t: float, ns: int, checked: bool, fields=None) -> list:
+        """``ns``: ``t`` in integer nanoseconds (``round(t * 1e9)``, the bag's log time);
+        ``fields``: the payload's fields after the address when the caller has them."""
+        sec, nsec = divmod(ns, 1_000_000_000)
+        stamp_ok = _I32[0] <= sec <= _I32[1]
+        if checked and stamp_ok:
+            res = self._fused(device, text, t, sec, nsec, fields)
+            if res is not None:
+                self.counts["fused"] += 1
+                return res
         self.hint.checked = checked
         key, outputs = self.rp.sentence_outputs(device, text, t)
         self.hint.checked = False
+        if not outputs:
+            return outputs
+        res = self._packed(key, outputs, sec, nsec) if stamp_ok else None
+        if res is None:
+            res = [r for o in outputs for r in self._reference_messages(key, o, t)]
+        return res
+
+    # -- one step for the common sentences: the mappers' own code from their values on --
+    def _fused(self, device: str, text: str, t: float, sec: int, nsec: int, fields):
+        """The outputs of a checksum-verified plain sentence of a common type, read and
+        mapped in one step (the mapper's state and the core's counts as the reference
+        leaves them); None, before any change, for the reference path."""
+        key = device
+        if device == "sonar":
+            end = text.find("\\", 1) if text[:1] == "\\" else -1
+            if end < 0:
+                return None
+            key = self._routes.get(text[: end + 1])
+            if key is None:
+                tag = split_tag_block(text)
+                if tag is None or f"sonar:{tag.source}" not in self.rp.cores:
+                    return None
+                key = self._routes[text[: end + 1]] = f"sonar:{tag.source}"
+            text = text[end + 1 :]
+        core = self.rp.cores[key]  # the ingest's fields are those of the sentence itself
+        n = len(text)
+        if n > core.assembler.max_length or n < 10 or text[0] != "$" or text[n - 3] != "*":
+            return None
+        address = text[1:6]
+        handler = self._heads.get((key, address), False)
+        if handler is False:
+            handler = self._heads[(key, address)] = self._handler(core, address)
+        if handler is None or text[6] != ",":
+            return None
+        payload = text[1 : n - 3]
+        if "*" in payload or not (payload.isascii() and payload.isprintable()):
+            return None
+        if core.stats.first_t is None:
+            core.stats.first_t = t
+        if fields is None:
+            fields = payload[6:].split(",")
+        return handler(key, core, text, fields, t, sec, nsec)
+
+    def _handler(self, core, address: str):
+        if not (address.isalnum() and address.isupper()) or address[0] == "P":
+            return None
+        if address in HAND_PARSED:
+            return None
+        formatter = address[2:]
+        if formatter not in core.decoder.supported:
+            return self._unsupported
+        return {"GGA": self._gga, "RMC": self._rmc, "GSA": self._gsa, "HDT": self._hdt,
+                "DPT": self._dpt}.get(formatter)  # fmt: skip
+
+    @staticmethod
+    def _count(core, kind: str, text: str, t: float, has_data: bool) -> None:
+        """What ``DriverCore.handle`` counts for a sentence its mapper took."""
+        core.stats.sentence(kind, t, has_data)
+        if len(text) > NMEA_MAX_LENGTH:
+            core.stats.long_sentences += 1
+
+    @staticmethod
+    def _failed(core, kind: str, text: str, t: float, exc: Exception) -> list:
+        """``DriverCore.handle``'s accounting of a mapper's exception."""
+        stats = core.stats
+        if isinstance(exc, Rejected):
+            stats.reject(exc.reason, exc.detail, text, t)
+        elif isinstance(exc, NoData):
+            stats.sentence(kind, t, has_data=False)
+            stats.last_error = f"no data in {kind}: {exc}"
+            stats.last_error_t = t
+        else:
+            stats.reject(Reject.UNPARSABLE, f"{kind}: {type(exc).__name__}: {exc}", text, t)
+        return []
+
+    def _unsupported(self, key, core, text, f, t, sec, nsec) -> list:
+        core.stats.reject(Reject.UNSUPPORTED, text[1:6], text, t)
+        return []
+
+    def _packed(self, key: str, outputs: list, sec: int, nsec: int) -> list | None:
+        """The outputs' messages packed, or None when one is not covered (then all go
+        through the reference conversion)."""
+        packers = self._packers.get(key)
+        if packers is None:
+            packers = self._packers[key] = self._make_packers(key.split(":", 1)[0], key)
         res = []
         for o in outputs:
-            packers = self._packers.get(key)
-            if packers is None:
-                packers = self._packers[key] = self._make_packers(device, key)
             p = packers.get(type(o))
-            r = p(o, t) if p is not None else None
-            if r is not None:
-                res.append(r)
-                continue
-            for topic, msg in self.rp._convert(device, key, o, t):  # the reference
-                fix = None
-                if topic == contract.GNSS_FIX:
-                    fix = (msg.status.status, msg.latitude, msg.longitude)
-                res.append((topic, cdr._msgtype_of(msg), cdr.ros_to_cdr(msg), fix))
+            r = p(o, sec, nsec) if p is not None else None
+            if r is None:
+                return None
+            res.append(r)
+        return res
+
+    def _gga(self, key, core, text, f, t, sec, nsec):
+        g = [v.strip() or None for v in f[:11]]
+        g += [None] * (11 - len(g))
+        try:  # GnssMapper._gga's reading of the fields
+            tod = time_of_day(g[0])
+            lat, lon = latlon(g[1], g[2], True), latlon(g[3], g[4], False)
+            quality, nsat = opt_int(g[5]), opt_int(g[6])
+            hdop, alt, sep = opt_float(g[7]), opt_float(g[8]), opt_float(g[10])
+        except Exception:
+            return None
+        if hdop is not None and hdop < 0:
+            return None
+        try:
+            out = core.mapper.gga_values(text[1:3], text, tod, lat, lon, quality, nsat, hdop,
+                                         alt, sep, t)  # fmt: skip
+        except Exception as exc:
+            return self._failed(core, "GGA", text, t, exc)
+        return self._finish(key, core, "GGA", text, out, t, sec, nsec)
+
+    def _finish(self, key, core, kind, text, out, t, sec, nsec):
+        res = self._packed(key, out, sec, nsec)
+        if res is None:
+            res = [r for o in out for r in self._reference_messages(key, o, t)]
+        has_data = True
+        for o in out:
+            has_data = o.has_data
+            if has_data:
+                break
+        self._count(core, kind, text, t, has_data)
+        return res
+
+    def _rmc(self, key, core, text, f, t, sec, nsec):
+        g = [v.strip() or None for v in f[:12]]
+        g += [None] * (12 - len(g))
+        try:  # GnssMapper._rmc's reading of the fields
+            tod, date = time_of_day(g[0]), nmea_date(g[8])
+            status, mode = (g[1] or "").upper(), (g[11] or "").upper()
+            sog, cog = opt_float(g[6]), opt_float(g[7])
+            lat, lon = latlon(g[2], g[3], True), latlon(g[4], g[5], False)
+        except Exception:
+            return None
+        if status != "A" or mode == "N":
+            return None
+        m = core.mapper
+        try:
+            m.history.check("RMC", tod, text)
+            out = m.rmc_values(text[1:3], tod, date, mode, sog, cog, lat, lon, t)
+        except Exception as exc:
+            return self._failed(core, "RMC", text, t, exc)
+        return self._finish(key, core, "RMC", text, out, t, sec, nsec)
+
+    def _gsa(self, key, core, text, f, t, sec, nsec):
+        h = f[15].strip() if len(f) > 15 else ""
+        if not h:
+            return None
+        try:
+            hdop = opt_float(h)
+        except Exception:
+            return None
+        core.mapper._gsa_hdop = (hdop, t)  # GnssMapper._gsa
+        self._count(core, "GSA", text, t, True)
+        return []
+
+    def _hdt(self, key, core, text, f, t, sec, nsec):
+        h = f[0].strip()
+        if not h:
+            return None
+        try:
+            heading = opt_float(h)
+        except Exception:
+            return None
+        if not 0.0 <= heading <= 360.0:
+            return None
+        m = core.mapper  # CompassMapper.handle for HDT
+        cfg = m.cfg
+        if not m.pref.use("HDT", t):
+            self._count(core, "HDT", text, t, True)
+            return []
+        rate = rate_var = None
+        if m._rot is not None and 0.0 <= t - m._rot[1] <= cfg.rot_max_age:
+            rate = m._rot[0]
+            rate_var = math.radians(cfg.rot_sigma_deg_s) ** 2
+        out = [Heading(heading_to_yaw(heading), math.radians(cfg.heading_sigma_deg) ** 2, rate,
+                       rate_var, heading % 360.0, "HDT")]  # fmt: skip
+        return self._finish(key, core, "HDT", text, out, t, sec, nsec)
+
+    def _dpt(self, key, core, text, f, t, sec, nsec):
+        d = f[0].strip()
+        o = f[1].strip() if len(f) > 1 else ""
+        if not d:
+            return None
+        try:
+            depth, dpt_offset = opt_float(d), opt_float(o or None)
+        except Exception:
+            return None
+        m = core.mapper  # SonarMapper.handle for DPT
+        offset = m.offset
+        if m.cfg.use_dpt_offset and dpt_offset is not None:
+            offset = dpt_offset
+        if depth < 0:
+            return None
+        if not m.pref.use("DPT", t):
+            self._count(core, "DPT", text, t, True)
+            return []
+        out = [Depth(m.name, depth + offset, depth, offset, "DPT")]
+        return self._finish(key, core, "DPT", text, out, t, sec, nsec)
+
+    def _reference_messages(self, key: str, o, t: float) -> list:
+        res = []
+        for topic, msg in self.rp._convert(key.split(":", 1)[0], key, o, t):
+            fix = None
+            if topic == contract.GNSS_FIX:
+                fix = (msg.status.status, msg.latitude, msg.longitude)
+            res.append((topic, cdr._msgtype_of(msg), cdr.ros_to_cdr(msg), fix))
         return res
 
     def _make_packers(self, device: str, key: str) -> dict:
@@ -195,10 +411,7 @@ class FastParser:
             lay.add(code, align)
         pack, head = lay.struct().pack, lay.frame
 
-        def packer(f: GnssFix, t: float):
-            sec, nsec = sec_to_stamp_fields(t)
-            if not _I32[0] <= sec <= _I32[1]:
-                return None
+        def packer(f: GnssFix, sec: int, nsec: int):
             lat = _NAN if f.latitude is None else float(f.latitude)
             lon = _NAN if f.longitude is None else float(f.longitude)
             alt = _NAN if f.altitude is None else float(f.altitude)
@@ -215,10 +428,7 @@ class FastParser:
         pack, head = lay.struct().pack, lay.frame
         covs = self._vel_cov
 
-        def packer(v: GnssVelocity, t: float):
-            sec, nsec = sec_to_stamp_fields(t)
-            if not _I32[0] <= sec <= _I32[1]:
-                return None
+        def packer(v: GnssVelocity, sec: int, nsec: int):
             cov = covs.get(v.variance)
             if cov is None:
                 cov = covs[v.variance] = tuple(velocity_covariance(v))
@@ -235,10 +445,9 @@ class FastParser:
         tail = lay.string(source)
         pack, head = lay.struct().pack, lay.frame
 
-        def packer(tr: GnssTime, t: float):
-            sec, nsec = sec_to_stamp_fields(t)
+        def packer(tr: GnssTime, sec: int, nsec: int):
             usec, unsec = sec_to_stamp_fields(tr.utc)
-            if not (_I32[0] <= sec <= _I32[1] and _I32[0] <= usec <= _I32[1]):
+            if not _I32[0] <= usec <= _I32[1]:
                 return None
             raw = pack(sec, nsec, head, usec, unsec, tail)
             return (contract.GNSS_TIME_REFERENCE, "sensor_msgs/msg/TimeReference",
@@ -251,10 +460,7 @@ class FastParser:
         lay.add("37d", 8)
         pack, head = lay.struct().pack, lay.frame
 
-        def packer(h: Heading, t: float):  # ros_convert.heading_imu
-            sec, nsec = sec_to_stamp_fields(t)
-            if not _I32[0] <= sec <= _I32[1]:
-                return None
+        def packer(h: Heading, sec: int, nsec: int):  # ros_convert.heading_imu
             x, y, z, w = quaternion_from_euler(0.0, 0.0, h.yaw)
             if h.yaw_rate is not None:
                 rate, rate_cov = float(h.yaw_rate), (_U, 0.0, 0.0, 0.0, _U, 0.0, 0.0, 0.0,
@@ -278,10 +484,7 @@ class FastParser:
                 return (*default, *_UNMEASURED)
             return (*(float(c) for c in vec), *(float(c) for c in cov))
 
-        def packer(s: ImuSample, t: float):  # ros_convert.imu
-            sec, nsec = sec_to_stamp_fields(t)
-            if not _I32[0] <= sec <= _I32[1]:
-                return None
+        def packer(s: ImuSample, sec: int, nsec: int):  # ros_convert.imu
             raw = pack(sec, nsec, head,
                        *part(s.orientation, s.orientation_covariance, (0.0, 0.0, 0.0, 1.0)),
                        *part(s.angular_velocity, s.angular_velocity_covariance, (0.0,) * 3),
@@ -300,10 +503,9 @@ class FastParser:
         if not all(map(_f32_ok, (fov, lo, hi))):
             return None
 
-        def packer(d: Depth, t: float):  # ros_convert.range_msg, radiation ULTRASOUND (0)
-            sec, nsec = sec_to_stamp_fields(t)
+        def packer(d: Depth, sec: int, nsec: int):  # ros_convert.range_msg, ULTRASOUND (0)
             depth = float(d.depth)
-            if not (_I32[0] <= sec <= _I32[1] and _f32_ok(depth)):
+            if not _f32_ok(depth):
                 return None
             raw = pack(sec, nsec, head, 0, fov, lo, hi, depth, 0.0)
             return (contract.sonar_depth(d.name), "sensor_msgs/msg/Range", cdr.HEADER + raw,
@@ -316,10 +518,7 @@ class FastParser:
         lay.add("2d", 8)
         pack, head = lay.struct().pack, lay.frame
 
-        def packer(w: WaterTemperature, t: float):
-            sec, nsec = sec_to_stamp_fields(t)
-            if not _I32[0] <= sec <= _I32[1]:
-                return None
+        def packer(w: WaterTemperature, sec: int, nsec: int):
             raw = pack(sec, nsec, head, float(w.celsius), float(w.variance))
             return (contract.SONAR_WATER_TEMPERATURE, "sensor_msgs/msg/Temperature",
                     cdr.HEADER + raw, None)  # fmt: skip

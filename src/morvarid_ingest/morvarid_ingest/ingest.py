@@ -159,6 +159,7 @@ class Ingest:
         self.clock = GnssClock(self._date_midnight(s.date))
         self.timeline = Timeline(None, s.gap, s.resync, s.max_pending)
         self._kinds: dict = {}
+        self._known: set = set()
         self._tod_prefix_midnight: float | None = None
 
     @staticmethod
@@ -475,6 +476,7 @@ class Ingest:
         out: list = []
         add = out.append
         reparser, fast = self.reparser, self.fast
+        known = self._known  # parsed topics already in the bag
         pack = _U32.pack
         for t, (kind, text, fields, ok) in placed:
             ns = int(round(t * 1e9))
@@ -488,8 +490,12 @@ class Ingest:
                 continue
             dev = kind.driver
             if dev is not None and fast is not None:
-                for topic, msgtype, raw, fix in fast.feed(dev, text, t, ok):
-                    self._write_cdr(topic, msgtype, raw, fix, ns, add)
+                for topic, msgtype, raw, fix in fast.feed(dev, text, t, ns, ok, fields):
+                    if fix is None and topic in known:
+                        add((topic, ns, raw))
+                    else:
+                        self._write_cdr(topic, msgtype, raw, fix, ns, add)
+                        known.add(topic)
             elif dev is not None:
                 for topic, msg in reparser.feed_sentence(dev, text, t):
                     self._write_msg(topic, msg, ns, add)
