@@ -123,7 +123,7 @@ class _Layout:
     aligned to its size from the start of the payload after the encapsulation."""
 
     def __init__(self, frame_id: str):
-        self.fmt, self.o = "<", 0
+        self.fmt, self.o = "<4s", 0  # the encapsulation header, then the payload
         self.add("i")
         self.add("I")
         self.frame = self.string(frame_id)
@@ -158,12 +158,14 @@ class FastParser:
         self.rp = reparser
         self.hint = _Hint()
         # sentences parsed in one step (``_fused``), decoded fast, by the reference decoder
-        self.counts = {"fused": 0, "fast": 0, "reference": 0}
+        self.counts = {"fast": 0, "reference": 0}
+        self.fused = 0
         self._routes: dict = {}  # a sonar line's TAG block -> its core key
-        self._heads: dict = {}  # (device, address) -> the fused handler, or None
+        self._lanes: dict = {}  # core key -> (core, {"$GPGGA,": fused handler or None})
         for core in reparser.cores.values():
             core.decoder = FastDecoder(core.decoder, self.hint, self.counts)
         self._packers: dict = {}
+        self._dates: dict = {}
         self._vel_cov: dict = {}
 
     def feed(self, device: str, text: str, t: float, ns: int, checked: bool, fields=None) -> list:
@@ -174,7 +176,7 @@ class FastParser:
         if checked and stamp_ok:
             res = self._fused(device, text, t, sec, nsec, fields)
             if res is not None:
-                self.counts["fused"] += 1
+                self.fused += 1
                 return res
         self.hint.checked = checked
         key, outputs = self.rp.sentence_outputs(device, text, t)
@@ -203,26 +205,30 @@ class FastParser:
                     return None
                 key = self._routes[text[: end + 1]] = f"sonar:{tag.source}"
             text = text[end + 1 :]
-        core = self.rp.cores[key]  # the ingest's fields are those of the sentence itself
-        n = len(text)
-        if n > core.assembler.max_length or n < 10 or text[0] != "$" or text[n - 3] != "*":
-            return None
-        address = text[1:6]
-        handler = self._heads.get((key, address), False)
+        lane = self._lanes.get(key)
+        if lane is None:
+            lane = self._lanes[key] = (self.rp.cores[key], {})
+        core, heads = lane
+        head = text[:7]  # "$GPGGA,"
+        handler = heads.get(head, False)
         if handler is False:
-            handler = self._heads[(key, address)] = self._handler(core, address)
-        if handler is None or text[6] != ",":
+            handler = heads[head] = self._handler(core, head)
+        n = len(text)  # (a text shorter than 10 has no "*" at n - 3: the head is there)
+        if handler is None or n > core.assembler.max_length or text[n - 3] != "*":
             return None
         payload = text[1 : n - 3]
         if "*" in payload or not (payload.isascii() and payload.isprintable()):
             return None
         if core.stats.first_t is None:
             core.stats.first_t = t
-        if fields is None:
+        if fields is None:  # (the ingest's fields are those of the sentence itself)
             fields = payload[6:].split(",")
         return handler(key, core, text, fields, t, sec, nsec)
 
-    def _handler(self, core, address: str):
+    def _handler(self, core, head: str):
+        address = head[1:6]
+        if len(head) < 7 or head[0] != "$" or head[6] != ",":
+            return None
         if not (address.isalnum() and address.isupper()) or address[0] == "P":
             return None
         if address in HAND_PARSED:
@@ -308,7 +314,10 @@ class FastParser:
         g = [v.strip() or None for v in f[:12]]
         g += [None] * (12 - len(g))
         try:  # GnssMapper._rmc's reading of the fields
-            tod, date = time_of_day(g[0]), nmea_date(g[8])
+            tod = time_of_day(g[0])
+            date = self._dates.get(g[8])  # a date object is immutable: one per text
+            if date is None:
+                date = self._dates[g[8]] = nmea_date(g[8])
             status, mode = (g[1] or "").upper(), (g[11] or "").upper()
             sog, cog = opt_float(g[6]), opt_float(g[7])
             lat, lon = latlon(g[2], g[3], True), latlon(g[4], g[5], False)
@@ -355,9 +364,15 @@ class FastParser:
         if m._rot is not None and 0.0 <= t - m._rot[1] <= cfg.rot_max_age:
             rate = m._rot[0]
             rate_var = math.radians(cfg.rot_sigma_deg_s) ** 2
-        out = [Heading(heading_to_yaw(heading), math.radians(cfg.heading_sigma_deg) ** 2, rate,
-                       rate_var, heading % 360.0, "HDT")]  # fmt: skip
-        return self._finish(key, core, "HDT", text, out, t, sec, nsec)
+        packers = self._packers.get(key)
+        if packers is None:
+            packers = self._packers[key] = self._make_packers("compass", key)
+        # the Heading(heading_to_yaw(true), radians(sigma) ** 2, rate, rate_var, ...) packed
+        r = packers[Heading].values(heading_to_yaw(heading),
+                                    math.radians(cfg.heading_sigma_deg) ** 2, rate, rate_var,
+                                    sec, nsec)  # fmt: skip
+        self._count(core, "HDT", text, t, True)
+        return [r]
 
     def _dpt(self, key, core, text, f, t, sec, nsec):
         d = f[0].strip()
@@ -415,9 +430,9 @@ class FastParser:
             lat = _NAN if f.latitude is None else float(f.latitude)
             lon = _NAN if f.longitude is None else float(f.longitude)
             alt = _NAN if f.altitude is None else float(f.altitude)
-            raw = pack(sec, nsec, head, f.status, f.service, lat, lon, alt, *f.covariance,
+            raw = pack(cdr.HEADER, sec, nsec, head, f.status, f.service, lat, lon, alt, *f.covariance,
                        f.covariance_type)  # fmt: skip
-            return (contract.GNSS_FIX, "sensor_msgs/msg/NavSatFix", cdr.HEADER + raw,
+            return (contract.GNSS_FIX, "sensor_msgs/msg/NavSatFix", raw,
                     (f.status, lat, lon))  # fmt: skip
 
         return packer
@@ -432,9 +447,11 @@ class FastParser:
             cov = covs.get(v.variance)
             if cov is None:
                 cov = covs[v.variance] = tuple(velocity_covariance(v))
-            raw = pack(sec, nsec, head, float(v.east), float(v.north), 0.0, 0.0, 0.0, 0.0, *cov)
+            raw = pack(
+                cdr.HEADER, sec, nsec, head, float(v.east), float(v.north), 0.0, 0.0, 0.0, 0.0, *cov
+            )
             return (contract.GNSS_VEL, "geometry_msgs/msg/TwistWithCovarianceStamped",
-                    cdr.HEADER + raw, None)  # fmt: skip
+                    raw, None)  # fmt: skip
 
         return packer
 
@@ -449,9 +466,9 @@ class FastParser:
             usec, unsec = sec_to_stamp_fields(tr.utc)
             if not _I32[0] <= usec <= _I32[1]:
                 return None
-            raw = pack(sec, nsec, head, usec, unsec, tail)
+            raw = pack(cdr.HEADER, sec, nsec, head, usec, unsec, tail)
             return (contract.GNSS_TIME_REFERENCE, "sensor_msgs/msg/TimeReference",
-                    cdr.HEADER + raw, None)  # fmt: skip
+                    raw, None)  # fmt: skip
 
         return packer
 
@@ -460,18 +477,22 @@ class FastParser:
         lay.add("37d", 8)
         pack, head = lay.struct().pack, lay.frame
 
-        def packer(h: Heading, sec: int, nsec: int):  # ros_convert.heading_imu
-            x, y, z, w = quaternion_from_euler(0.0, 0.0, h.yaw)
-            if h.yaw_rate is not None:
-                rate, rate_cov = float(h.yaw_rate), (_U, 0.0, 0.0, 0.0, _U, 0.0, 0.0, 0.0,
-                                                     float(h.yaw_rate_variance))  # fmt: skip
+        def values(yaw, yaw_variance, yaw_rate, yaw_rate_variance, sec: int, nsec: int):
+            x, y, z, w = quaternion_from_euler(0.0, 0.0, yaw)  # ros_convert.heading_imu
+            if yaw_rate is not None:
+                rate, rate_cov = float(yaw_rate), (_U, 0.0, 0.0, 0.0, _U, 0.0, 0.0, 0.0,
+                                                   float(yaw_rate_variance))  # fmt: skip
             else:
                 rate, rate_cov = 0.0, _UNMEASURED
-            raw = pack(sec, nsec, head, x, y, z, w, _U, 0.0, 0.0, 0.0, _U, 0.0, 0.0, 0.0,
-                       h.yaw_variance, 0.0, 0.0, rate, *rate_cov, 0.0, 0.0, 0.0,
+            raw = pack(cdr.HEADER, sec, nsec, head, x, y, z, w, _U, 0.0, 0.0, 0.0, _U, 0.0, 0.0,
+                       0.0, yaw_variance, 0.0, 0.0, rate, *rate_cov, 0.0, 0.0, 0.0,
                        *_UNMEASURED)  # fmt: skip
-            return (contract.COMPASS_HEADING, "sensor_msgs/msg/Imu", cdr.HEADER + raw, None)
+            return (contract.COMPASS_HEADING, "sensor_msgs/msg/Imu", raw, None)
 
+        def packer(h: Heading, sec: int, nsec: int):
+            return values(h.yaw, h.yaw_variance, h.yaw_rate, h.yaw_rate_variance, sec, nsec)
+
+        packer.values = values  # the fused HDT packs without the Heading
         return packer
 
     def _imu(self, frame_id: str):
@@ -485,12 +506,12 @@ class FastParser:
             return (*(float(c) for c in vec), *(float(c) for c in cov))
 
         def packer(s: ImuSample, sec: int, nsec: int):  # ros_convert.imu
-            raw = pack(sec, nsec, head,
+            raw = pack(cdr.HEADER, sec, nsec, head,
                        *part(s.orientation, s.orientation_covariance, (0.0, 0.0, 0.0, 1.0)),
                        *part(s.angular_velocity, s.angular_velocity_covariance, (0.0,) * 3),
                        *part(s.linear_acceleration, s.linear_acceleration_covariance,
                              (0.0,) * 3))  # fmt: skip
-            return (contract.IMU_DATA, "sensor_msgs/msg/Imu", cdr.HEADER + raw, None)
+            return (contract.IMU_DATA, "sensor_msgs/msg/Imu", raw, None)
 
         return packer
 
@@ -507,8 +528,8 @@ class FastParser:
             depth = float(d.depth)
             if not _f32_ok(depth):
                 return None
-            raw = pack(sec, nsec, head, 0, fov, lo, hi, depth, 0.0)
-            return (contract.sonar_depth(d.name), "sensor_msgs/msg/Range", cdr.HEADER + raw,
+            raw = pack(cdr.HEADER, sec, nsec, head, 0, fov, lo, hi, depth, 0.0)
+            return (contract.sonar_depth(d.name), "sensor_msgs/msg/Range", raw,
                     None)  # fmt: skip
 
         return packer
@@ -519,8 +540,8 @@ class FastParser:
         pack, head = lay.struct().pack, lay.frame
 
         def packer(w: WaterTemperature, sec: int, nsec: int):
-            raw = pack(sec, nsec, head, float(w.celsius), float(w.variance))
+            raw = pack(cdr.HEADER, sec, nsec, head, float(w.celsius), float(w.variance))
             return (contract.SONAR_WATER_TEMPERATURE, "sensor_msgs/msg/Temperature",
-                    cdr.HEADER + raw, None)  # fmt: skip
+                    raw, None)  # fmt: skip
 
         return packer

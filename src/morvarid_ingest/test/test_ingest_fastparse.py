@@ -111,7 +111,9 @@ def ingest_both(data: bytes, **kw) -> tuple:
         with bagmod.BagReader(bag) as r:
             msgs = [(t, n, bytes(raw)) for t, n, raw in r.messages()]
             meta = {k: v for k, v in r.info.items() if k != "relative_file_paths"}
-        out.append((summ, msgs, meta, ing.fast.counts if ing.fast else None))
+        out.append(
+            (summ, msgs, meta, dict(ing.fast.counts, fused=ing.fast.fused) if ing.fast else None)
+        )
     return out
 
 
@@ -123,7 +125,7 @@ def test_the_fast_parse_is_the_reference_byte_for_byte():
     # not vacuous: parsed messages of every type, most sentences fast, some not
     types = {t for t in fs["drivers"]}
     assert {"gnss", "compass", "imu", "sonar:center"} <= types
-    assert counts["fast"] > 3 * counts["reference"] > 0
+    assert counts["fused"] > 0 and counts["fused"] + counts["fast"] > 3 * counts["reference"] > 0
 
 
 def test_the_fast_parse_with_missing_checksums_accepted():
