@@ -8,12 +8,17 @@ Generates a SIMULATED NMEA log once (``--mb`` MB: a 5 Hz GNSS with GGA/RMC/GSA/G
 - ingest without the parsed topics (``Settings(parse=False)``: framing, checks, device,
   time line, raw topics to MCAP) over the whole file, with the peak RSS printed at every
   tenth of the file (memory flat: the peaks stay level);
-- full ingest (raw + the drivers' parsed topics) over the first ``--parse-mb`` MB.
+- full ingest (raw + the drivers' parsed topics) over the first ``--parse-mb`` MB: the
+  fast parse (``fastparse``) and, on the same head, the reference parse (the drivers'
+  pynmea2 decoder, mappers and ROS message classes; ``Ingest(fast_parse=False)``), and the
+  raw-only ingest of that head.
 
 Prints lines/s of each (by the wall clock and per CPU second), the ratios to the
-baseline, the target (50,000 lines/s on one
-core) and the load average before and after (the machine is shared: compare the ratios).
-The process is pinned to one CPU. The log and the bags are deleted afterwards.
+baseline, the fast parse's ratios to the raw path and to the reference parse on the same
+head, the target (50,000 lines/s on one core) and the load average before and after (the
+machine is shared: compare the ratios).
+The process is pinned to one CPU; a 2,000-line ingest of each kind first, untimed, takes
+the imports out of the timings. The log and the bags are deleted afterwards.
 """
 
 from __future__ import annotations
@@ -85,14 +90,14 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_ingest(path: Path, out: Path, parse: bool, rss: list | None) -> tuple[int, float]:
+def run_ingest(path: Path, out: Path, parse: bool, rss: list | None, fast: bool = True) -> tuple:
     from morvarid_ingest import ingest
 
     def progress(_name, done, total):
         if rss is not None and len(rss) < 10 and done >= total * (len(rss) + 1) / 10:
             rss.append(peak_rss_mb())
 
-    ing = ingest.Ingest(out, ingest.Settings(parse=parse), progress=progress)
+    ing = ingest.Ingest(out, ingest.Settings(parse=parse), progress=progress, fast_parse=fast)
     t, c = time.perf_counter(), time.process_time()
     ing.add_file(path)
     summ = ing.close()
@@ -128,6 +133,11 @@ def main(argv=None) -> int:
         n = generate(log, args.mb) if args.log is None else sum(1 for _ in open(log, "rb"))
         print(f"SIMULATED log: {log.stat().st_size / 1e6:.0f} MB, {n} lines "
               f"(generated in {time.perf_counter() - t:.0f} s)")  # fmt: skip
+        warm = tmp / "warm.log"  # imports and first-use set-up out of the timed runs
+        with open(log, "rb") as src, open(warm, "wb") as dst:
+            dst.writelines(src.readline() for _ in range(2000))
+        for i, (parse, fast) in enumerate(((False, True), (True, True), (True, False))):
+            run_ingest(warm, tmp / f"warm{i}", parse, None, fast)
         nb, tb, cb = baseline(log)
         base = rates("baseline (plain line splitting)", nb, tb, cb, None)
         rss: list = []
@@ -141,8 +151,16 @@ def main(argv=None) -> int:
             dst.write(src.read(int(args.parse_mb * 1e6)))
             dst.write(src.readline())
         shutil.rmtree(tmp / "raw")
+        name = f"first {args.parse_mb:g} MB"
+        nh, th, ch = run_ingest(head, tmp / "head-raw", False, None)
+        raw_head = rates(f"ingest, raw topics only, {name}", nh, th, ch, base)
         npar, tp, cp = run_ingest(head, tmp / "parsed", True, None)
-        rates(f"ingest with parsed topics, first {args.parse_mb:g} MB", npar, tp, cp, base)
+        fast = rates(f"ingest with parsed topics (fast parse), {name}", npar, tp, cp, base)
+        nref, tref, cref = run_ingest(head, tmp / "reference", True, None, fast=False)
+        ref = rates(f"ingest with parsed topics (reference parse), {name}", nref, tref, cref, base)
+        print(f"fast parse / raw only, same head: {fast[0] / raw_head[0]:.3f} wall, "
+              f"{fast[1] / raw_head[1]:.3f} CPU; fast parse / reference parse: "
+              f"{fast[0] / ref[0]:.2f}x wall, {fast[1] / ref[1]:.2f}x CPU")  # fmt: skip
         print(f"peak RSS at the end: {peak_rss_mb():.0f} MB")
         print("load average (1, 5, 15 min) at the end: "
               + " ".join(f"{v:.2f}" for v in os.getloadavg()))  # fmt: skip
