@@ -392,8 +392,16 @@ class FastParser:
         if not m.pref.use("DPT", t):
             self._count(core, "DPT", text, t, True)
             return []
-        out = [Depth(m.name, depth + offset, depth, offset, "DPT")]
-        return self._finish(key, core, "DPT", text, out, t, sec, nsec)
+        packers = self._packers.get(key)
+        if packers is None:
+            packers = self._packers[key] = self._make_packers("sonar", key)
+        p = packers[Depth]
+        r = p.values(m.name, depth + offset, sec, nsec) if p is not None else None
+        if r is None:  # (Depth(name, depth + offset, depth, offset, "DPT") not packed)
+            out = [Depth(m.name, depth + offset, depth, offset, "DPT")]
+            return self._finish(key, core, "DPT", text, out, t, sec, nsec)
+        self._count(core, "DPT", text, t, True)
+        return [r]
 
     def _reference_messages(self, key: str, o, t: float) -> list:
         res = []
@@ -524,14 +532,22 @@ class FastParser:
         if not all(map(_f32_ok, (fov, lo, hi))):
             return None
 
-        def packer(d: Depth, sec: int, nsec: int):  # ros_convert.range_msg, ULTRASOUND (0)
-            depth = float(d.depth)
+        topics: dict = {}
+
+        def values(name: str, depth: float, sec: int, nsec: int):
+            depth = float(depth)  # ros_convert.range_msg, radiation type ULTRASOUND (0)
             if not _f32_ok(depth):
                 return None
+            topic = topics.get(name)
+            if topic is None:
+                topic = topics[name] = contract.sonar_depth(name)
             raw = pack(cdr.HEADER, sec, nsec, head, 0, fov, lo, hi, depth, 0.0)
-            return (contract.sonar_depth(d.name), "sensor_msgs/msg/Range", raw,
-                    None)  # fmt: skip
+            return (topic, "sensor_msgs/msg/Range", raw, None)
 
+        def packer(d: Depth, sec: int, nsec: int):
+            return values(d.name, d.depth, sec, nsec)
+
+        packer.values = values  # the fused DPT packs without the Depth
         return packer
 
     def _temperature(self, frame_id: str):

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import calendar
+import gc
 import json
 import math
 import re
@@ -47,6 +48,7 @@ _CDR_HEADER = cdr.HEADER
 _U32 = struct.Struct("<I")
 CHUNK = 1 << 20
 CHUNK_INTERVAL = 1e9  # s of log time: never (see Ingest)
+GC_YOUNG = 100_000  # allocations between the cyclic GC's young collections (add_file)
 
 
 @dataclass
@@ -183,6 +185,17 @@ class Ingest:
 
     # -- input ----------------------------------------------------------------------
     def add_file(self, path) -> None:
+        # the cyclic GC's young collections every 700 allocations cost about 8 % of a
+        # parsed ingest (per-line tuples and lists, which die young): every GC_YOUNG
+        # allocations meanwhile, then as before (the hot loop makes no cycles)
+        old = gc.get_threshold()
+        gc.set_threshold(max(old[0], GC_YOUNG), *old[1:])
+        try:
+            self._add_file(path)
+        finally:
+            gc.set_threshold(*old)
+
+    def _add_file(self, path) -> None:
         path = Path(path)
         size = path.stat().st_size
         info = {"name": path.name, "bytes": size, "sha256": logfmt.sha256_file(path)}
