@@ -170,7 +170,9 @@ class FastParser:
 
     def feed(self, device: str, text: str, t: float, ns: int, checked: bool, fields=None) -> list:
         """``ns``: ``t`` in integer nanoseconds (``round(t * 1e9)``, the bag's log time);
-        ``fields``: the payload's fields after the address when the caller has them."""
+        ``checked``: the caller verified the sentence's ``*hh`` and that its payload is
+        printable ASCII (the ingest's checks); ``fields``: the payload's fields after the
+        address when the caller has them."""
         sec, nsec = divmod(ns, 1_000_000_000)
         stamp_ok = _I32[0] <= sec <= _I32[1]
         if checked and stamp_ok:
@@ -216,13 +218,12 @@ class FastParser:
         n = len(text)  # (a text shorter than 10 has no "*" at n - 3: the head is there)
         if handler is None or n > core.assembler.max_length or text[n - 3] != "*":
             return None
-        payload = text[1 : n - 3]
-        if "*" in payload or not (payload.isascii() and payload.isprintable()):
+        if text.find("*", 7, n - 3) >= 0:  # (its payload is printable ASCII: ``feed``)
             return None
         if core.stats.first_t is None:
             core.stats.first_t = t
         if fields is None:  # (the ingest's fields are those of the sentence itself)
-            fields = payload[6:].split(",")
+            fields = text[7 : n - 3].split(",")
         return handler(key, core, text, fields, t, sec, nsec)
 
     def _handler(self, core, head: str):
