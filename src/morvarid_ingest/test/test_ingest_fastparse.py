@@ -145,3 +145,19 @@ def test_the_fast_parse_on_the_real_logs():
     for log in sorted(FIELD.glob("*/*.log")):
         (fs, fm, _, _), (rs, rm, _, _) = ingest_both(log.read_bytes())
         assert fs == rs and fm == rm, log.name
+
+
+def test_add_file_puts_the_gc_threshold_back(tmp_path):
+    import gc
+
+    import pytest
+
+    before = gc.get_threshold()
+    (tmp_path / "in.log").write_bytes(varied_log(200, 3))
+    ing = ingest.Ingest(tmp_path / "bag")
+    ing.add_file(tmp_path / "in.log")
+    assert gc.get_threshold() == before
+    with pytest.raises(FileNotFoundError):
+        ing.add_file(tmp_path / "missing.log")
+    assert gc.get_threshold() == before
+    ing.close()
