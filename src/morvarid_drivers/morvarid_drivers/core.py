@@ -90,12 +90,16 @@ class Preference:
             raise ValueError(f"source {forced!r} is not one of auto, {', '.join(self.order)}")
         self.forced = None if forced == "AUTO" else forced
         self._last: dict[str, float] = {}
+        self._better = {s: self.order[:i] for i, s in enumerate(self.order)}
 
     def use(self, source: str, t: float) -> bool:
         self._last[source] = t
         if self.forced is not None:
             return source == self.forced
-        for better in self.order[: self.order.index(source)]:
+        better_ones = self._better.get(source)
+        if better_ones is None:  # not one of order: ValueError, as order.index says
+            better_ones = self.order[: self.order.index(source)]
+        for better in better_ones:
             tb = self._last.get(better)
             if tb is not None and 0.0 <= t - tb <= self.timeout:
                 return False

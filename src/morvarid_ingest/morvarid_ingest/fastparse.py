@@ -318,7 +318,9 @@ class FastParser:
             tod = time_of_day(g[0])
             date = self._dates.get(g[8])  # a date object is immutable: one per text
             if date is None:
-                date = self._dates[g[8]] = nmea_date(g[8])
+                date = nmea_date(g[8])
+                if len(self._dates) < 10000:
+                    self._dates[g[8]] = date
             status, mode = (g[1] or "").upper(), (g[11] or "").upper()
             sog, cog = opt_float(g[6]), opt_float(g[7])
             lat, lon = latlon(g[2], g[3], True), latlon(g[4], g[5], False)

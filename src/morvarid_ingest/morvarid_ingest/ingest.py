@@ -162,6 +162,7 @@ class Ingest:
         self.timeline = Timeline(None, s.gap, s.resync, s.max_pending)
         self._kinds: dict = {}
         self._known: set = set()
+        self._midnights: dict = {}  # RMC date text -> its midnight (POSIX s)
         self._tod_prefix_midnight: float | None = None
 
     @staticmethod
@@ -460,9 +461,14 @@ class Ingest:
             if not 0 <= tod < 86401:
                 return None
             if formatter == "RMC" and len(f) > 8 and len(f[8]) == 6 and f[1] == "A":
-                d, mo, y = int(f[8][:2]), int(f[8][2:4]), int(f[8][4:6])
-                y += 1900 if y >= 80 else 2000
-                return self.clock.with_date(float(calendar.timegm((y, mo, d, 0, 0, 0))), tod)
+                mid = self._midnights.get(f[8])  # the date's midnight, once per date text
+                if mid is None:
+                    d, mo, y = int(f[8][:2]), int(f[8][2:4]), int(f[8][4:6])
+                    y += 1900 if y >= 80 else 2000
+                    mid = float(calendar.timegm((y, mo, d, 0, 0, 0)))
+                    if len(self._midnights) < 10000:
+                        self._midnights[f[8]] = mid
+                return self.clock.with_date(mid, tod)
             if formatter == "ZDA" and len(f) > 3 and f[3]:
                 mid = calendar.timegm((int(f[3]), int(f[2]), int(f[1]), 0, 0, 0))
                 return self.clock.with_date(float(mid), tod)
