@@ -16,6 +16,7 @@ Held to the reference byte for byte by test_ingest_fastparse. Design notes:
 from __future__ import annotations
 
 import math
+import operator
 import struct
 
 import pynmea2
@@ -26,19 +27,10 @@ from morvarid_drivers.compass import Heading, heading_to_yaw
 from morvarid_drivers.core import UNKNOWN_VARIANCE
 from morvarid_drivers.gnss import GnssFix, GnssTime, GnssVelocity, velocity_covariance
 from morvarid_drivers.imu import ImuSample, quaternion_from_euler
-from morvarid_drivers.nmea import (
-    HAND_PARSED,
-    NoData,
-    Reject,
-    Rejected,
-    Sentence,
-    latlon,
-    nmea_date,
-    opt_float,
-    opt_int,
-    time_of_day,
-)
+from morvarid_drivers.nmea import HAND_PARSED, NoData, Reject, Rejected, Sentence
 from morvarid_drivers.sonar import Depth, WaterTemperature
+
+from morvarid_drivers import nmea
 
 from . import cdr
 
@@ -142,6 +134,25 @@ class _Layout:
 
     def struct(self) -> struct.Struct:
         return struct.Struct(self.fmt)
+
+
+def _stripped(fields: list, n: int) -> list:
+    """The first ``n`` fields as ``Sentence.get`` gives them: stripped, None when empty
+    or absent."""
+    g = [v.strip() or None for v in fields[:n]]
+    return g + [None] * (n - len(g))
+
+
+def _packer_of(values, *fields: str):
+    """A packer ``(output, sec, nsec)`` calling ``values(*output's fields, sec, nsec)``;
+    ``values`` kept on it for the fused handlers (they pack without the output object)."""
+    get = operator.attrgetter(*fields)
+
+    def packer(o, sec: int, nsec: int):
+        return values(*get(o), sec, nsec)
+
+    packer.values = values
+    return packer
 
 
 def _f32_ok(v: float) -> bool:
@@ -281,13 +292,12 @@ class FastParser:
         return res
 
     def _gga(self, key, core, text, f, t, sec, nsec):
-        g = [v.strip() or None for v in f[:11]]
-        g += [None] * (11 - len(g))
+        g = _stripped(f, 11)
         try:  # GnssMapper._gga's reading of the fields
-            tod = time_of_day(g[0])
-            lat, lon = latlon(g[1], g[2], True), latlon(g[3], g[4], False)
-            quality, nsat = opt_int(g[5]), opt_int(g[6])
-            hdop, alt, sep = opt_float(g[7]), opt_float(g[8]), opt_float(g[10])
+            tod = nmea.time_of_day(g[0])
+            lat, lon = nmea.latlon(g[1], g[2], True), nmea.latlon(g[3], g[4], False)
+            quality, nsat = nmea.opt_int(g[5]), nmea.opt_int(g[6])
+            hdop, alt, sep = nmea.opt_float(g[7]), nmea.opt_float(g[8]), nmea.opt_float(g[10])
         except Exception:
             return None
         if hdop is not None and hdop < 0:
@@ -312,18 +322,17 @@ class FastParser:
         return res
 
     def _rmc(self, key, core, text, f, t, sec, nsec):
-        g = [v.strip() or None for v in f[:12]]
-        g += [None] * (12 - len(g))
+        g = _stripped(f, 12)
         try:  # GnssMapper._rmc's reading of the fields
-            tod = time_of_day(g[0])
+            tod = nmea.time_of_day(g[0])
             date = self._dates.get(g[8])  # a date object is immutable: one per text
             if date is None:
-                date = nmea_date(g[8])
+                date = nmea.nmea_date(g[8])
                 if len(self._dates) < 10000:
                     self._dates[g[8]] = date
             status, mode = (g[1] or "").upper(), (g[11] or "").upper()
-            sog, cog = opt_float(g[6]), opt_float(g[7])
-            lat, lon = latlon(g[2], g[3], True), latlon(g[4], g[5], False)
+            sog, cog = nmea.opt_float(g[6]), nmea.opt_float(g[7])
+            lat, lon = nmea.latlon(g[2], g[3], True), nmea.latlon(g[4], g[5], False)
         except Exception:
             return None
         if status != "A" or mode == "N":
@@ -341,7 +350,7 @@ class FastParser:
         if not h:
             return None
         try:
-            hdop = opt_float(h)
+            hdop = nmea.opt_float(h)
         except Exception:
             return None
         core.mapper._gsa_hdop = (hdop, t)  # GnssMapper._gsa
@@ -353,7 +362,7 @@ class FastParser:
         if not h:
             return None
         try:
-            heading = opt_float(h)
+            heading = nmea.opt_float(h)
         except Exception:
             return None
         if not 0.0 <= heading <= 360.0:
@@ -383,7 +392,7 @@ class FastParser:
         if not d:
             return None
         try:
-            depth, dpt_offset = opt_float(d), opt_float(o or None)
+            depth, dpt_offset = nmea.opt_float(d), nmea.opt_float(o or None)
         except Exception:
             return None
         m = core.mapper  # SonarMapper.handle for DPT
@@ -500,11 +509,7 @@ class FastParser:
                        *_UNMEASURED)  # fmt: skip
             return (contract.COMPASS_HEADING, "sensor_msgs/msg/Imu", raw, None)
 
-        def packer(h: Heading, sec: int, nsec: int):
-            return values(h.yaw, h.yaw_variance, h.yaw_rate, h.yaw_rate_variance, sec, nsec)
-
-        packer.values = values  # the fused HDT packs without the Heading
-        return packer
+        return _packer_of(values, "yaw", "yaw_variance", "yaw_rate", "yaw_rate_variance")
 
     def _imu(self, frame_id: str):
         lay = _Layout(frame_id)
@@ -547,11 +552,7 @@ class FastParser:
             raw = pack(cdr.HEADER, sec, nsec, head, 0, fov, lo, hi, depth, 0.0)
             return (topic, "sensor_msgs/msg/Range", raw, None)
 
-        def packer(d: Depth, sec: int, nsec: int):
-            return values(d.name, d.depth, sec, nsec)
-
-        packer.values = values  # the fused DPT packs without the Depth
-        return packer
+        return _packer_of(values, "name", "depth")
 
     def _temperature(self, frame_id: str):
         lay = _Layout(frame_id)
