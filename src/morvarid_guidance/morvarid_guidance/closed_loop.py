@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from morvarid_model.environment import EnvironmentParams
@@ -23,6 +23,7 @@ from morvarid_model.hull_sim import HullSimulator
 from morvarid_model.params import MORVARID, HullParams
 from morvarid_model.thrusters import ThrusterParams
 
+from .avoidance import AvoidanceConfig
 from .guidance import Guidance, GuidanceConfig
 from .mixer import Mixer, MixerConfig
 from .path import KIND_CODES
@@ -62,6 +63,15 @@ class ClosedLoopResult:
     guidance_step_us: float  # mean wall-clock cost of one guidance update
     guidance: Guidance
     estimator: object | None = None
+    obstacles: list = field(default_factory=list)  # the world's (simulated truth)
+    obstacle_distance: np.ndarray | None = None  # (n_obstacles,) min edge distance, truth
+    avoiding: np.ndarray | None = None  # (n,) bool: an avoidance manoeuvre at the sample
+    n_tracks: np.ndarray | None = None  # (n,) tracks the guidance was given
+
+    @property
+    def gaps(self) -> list[dict]:
+        """The skipped stretches of line the guidance reported (``GapRecorder``)."""
+        return self.guidance.gaps.report()
 
     @property
     def xy(self) -> np.ndarray:
@@ -83,6 +93,32 @@ def default_start(plan: Plan, behind: float = 40.0, right: float = 10.0) -> np.n
     return np.array([p[0], p[1], h, 0.0, 0.0, 0.0])
 
 
+def truth_tracks(obstacles, t: float, x: float, y: float, sense_range: float = 30.0) -> list:
+    """Tracks straight from the world's obstacles (truth-fed; simulated): every circle
+    whose edge is within ``sense_range`` of (x, y), and a polygon as circles along its
+    edges (radius 1 m, 1.5 m apart), the ones within range; ids are the obstacle's index
+    (times 1000 plus the piece for a polygon)."""
+    from morvarid_common.obstacles import Circle, Track
+
+    out = []
+    for k, ob in enumerate(obstacles):
+        ob = ob.at(t)
+        if isinstance(ob, Circle):
+            if ob.distance(x, y) <= sense_range:
+                out.append(Track(ob.x, ob.y, ob.radius, ob.vx, ob.vy, t, k))
+            continue
+        pts = np.asarray(ob.points, float)
+        j = 0
+        for a, b in zip(pts, np.roll(pts, -1, axis=0), strict=True):
+            n = max(1, int(math.ceil(float(np.hypot(*(b - a))) / 1.5)))
+            for f in np.linspace(0.0, 1.0, n + 1)[:-1]:
+                px, py = a + f * (b - a)
+                if math.hypot(px - x, py - y) - 1.0 <= sense_range:
+                    out.append(Track(float(px), float(py), 1.0, 0.0, 0.0, t, 1000 * k + j))
+                j += 1
+    return out
+
+
 def run_closed_loop(
     plan: Plan,
     algorithm: str = "alos",
@@ -101,6 +137,9 @@ def run_closed_loop(
     stop_when_done: bool = True,
     thrust_path=None,
     estimator=None,
+    obstacles=None,
+    tracker=None,
+    avoidance: AvoidanceConfig | None = None,
 ) -> ClosedLoopResult:
     """Run the simulated closed loop until the mission is done or ``t_max``.
 
@@ -116,6 +155,12 @@ def run_closed_loop(
     (east, north, sigma or None; given to the guidance as ``guidance_node`` gives it
     ``ekf/water_current``); ``dt`` must then be short enough
     for its sensor rates (0.02 s for a 50 Hz IMU).
+
+    ``obstacles``: the world's obstacles (``morvarid_common.obstacles``, or a file path);
+    the guidance gets them as tracks each control step, from ``tracker(t, truth_state,
+    obstacles) -> list[Track]`` when given (a simulated sensor and its tracker), else
+    straight from the truth (``truth_tracks``). The result records the minimum edge
+    distance to every obstacle from the true track.
     """
     gcfg = replace(guidance_config or GuidanceConfig(), algorithm=algorithm)
     thr = thrusters or ThrusterParams()
@@ -129,7 +174,13 @@ def run_closed_loop(
         dt=dt,
         x0=default_start(plan) if x0 is None else x0,
     )
-    guidance = Guidance(gcfg, hull)
+    guidance = Guidance(gcfg, hull, avoidance)
+    if isinstance(obstacles, str | bytes) or hasattr(obstacles, "__fspath__"):
+        from morvarid_common.obstacles import load_obstacles
+
+        obstacles = load_obstacles(obstacles)
+    obstacles = list(obstacles or [])
+    ob_min = np.full(len(obstacles), np.inf)
     mixer = Mixer(mcfg, hull)
     guidance.set_plan(plan, sim.state)
     rng = np.random.default_rng(seed)
@@ -137,7 +188,8 @@ def run_closed_loop(
     if t_max is None:
         t_max = 2.5 * guidance.track.length / plan.speed + 180.0
     rows: dict[str, list] = {
-        k: [] for k in ("t", "s", "m", "e", "psi_d", "u_d", "w", "th", "st", "seg", "line")
+        k: []
+        for k in ("t", "s", "m", "e", "psi_d", "u_d", "w", "th", "st", "seg", "line", "av", "nt")
     }
     cost = 0.0
     calls = 0
@@ -167,6 +219,17 @@ def run_closed_loop(
             guidance.set_water_current(*(cur if cur is not None else (None, None)))
         elif estimator is None:  # truth-fed: the true current too, as the state is true
             guidance.set_water_current(*sim.environment.current_tuple(t), 0.0)
+        if obstacles:
+            for k, ob in enumerate(obstacles):
+                ob_min[k] = min(ob_min[k], ob.at(t).distance(s[0], s[1]))
+            if tracker is not None:
+                tracks = tracker(t, s, obstacles)
+            else:
+                tracks = truth_tracks(obstacles, t, s[0], s[1])
+            guidance.set_tracks(tracks)
+            rows["nt"].append(len(tracks))
+        else:
+            rows["nt"].append(0)
         c0 = time.perf_counter()
         out = guidance.update(t, meas)
         cost += time.perf_counter() - c0
@@ -186,6 +249,7 @@ def run_closed_loop(
         rows["st"].append(STATE_CODES.get(out.state, 0))
         rows["seg"].append(KIND_CODES.get(out.segment, -1))
         rows["line"].append(out.line)
+        rows["av"].append(bool(guidance.decision.active))
         if guidance.done and done_time is None:
             done_time = t
             if stop_when_done:
@@ -196,6 +260,10 @@ def run_closed_loop(
             sim.step(tp, ts)
             if estimator is not None and i + 1 < n_sub:
                 estimator.observe(sim)
+            if obstacles and i + 1 < n_sub:
+                st = sim.state
+                for k, ob in enumerate(obstacles):
+                    ob_min[k] = min(ob_min[k], ob.at(sim.t).distance(st[0], st[1]))
     return ClosedLoopResult(
         plan=plan,
         algorithm=algorithm,
@@ -214,4 +282,8 @@ def run_closed_loop(
         guidance_step_us=1e6 * cost / max(calls, 1),
         guidance=guidance,
         estimator=estimator,
+        obstacles=obstacles,
+        obstacle_distance=ob_min,
+        avoiding=np.asarray(rows["av"], bool),
+        n_tracks=np.asarray(rows["nt"], int),
     )

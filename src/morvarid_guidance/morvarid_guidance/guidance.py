@@ -18,6 +18,7 @@ import numpy as np
 from morvarid_common.config import param
 from morvarid_model.params import HullParams, resolve_hull
 
+from .avoidance import Avoidance, AvoidanceConfig, Decision, GapRecorder
 from .laws import (
     ALOS,
     ILOS,
@@ -211,9 +212,17 @@ class GuidanceOutput:
 class Guidance:
     """Follow a plan; see the module docstring."""
 
-    def __init__(self, config: GuidanceConfig | None = None, hull: HullParams | None = None):
+    def __init__(
+        self,
+        config: GuidanceConfig | None = None,
+        hull: HullParams | None = None,
+        avoidance: AvoidanceConfig | None = None,
+    ):
         self.cfg = config or GuidanceConfig()
         self.cfg.validate()
+        self.avoid = Avoidance(avoidance or AvoidanceConfig())
+        self.gaps = GapRecorder(self.avoid.cfg.gap_tolerance)
+        self._tracks: list = []
         self.hull = hull or resolve_hull(self.cfg.hull)
         self.heading_ctl = HeadingController(self.cfg.heading_gains(), self.hull)
         self.speed_ctl = SpeedController(self.cfg.speed_gains(), self.hull)
@@ -245,6 +254,10 @@ class Guidance:
             and sigma <= self.cfg.current_max_sigma
         )
         self._current = np.array([float(east), float(north)]) if ok else None
+
+    def set_tracks(self, tracks) -> None:
+        """The tracked obstacles (``morvarid_common.obstacles.Track``, map ENU) to avoid."""
+        self._tracks = list(tracks or [])
 
     @property
     def water_current(self) -> np.ndarray | None:
@@ -280,6 +293,9 @@ class Guidance:
         self._cur_line = -2
         self._cur_straight_angle: float | None = None
         self._eta = TimeLeft()
+        self.avoid.reset()
+        self.gaps.reset()
+        self.decision = Decision(0.0)
         self._t_now = 0.0
         self.done = False
         self.last = GuidanceOutput()
@@ -389,6 +405,9 @@ class Guidance:
             "cte": round(float(self.last.e), 3),
             "remaining_m": round(float(remaining), 2),
             "speed": round(float(u), 3),
+            "avoiding": bool(self.decision.active),
+            "encounter": self.decision.encounter,
+            "gaps": self.gaps.report(),
             **({} if left is None else {"time_left_s": round(float(left), 1)}),
         }
 
@@ -489,10 +508,10 @@ class Guidance:
         i = proj.index
         u_d = float(self._profile[i] + proj.t * (self._profile[i + 1] - self._profile[i]))
         ur, vr, uc, vc = self._relative(psi, u, v)
-        tau_u = self.speed_ctl.update(u_d, u, dt, v, r, uc, vc)
         r_d = u * proj.curvature
         e = proj.e
         alg = c.algorithm
+        avoiding = self.decision.active  # the law's integrators rest while avoiding
         if alg == "search_ball":
             p = (x, y)
             radius = c.sb_radius
@@ -504,26 +523,39 @@ class Guidance:
                 )
             if idx.size == 0:
                 idx = np.array([min(i + 1, len(tr.points) - 1)])
-            delta = potential_direction(p, tr.points[idx], c.sb_k2)
-            tp, ts = search_ball_thrusts(
-                e, delta, psi, proj.angle, 0.5 * tau_u, self.sb_gains, r, r_d
-            )
+            psi_nom = potential_direction(p, tr.points[idx], c.sb_k2)
+        elif alg == "los":
+            psi_nom = los_heading(e, proj.angle, c.lookahead)
+        elif straight:
+            # cross-track rate e' = -x' sin(pi_p) + y' cos(pi_p), (x', y') = R(psi) nu
+            xd = u * math.cos(psi) - v * math.sin(psi)
+            yd = u * math.sin(psi) + v * math.cos(psi)
+            e_dot = -xd * math.sin(proj.angle) + yd * math.cos(proj.angle)
+            adapt = abs(e) <= c.adapt_max_e and abs(e_dot) <= c.adapt_max_edot and not avoiding
+            psi_nom = self._law().heading(e, proj.angle, dt, adapt=adapt)
+        else:  # turn: frozen state, crab along the arc from the drift estimate
+            crab = self._crab_for(proj.angle) if c.warm_start else 0.0
+            psi_nom = wrap(proj.angle - crab - math.atan2(e, c.lookahead))
+        # the repulsive half of the field and the safety window (avoidance.py)
+        dec = self.avoid.step(t, x, y, psi, u, psi_nom, self._tracks)
+        self.decision = dec
+        self._record_gap(proj)
+        u_d *= dec.speed_scale
+        tau_u = self.speed_ctl.update(u_d, u, dt, v, r, uc, vc)
+        psi_d = dec.heading
+        if alg == "search_ball":
+            if dec.active:  # eq 14 about the avoidance direction: no line terms
+                tp, ts = search_ball_thrusts(
+                    0.0, psi_d, psi, psi_d, 0.5 * tau_u, self.sb_gains, r, 0.0
+                )
+            else:
+                tp, ts = search_ball_thrusts(
+                    e, psi_d, psi, proj.angle, 0.5 * tau_u, self.sb_gains, r, r_d
+                )
             tau_u, tau_r = thrusts_to_wrench(tp, ts, self.hull)
-            psi_d = delta
         else:
-            if alg == "los":
-                psi_d = los_heading(e, proj.angle, c.lookahead)
-            elif straight:
-                # cross-track rate e' = -x' sin(pi_p) + y' cos(pi_p), (x', y') = R(psi) nu
-                xd = u * math.cos(psi) - v * math.sin(psi)
-                yd = u * math.sin(psi) + v * math.cos(psi)
-                e_dot = -xd * math.sin(proj.angle) + yd * math.cos(proj.angle)
-                adapt = abs(e) <= c.adapt_max_e and abs(e_dot) <= c.adapt_max_edot
-                psi_d = self._law().heading(e, proj.angle, dt, adapt=adapt)
-            else:  # turn: frozen state, crab along the arc from the drift estimate
-                crab = self._crab_for(proj.angle) if c.warm_start else 0.0
-                psi_d = wrap(proj.angle - crab - math.atan2(e, c.lookahead))
-            tau_r = self.heading_ctl.update(psi_d, psi, r, dt, r_d, ur, vr)
+            rd = 0.0 if dec.active else r_d
+            tau_r = self.heading_ctl.update(psi_d, psi, r, dt, rd, ur, vr)
         out = GuidanceOutput(
             tau_u=float(tau_u),
             tau_r=float(tau_r),
@@ -537,6 +569,16 @@ class Guidance:
         self.last = out
         out.progress = self._progress(proj, u)
         return out
+
+    def _record_gap(self, proj) -> None:
+        """Skipped stretches of the survey lines while avoiding (``GapRecorder``)."""
+        if proj.kind == "line" and 0 <= proj.line < len(self.plan.lines):
+            ln = self.plan.lines[proj.line]
+            d = np.array([math.cos(ln.heading), math.sin(ln.heading)])
+            s_line = float((np.asarray(proj.foot) - ln.start) @ d)
+            self.gaps.update(self.decision.active, proj.line, s_line, ln.length, proj.e)
+        else:
+            self.gaps.update(self.decision.active, -1, 0.0, 0.0, proj.e)
 
     # ------------------------------------------------------------------ hold
     def _hold(self, t, dt, x, y, psi, u, v, r) -> GuidanceOutput:

@@ -40,6 +40,9 @@ def test_a_boat_on_the_first_line_starts_at_the_nearest_point():
         "remaining_m",
         "speed",
         "time_left_s",
+        "avoiding",
+        "encounter",
+        "gaps",
     }
     # the planned time at the profile's speeds: slower than the mission speed in turns
     rem = p["remaining_m"]
