@@ -20,7 +20,12 @@ from .vessel import VesselConfig
 @dataclass(frozen=True)
 class LiveConfig:
     vessel_file: str = param("", "vessel file (default: the simulated boat's)")
-    min_ukc: float = param(1.0, "m: under-keel clearance below this raises the alarm")
+    min_ukc: float = param(1.0, "m: under-keel clearance the boat must keep")
+    alarm_margin: float = param(
+        0.5,
+        "m above min_ukc at which the alarm is raised: the arbiter's back-off stops the boat "
+        "before the clearance reaches min_ukc (braking distance times the seabed's slope)",
+    )
     keel_draft: float = param(0.35, "m: deepest point of the hull below the waterline")
     hysteresis: float = param(0.2, "m above min_ukc before the alarm clears")
     alarm_count: int = param(3, "clean soundings in a row below min_ukc to raise the alarm")
@@ -37,7 +42,8 @@ class LiveConfig:
     grid_period: float = param(2.0, "s between bathy/grid messages (bathy_node)")
 
     def validate(self) -> None:
-        for k in ("min_ukc", "keel_draft", "hysteresis", "max_pose_gap", "max_extrapolation"):
+        for k in ("min_ukc", "alarm_margin", "keel_draft", "hysteresis", "max_pose_gap",
+                  "max_extrapolation"):  # fmt: skip
             if not (math.isfinite(getattr(self, k)) and getattr(self, k) >= 0):
                 raise ValueError(f"{k} must be finite and >= 0")
         if not (self.grid_resolution > 0 and 2 <= self.grid_cells <= 4000):
@@ -194,10 +200,11 @@ class LiveBathy:
     def _ukc(self, ukc: float) -> None:
         self.last_ukc = ukc
         cfg = self.cfg
-        if ukc < cfg.min_ukc:
+        level = cfg.min_ukc + cfg.alarm_margin
+        if ukc < level:
             self._below += 1
             self._above = 0
-        elif ukc > cfg.min_ukc + cfg.hysteresis:
+        elif ukc > level + cfg.hysteresis:
             self._above += 1
             self._below = 0
         if not self.alarm and self._below >= cfg.alarm_count:
@@ -223,12 +230,13 @@ class LiveBathy:
         values = {"soundings": c.soundings, "clean": c.clean, "bad_input": c.bad_input,
                   "outside_grid": c.outside_grid, "alarms": c.alarms,
                   "ukc_m": round(self.last_ukc, 3) if math.isfinite(self.last_ukc) else "none",
-                  "min_ukc_m": self.cfg.min_ukc, "cells_with_data": int((self.count > 0).sum())}  # fmt: skip
+                  "min_ukc_m": self.cfg.min_ukc, "alarm_ukc_m": self.cfg.min_ukc + self.cfg.alarm_margin, "cells_with_data": int((self.count > 0).sum())}  # fmt: skip
         values |= {f"flagged_{k}": v for k, v in sorted(c.flagged.items())}
         if self.alarm:
             return (
                 2,
-                f"SHALLOW WATER: under-keel clearance {self.last_ukc:.2f} m < {self.cfg.min_ukc:g} m",
+                f"SHALLOW WATER: under-keel clearance {self.last_ukc:.2f} m < "
+                f"{self.cfg.min_ukc + self.cfg.alarm_margin:g} m (min_ukc + alarm_margin)",
                 values,
             )
         if c.bad_input:

@@ -67,7 +67,7 @@ def test_shallow_water_alarm_raises_and_clears_with_hysteresis():
 
     survey = synthetic.SyntheticSurvey(seabed=ramp, lines=1, seed=2)
     data, _ = survey.make(v)
-    cfg = live.LiveConfig(min_ukc=1.5, keel_draft=0.35)
+    cfg = live.LiveConfig(min_ukc=1.5, keel_draft=0.35, alarm_margin=0.0)
     lb = live.LiveBathy(v, cfg)
     got = [s for s in _feed(lb, data) if s is not None and s.flag == ""]
     first = next(s for s in got if s.ukc < 1.5)
@@ -82,6 +82,27 @@ def test_shallow_water_alarm_raises_and_clears_with_hysteresis():
     assert lb2.alarm
     level, msg, values = lb2.status()
     assert level == 2 and "SHALLOW WATER" in msg and values["alarms"] == 1
+
+
+def test_the_alarm_margin_raises_it_before_the_clearance_reaches_min_ukc():
+    v = vessel.load(vessel.default_path())
+
+    def ramp(x, y):
+        return np.maximum(6.0 - 0.05 * np.asarray(x, float), 1.0) + 0.0 * np.asarray(y)
+
+    data, _ = synthetic.SyntheticSurvey(seabed=ramp, lines=1, seed=2).make(v)
+    cfg = live.LiveConfig(min_ukc=1.0, keel_draft=0.35, alarm_margin=0.5)
+    lb = live.LiveBathy(v, cfg)
+    got = [s for s in _feed(lb, data) if s is not None and s.flag == ""]
+    raised = [s for s in got if s.ukc < 1.5][cfg.alarm_count - 1]
+    assert lb.counters.alarms == 1
+    assert raised.ukc >= 1.0 + 0.5 - 0.2  # at min_ukc + margin (noise), not at min_ukc
+    assert 80.0 < raised.x < 86.0  # UKC 1.5 m, as min_ukc 1.5 without a margin
+    assert lb.status()[2]["alarm_ukc_m"] == 1.5
+    lb0 = live.LiveBathy(v, live.LiveConfig(min_ukc=1.0, keel_draft=0.35, alarm_margin=0.0))
+    got0 = [s for s in _feed(lb0, data) if s is not None and s.flag == ""]
+    late = [s for s in got0 if s.ukc < 1.0][cfg.alarm_count - 1]
+    assert late.x > raised.x + 8.0  # 0.5 m of margin on a 5 % slope: 10 m earlier
 
 
 def test_bad_input_is_counted_not_a_crash():

@@ -31,7 +31,12 @@ mode_arbiter:
     battery_critical_fraction: 0.05
     battery_critical_action: stop
     battery_time: 5.0
-    shallow_water_action: stop  # bathy/shallow_water (bathy_node's min_ukc): stop | hold
+    shallow_water_action: back_off  # bathy/shallow_water: back_off | stop | hold | continue
+    back_off_distance: 15.0  # m back along the track, astern
+    back_off_speed: 0.3  # m/s astern
+    back_off_stopped: 0.05  # m/s: braking ends
+    geofence_margin: 20.0  # m around the mission area (mission/plan); 0 = off
+    geofence_action: hold  # outside the fence: hold | stop | continue
     hold:
       radius: 3.0
       max_speed: 1.0

@@ -21,11 +21,12 @@ from morvarid_model.params import HullParams, resolve_hull
 from .point_control import PointControlConfig, PointControlMemory, point_control
 
 SOURCES = ("manual", "rc", "gui", "auto")  # by priority, highest first
-MODES = ("manual", "rc", "gui", "auto", "hold", "return", "stop")
+MODES = ("manual", "rc", "gui", "auto", "hold", "return", "back_off", "stop")
 ACTIONS = ("stop", "hold", "continue")
 BATTERY_ACTIONS = ("stop", "return", "hold", "continue")
-SEVERITY = {"continue": 0, "hold": 1, "return": 2, "stop": 3}
-NAV_MODES = ("auto", "hold", "return")
+SHALLOW_ACTIONS = ("back_off", "stop", "hold", "continue")
+SEVERITY = {"continue": 0, "hold": 1, "return": 2, "back_off": 3, "stop": 4}
+NAV_MODES = ("auto", "hold", "return", "back_off")
 OFFICE_MODES = ("auto", "gui", "hold", "stop", "return")
 REQUESTS = (
     "start",
@@ -74,8 +75,17 @@ class ArbiterConfig:
     battery_critical_action: str = param("stop", "critical battery: stop|hold|continue")
     battery_time: float = param(5.0, "s below a battery threshold before its failsafe (sag)")
     shallow_water_action: str = param(
-        "stop", "shallow-water alarm (bathy/shallow_water): stop|hold|continue"
+        "back_off",
+        "shallow-water alarm (bathy/shallow_water): back_off (stop, then reverse along the "
+        "track, then hold)|stop|hold|continue",
     )
+    back_off_distance: float = param(15.0, "m: back_off reverses this far back along the track")
+    back_off_speed: float = param(0.3, "m/s: astern speed of back_off")
+    back_off_stopped: float = param(0.05, "m/s: surge below this ends back_off's braking")
+    geofence_margin: float = param(
+        20.0, "m: the geofence is the mission area (mission/plan) plus this; 0 = off"
+    )
+    geofence_action: str = param("hold", "boat outside the geofence: stop|hold|continue")
 
     def validate(self) -> None:
         resolve_hull(self.hull)  # a named hull or a hull .yaml file (ValueError if neither)
@@ -109,10 +119,21 @@ class ArbiterConfig:
             "ekf_action",
             "gnss_action",
             "battery_critical_action",
-            "shallow_water_action",
+            "geofence_action",
         ):
             if getattr(self, name) not in ACTIONS:
                 raise ValueError(f"{name} must be one of {ACTIONS}, got {getattr(self, name)!r}")
+        if self.shallow_water_action not in SHALLOW_ACTIONS:
+            raise ValueError(
+                f"shallow_water_action must be one of {SHALLOW_ACTIONS}, "
+                f"got {self.shallow_water_action!r}"
+            )
+        for name in ("back_off_distance", "back_off_speed", "back_off_stopped"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {v}")
+        if not (math.isfinite(self.geofence_margin) and self.geofence_margin >= 0):
+            raise ValueError(f"geofence_margin must be finite and >= 0, got {self.geofence_margin}")
         if self.battery_low_action not in BATTERY_ACTIONS:
             raise ValueError(
                 f"battery_low_action must be one of {BATTERY_ACTIONS}, "
@@ -183,6 +204,7 @@ class Counters:
     bad_odometry: int = 0
     bad_battery: int = 0
     bad_requests: int = 0
+    bad_geofence: int = 0
     refused_requests: int = 0
     switches: int = 0
     time_jumps: int = 0
@@ -240,6 +262,11 @@ class Arbiter:
         self._crit_since: float | None = None
         self._target: tuple[float, float] | None = None
         self._shallow = False
+        self._trail: list[tuple[float, float]] = []  # odometry positions >= 0.5 m apart
+        self._back: dict | None = None  # back_off: phase, target, heading
+        self.fence = None  # morvarid_common.obstacles.Polygon of the mission area
+        self._fence_armed = False
+        self._fence_d: float | None = None  # m, distance outside the area (- inside)
 
     # ------------------------------------------------------------------ inputs
     def command(self, source: str, t: float, tau_u: float, tau_r: float) -> bool:
@@ -280,7 +307,50 @@ class Arbiter:
         self._odom = _Odom(float(t), x, y, psi, u, v, r, float(pos_std), float(yaw_std))
         if self.home is None:
             self.home = (float(x), float(y))
+        tr = self._trail
+        if not tr or math.hypot(x - tr[-1][0], y - tr[-1][1]) >= 0.5:
+            if self._back is None:  # the track back_off goes back along
+                tr.append((float(x), float(y)))
+                del tr[:-400]
+        self._check_fence(float(x), float(y))
         return True
+
+    def set_geofence(self, area) -> bool:
+        """The mission area (corners, map ENU m) the geofence is built on; None: off.
+
+        The fence is the area plus ``geofence_margin``; it arms once the boat is inside
+        it (a boat may start outside and transit in) and latches ``geofence`` when the
+        boat is then outside. False (and counted) for a bad area."""
+        from morvarid_common.obstacles import Polygon
+
+        if area is None:
+            self.fence, self._fence_armed, self._fence_d = None, False, None
+            return True
+        try:
+            pts = tuple((float(p[0]), float(p[1])) for p in area)
+        except (TypeError, ValueError, IndexError):
+            pts = ()
+        if len(pts) < 3 or not all(_finite(*p) for p in pts):
+            self.counters.bad_geofence += 1
+            return False
+        self.fence = Polygon(pts, "mission area", "geofence")
+        self._fence_armed = False
+        self._fence_d = None
+        return True
+
+    def _check_fence(self, x: float, y: float) -> None:
+        if self.fence is None or self.cfg.geofence_margin <= 0:
+            return
+        d = self.fence.distance(x, y)
+        self._fence_d = d
+        outside = d > self.cfg.geofence_margin
+        if not outside:
+            self._fence_armed = True
+        elif self._fence_armed and "geofence" not in self.latched:
+            self._count_trigger("geofence")
+            if self.cfg.geofence_action != "continue":
+                why = f"{d:.1f} m outside the mission area (margin {self.cfg.geofence_margin:g} m)"
+                self.latched["geofence"] = (self.cfg.geofence_action, why)
 
     def gnss(self, t: float, valid: bool) -> None:
         """A GNSS fix at ``t``; ``valid`` when it has a position (status >= STATUS_FIX)."""
@@ -339,7 +409,11 @@ class Arbiter:
                 continue
             if name == "shallow_water" and self._shallow:
                 continue
+            if name == "geofence" and self._outside_fence():
+                continue
             del self.latched[name]
+            if name == "shallow_water":
+                self._back = None
 
     def _arm(self, t: float, what: str) -> Response:
         problem = self._nav_problem(t) or self._battery_problem()
@@ -351,6 +425,10 @@ class Arbiter:
         self.paused = False
         note = "" if self._live("auto", t) else " (no guidance command yet)"
         return Response(True, f"auto armed{note}")
+
+    def _outside_fence(self) -> bool:
+        d = self._fence_d
+        return self.fence is not None and d is not None and d > self.cfg.geofence_margin
 
     def _req_start(self, t: float, req: dict) -> Response:
         resp = self._arm(t, "start")
@@ -621,7 +699,68 @@ class Arbiter:
             mode, reason = "hold", reason + " (no start point known: holding)"
         return mode, reason, winner
 
+    def _back_off(self) -> tuple[float, float]:
+        """Brake, then astern along the recorded track to ``back_off_distance`` behind the
+        alarm point, heading kept (stern first), then hold there (point control)."""
+        o, cfg, h = self._odom, self.cfg, self.hull
+        if o is None:
+            return 0.0, 0.0
+        b = self._back
+        if b is None:
+            b = self._back = {"phase": "brake", "heading": o.psi, "target": self._trail_point()}
+        if b["phase"] == "brake" and o.u <= cfg.back_off_stopped:
+            b["phase"] = "astern"
+        if b["phase"] == "astern":
+            tx, ty = b["target"]
+            c, sn = math.cos(b["heading"]), math.sin(b["heading"])
+            behind = -((tx - o.x) * c + (ty - o.y) * sn)  # m still to go astern
+            if behind <= 0.5:
+                b["phase"] = "hold"
+                self.hold_point = (tx, ty)
+        if b["phase"] == "hold":
+            if self.hold_point != self._target:
+                self._pc_mem.reset()
+                self._target = self.hold_point
+            out = point_control(
+                (o.x, o.y, o.psi, o.u, o.v, o.r), self.hold_point, self.point_cfg,
+                self._pc_mem, self.hull,
+            )  # fmt: skip
+            return out.tau_u, out.tau_r
+        # the stern towards the target: the bow points away from it
+        if b["phase"] == "astern":
+            tx, ty = b["target"]
+            psi_d = (
+                math.atan2(o.y - ty, o.x - tx)
+                if math.hypot(o.x - tx, o.y - ty) > 2.0
+                else (b["heading"])
+            )
+            u_d = -cfg.back_off_speed
+        else:
+            psi_d, u_d = b["heading"], 0.0
+        tau_u = h.du * u_d + 400.0 * (u_d - o.u)
+        err = math.remainder(psi_d - o.psi, 2.0 * math.pi)
+        tau_r = 600.0 * err - 900.0 * o.r
+        return min(max(tau_u, -150.0), 150.0), min(max(tau_r, -135.0), 135.0)
+
+    def _trail_point(self) -> tuple[float, float]:
+        """The recorded track's point ``back_off_distance`` back from the boat."""
+        o = self._odom
+        pts = [(o.x, o.y), *reversed(self._trail)]
+        left = self.cfg.back_off_distance
+        for (x0, y0), (x1, y1) in zip(pts[:-1], pts[1:], strict=False):
+            d = math.hypot(x1 - x0, y1 - y0)
+            if d >= left:
+                f = left / d
+                return x0 + f * (x1 - x0), y0 + f * (y1 - y0)
+            left -= d
+        if len(pts) > 1:
+            return pts[-1]
+        c, sn = math.cos(o.psi), math.sin(o.psi)  # no track yet: straight astern
+        return o.x - c * left, o.y - sn * left
+
     def _wrench(self, mode: str, winner: str | None) -> tuple[float, float]:
+        if mode == "back_off":
+            return self._back_off()
         if winner is not None:
             s = self.sources[winner]
             self._target = None
@@ -665,6 +804,20 @@ class Arbiter:
             "source_age": ages,
             "home": None if self.home is None else [round(v, 2) for v in self.home],
             "hold_point": None
-            if self.hold_point is None or self.mode != "hold"
+            if self.hold_point is None or self.mode not in ("hold", "back_off")
             else [round(v, 2) for v in self.hold_point],
+            "shallow_water": self._shallow,
+            "back_off": None
+            if self._back is None
+            else {
+                "phase": self._back["phase"],
+                "target": [round(v, 2) for v in self._back["target"]],
+            },
+            "geofence": None
+            if self.fence is None or self.cfg.geofence_margin <= 0
+            else {
+                "armed": self._fence_armed,
+                "margin_m": self.cfg.geofence_margin,
+                "outside_area_m": None if self._fence_d is None else round(self._fence_d, 2),
+            },
         }

@@ -86,6 +86,7 @@ class ModeArbiterNode(Node):
             Bool, contract.BATHY_SHALLOW_WATER,
             lambda m: self.arbiter.shallow_water(self._now(), m.data), LATCHED,
         )  # fmt: skip
+        self.create_subscription(String, contract.MISSION_PLAN, self._on_plan, LATCHED)
         self.timer = self.create_timer(1.0 / self.cfg.rate, self._on_timer)
         self.diag = DiagnosticsTimer(self, self._diagnostics)
         self._publish_mode(self.arbiter.mode)
@@ -131,6 +132,15 @@ class ModeArbiterNode(Node):
 
     def _on_battery(self, msg: BatteryState) -> None:
         self.arbiter.battery(self._now(), msg.voltage, msg.percentage)
+
+    def _on_plan(self, msg: String) -> None:
+        """The geofence from the plan's mission area (``area``: ENU corners)."""
+        try:
+            area = json.loads(msg.data).get("area")
+        except (ValueError, AttributeError, RecursionError):
+            area = None
+        if not self.arbiter.set_geofence(area) or area is None:
+            self.get_logger().warn("mission/plan has no usable area: geofence off")
 
     def _on_request(self, msg: String) -> None:
         try:
@@ -221,6 +231,14 @@ class ModeArbiterNode(Node):
             "bad_odometry": c.bad_odometry,
             "bad_battery": c.bad_battery,
             "bad_requests": c.bad_requests + self.bad_json,
+            "bad_geofence": c.bad_geofence,
+            "shallow_water": st["shallow_water"],
+            "back_off": "none" if st["back_off"] is None else st["back_off"]["phase"],
+            "geofence": "off"
+            if st["geofence"] is None
+            else f"{'armed' if st['geofence']['armed'] else 'not armed'}, "
+            f"{st['geofence']['outside_area_m']} m outside the area "
+            f"(margin {st['geofence']['margin_m']:g} m)",
             "refused_requests": c.refused_requests,
             "time_jumps": c.time_jumps,
             "published": self.published,

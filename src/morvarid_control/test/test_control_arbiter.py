@@ -305,7 +305,7 @@ def test_config_validation():
         Arbiter(replace(BASE, hull="titanic"))
 
 
-@pytest.mark.parametrize("action", ["stop", "hold"])
+@pytest.mark.parametrize("action", ["stop", "hold", "back_off"])
 def test_shallow_water_alarm_stops_or_holds_and_is_latched_until_it_clears(action):
     a = Arbiter(replace(BASE, shallow_water_action=action))
     assert run(a, 0.0, 1.0, sources=("auto",))[-1][1].mode == "auto"
