@@ -44,6 +44,9 @@ class AvoidanceConfig:
     active_deg: float = param(2.0, "deg of heading change counted as an avoidance manoeuvre")
     episode_gap: float = param(5.0, "s without a bend that end one manoeuvre (counting)")
     gap_tolerance: float = param(1.5, "m off the line while avoiding: the line is skipped")
+    rejoin_lookahead: float = param(
+        4.0, "m: LOS lookahead back to the line after an obstacle (LOS family; 0 = the law's)"
+    )
     track_timeout: float = param(1.0, "s: tracks older than this are dropped (node)")
 
     def validate(self) -> None:
@@ -52,7 +55,8 @@ class AvoidanceConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be finite and > 0, got {v}")
-        for name in ("safety_margin", "k_rep", "vessel_speed", "head_on_deg", "active_deg"):
+        for name in ("safety_margin", "k_rep", "vessel_speed", "head_on_deg", "active_deg",
+                     "rejoin_lookahead"):  # fmt: skip
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {v}")
@@ -142,7 +146,8 @@ class Avoidance:
             # relative motion: only obstacles we approach (ahead, or closing in)
             wx, wy = tr.vx - speed * ax, tr.vy - speed * ay
             closing = (px * wx + py * wy) > 0.0  # |p| shrinks: p.(v_o - v_b) > 0 with p = b - o
-            if d >= ri or (not closing and d > rs + cfg.safety_margin):
+            ahead = (px * math.cos(psi) + py * math.sin(psi)) < 0.0  # forward of our beam
+            if d >= ri or (not (closing and ahead) and d > rs + cfg.safety_margin):
                 continue
             if enc in ("overtaken", "crossing_stand_on") and d > rs + 2.0 * cfg.safety_margin:
                 continue  # the other vessel keeps clear; we keep course until close
@@ -203,7 +208,7 @@ class Avoidance:
             if encs.get(tr.id) in ("head_on", "crossing_give_way"):
                 # leave it to port: at closest approach it lies left of our course
                 port = (cx * qy - cy * qx) > 0.0
-                ok_side &= port | (dmin > need + 2.0 * cfg.safety_margin)
+                ok_side &= port | (dmin > cfg.influence_radius)
         for mask in (ok & ok_side, ok):
             idx = np.flatnonzero(mask)
             if idx.size:
@@ -258,7 +263,19 @@ class GapRecorder:
                           "_len": length}  # fmt: skip
             self.gaps.append(self._open)
         if self._episode and not avoiding and not off:
-            self._episode = False
+            last = self.gaps[-1] if self.gaps else None
+            if (
+                last is None
+                or last["line"] != line + 1
+                or last["end_m"] is None
+                or s_line - last["end_m"] >= self.merge
+            ):
+                self._episode = False  # back on the line for ``merge`` m: the episode ends
+
+    @property
+    def in_episode(self) -> bool:
+        """An avoidance episode is on: a manoeuvre, or not yet back on the line after it."""
+        return self._episode
 
     def report(self) -> list[dict]:
         """Closed gaps and the open one (``end_m`` None), JSON-safe."""

@@ -260,6 +260,10 @@ class Guidance:
         self._tracks = list(tracks or [])
 
     @property
+    def tracks(self) -> list:
+        return list(self._tracks)
+
+    @property
     def water_current(self) -> np.ndarray | None:
         return None if self._current is None else self._current.copy()
 
@@ -511,7 +515,8 @@ class Guidance:
         r_d = u * proj.curvature
         e = proj.e
         alg = c.algorithm
-        avoiding = self.decision.active  # the law's integrators rest while avoiding
+        # the law's integrators rest while avoiding and until back on the line
+        avoiding = self.decision.active or self.gaps.in_episode
         if alg == "search_ball":
             p = (x, y)
             radius = c.sb_radius
@@ -536,6 +541,11 @@ class Guidance:
         else:  # turn: frozen state, crab along the arc from the drift estimate
             crab = self._crab_for(proj.angle) if c.warm_start else 0.0
             psi_nom = wrap(proj.angle - crab - math.atan2(e, c.lookahead))
+        la = self.avoid.cfg.rejoin_lookahead
+        if avoiding and not self.decision.active and straight and alg != "search_ball" and la > 0:
+            # back to the line after an obstacle: a shorter lookahead (avoidance.py)
+            crab = self._law().crab if alg != "los" else 0.0
+            psi_nom = wrap(proj.angle - crab - math.atan2(e, la))
         # the repulsive half of the field and the safety window (avoidance.py)
         dec = self.avoid.step(t, x, y, psi, u, psi_nom, self._tracks)
         self.decision = dec

@@ -2,7 +2,8 @@
 
 Thin adapter around ``guidance.Guidance`` (parameters ``guidance.GuidanceConfig``; law
 ``algorithm``: search_ball | los | ilos | alos). Subscribes ``odometry/filtered``,
-``mission/plan``, ``ekf/water_current``; publishes ``guidance/cmd_wrench``,
+``mission/plan``, ``ekf/water_current``, ``obstacles`` (tracks to avoid, parameters
+``avoidance.*``: ``avoidance.AvoidanceConfig``); publishes ``guidance/cmd_wrench``,
 ``guidance/cross_track_error``, ``guidance/desired_heading``, ``guidance/progress`` and
 ``diagnostics`` (topics: docs/interfaces.md). What each message carries, timeouts and
 refusals: docs/design/guidance.md (guidance_node.py).
@@ -19,13 +20,16 @@ from morvarid_common import contract, qos
 from morvarid_common.config import declare_config, param
 from morvarid_common.diagnostics import ERROR, OK, WARN, DiagnosticsTimer, Status
 from morvarid_common.msgs import odometry_state
+from morvarid_common.obstacles import TRACK_FIELDS, unpack_tracks
 from morvarid_common.qos import LATCHED
 from morvarid_common.runner import run_node
 from morvarid_common.timeutil import stamp_to_sec
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64, String
 
+from .avoidance import AvoidanceConfig
 from .guidance import Guidance, GuidanceConfig, GuidanceOutput
 from .planner import Plan, PlanError
 
@@ -58,8 +62,11 @@ class GuidanceNode(Node):
         super().__init__("guidance", **kwargs)
         self.cfg = declare_config(self, GuidanceConfig)
         self.node_cfg = declare_config(self, GuidanceNodeConfig)
+        self.avoid_cfg = declare_config(self, AvoidanceConfig, prefix="avoidance.")
         self.on_odometry = self.node_cfg.trigger == "odometry"
-        self.guidance = Guidance(self.cfg)
+        self.guidance = Guidance(self.cfg, avoidance=self.avoid_cfg)
+        self._t_tracks: float | None = None
+        self.bad_tracks = 0
         self.exit_code = 0
         self._state = None
         self._t_odom: float | None = None
@@ -88,6 +95,7 @@ class GuidanceNode(Node):
         self.create_subscription(
             TwistWithCovarianceStamped, contract.EKF_WATER_CURRENT, self._on_current, reliable
         )
+        self.create_subscription(PointCloud2, contract.OBSTACLES, self._on_tracks, reliable)
         self.create_timer(1.0 / self.cfg.rate, self._step)
         self.diagnostics = DiagnosticsTimer(self, self._status)
         when = "on each odometry message" if self.on_odometry else f"at {self.cfg.rate:g} Hz"
@@ -130,6 +138,22 @@ class GuidanceNode(Node):
         self.guidance.set_water_current(e, n, math.sqrt(var))
         self._t_current = self._now()
 
+    def _on_tracks(self, msg: PointCloud2) -> None:
+        """Tracked obstacles (``obstacles.TRACK_FIELDS``, map); refused if malformed."""
+        names = tuple(f.name for f in msg.fields)
+        if names != TRACK_FIELDS or msg.point_step != 4 * len(TRACK_FIELDS):
+            self.bad_tracks += 1
+            return
+        try:
+            tracks = unpack_tracks(bytes(msg.data))
+        except ValueError:
+            self.bad_tracks += 1
+            return
+        ok = [t for t in tracks if all(map(math.isfinite, (t.x, t.y, t.radius, t.vx, t.vy)))]
+        self.bad_tracks += len(tracks) - len(ok)
+        self.guidance.set_tracks(ok)
+        self._t_tracks = self._now()
+
     def _on_plan(self, msg: String) -> None:
         try:
             plan = Plan.from_json(msg.data)
@@ -157,6 +181,9 @@ class GuidanceNode(Node):
         if self._t_current is not None and t - self._t_current > self.cfg.current_timeout:
             self.guidance.set_water_current(None, None)  # an old current is not used
             self._t_current = None
+        if self._t_tracks is not None and t - self._t_tracks > self.avoid_cfg.track_timeout:
+            self.guidance.set_tracks([])  # old tracks are not avoided
+            self._t_tracks = None
         stale = self._t_odom is None or (t - self._t_odom) > self.cfg.odom_timeout
         self.stale = stale and self.guidance.plan is not None
         if stale:
@@ -212,6 +239,12 @@ class GuidanceNode(Node):
             else f"{wc[0]:+.3f},{wc[1]:+.3f}",
             "cte": round(g.last.e, 3),
             "done": g.done,
+            "tracks": len(g.tracks),
+            "bad_tracks": self.bad_tracks,
+            "avoiding": g.decision.active,
+            "encounter": g.decision.encounter,
+            "manoeuvres": g.avoid.manoeuvres,
+            "gaps": len(g.gaps.gaps),
         }
         if self.stale:
             return Status(ERROR, "odometry stale: zero wrench", values)

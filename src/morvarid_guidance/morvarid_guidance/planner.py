@@ -443,6 +443,55 @@ def plan_survey(
     )
 
 
+def gap_plan(plan: Plan, gaps: list[dict], lead_in: float = 10.0, lead_out: float = 5.0) -> Plan:
+    """A plan that re-runs the skipped stretches (``gaps``: the guidance's
+    ``{"line": 1-based, "start_m", "end_m"}``, along the line from its start) of ``plan``.
+
+    Each gap becomes a survey line over the same stretch, in the original direction,
+    with its lead-in and lead-out; straight connectors (kind turn) join them. An open
+    gap (``end_m`` None) runs to the line's end. ``PlanError`` when there is none or a
+    gap names a line the plan does not have.
+    """
+    pieces: list[tuple[str, int | None, np.ndarray]] = []
+    lines: list[SurveyLine] = []
+    ps = max(plan.point_spacing, 0.5)
+    for g in gaps:
+        k = int(g.get("line", 0)) - 1
+        if not 0 <= k < len(plan.lines):
+            raise PlanError(f"gap on line {g.get('line')!r}: the plan has {len(plan.lines)} lines")
+        ln = plan.lines[k]
+        d = (ln.end - ln.start) / max(ln.length, 1e-9)
+        s0 = min(max(float(g.get("start_m", 0.0)), 0.0), ln.length)
+        end = g.get("end_m")
+        s1 = ln.length if end is None else min(max(float(end), s0), ln.length)
+        if s1 - s0 < 1e-6:
+            continue
+        a, b = ln.start + s0 * d, ln.start + s1 * d
+        j = len(lines)
+        if pieces:
+            prev = pieces[-1][2][-1]
+            pieces.append(("turn", None, _straight(prev, a - lead_in * d, ps)))
+        pieces.append(("lead_in", j, _straight(a - lead_in * d, a, ps)))
+        pieces.append(("line", j, _straight(a, b, ps)))
+        pieces.append(("lead_out", j, _straight(b, b + lead_out * d, ps)))
+        lines.append(SurveyLine(j, a, b, ln.heading, ln.direction, ln.cross))
+    if not lines:
+        raise PlanError("no gap to re-run")
+    points, segments = _join(pieces)
+    return Plan(
+        points=points,
+        lines=lines,
+        segments=segments,
+        speed=plan.speed,
+        line_spacing=plan.line_spacing,
+        point_spacing=plan.point_spacing,
+        datum=plan.datum,
+        name=f"{plan.name} gaps" if plan.name else "gaps",
+        area=plan.area,
+        turn_radius=plan.turn_radius,
+    )
+
+
 def boustrophedon(
     n_lines: int = 3,
     length: float = 150.0,
