@@ -230,12 +230,15 @@ def write_survey_bag(
     sensors: bool = False,
     label: bool = True,
     namespace: str = "",
+    gaps: list | None = None,
 ) -> dict:
     """Write a simulated survey bag; returns the plan, true track and estimate arrays.
 
     With ``sensors`` the bag also carries the sensor and raw-sentence topics at the
     contract's rates (50 Hz IMU, 5 Hz GNSS, 10 Hz compass, 5 Hz sonars), for the
-    replay tests and the one-hour benchmark.
+    replay tests and the one-hour benchmark. ``gaps`` (the guidance's skipped stretches,
+    ``{"line", "start_m", "end_m"}``) adds ``guidance/progress`` at 1 Hz, the last one
+    carrying them (the ones before none).
     """
     rng = np.random.default_rng(seed)
     plan = survey_plan(n_lines, length, spacing, speed)
@@ -286,6 +289,13 @@ def write_survey_bag(
             ev(t + 0.002, tn(contract.THRUSTER_PORT), float64_msg(tp))
             ev(t + 0.002, tn(contract.THRUSTER_STBD), float64_msg(ts))
             ev(t + 0.002, tn(contract.GUIDANCE_CMD_WRENCH), wrench_msg(t, tp + ts, (ts - tp) * 0.6))
+    if gaps is not None:
+        topics.append((tn(contract.GUIDANCE_PROGRESS), "std_msgs/msg/String", QOS["reliable"]))
+        times = tr.t[:: max(1, int(round(rate)))]
+        for k, t in enumerate(times):
+            last = k == len(times) - 1
+            text = json.dumps({"state": "running", "gaps": list(gaps) if last else [], "t": t})
+            ev(float(t) + 0.003, tn(contract.GUIDANCE_PROGRESS), string_msg(text))
     if sensors:
         topics += _sensor_events(tr, ev, tn, rng)
     events.sort(key=lambda e: e[0])

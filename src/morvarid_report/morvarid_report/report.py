@@ -29,6 +29,7 @@ REL_TOPICS = {
     "t_stbd": contract.THRUSTER_STBD,
     "wrench": contract.GUIDANCE_CMD_WRENCH,
     "cte": contract.GUIDANCE_CROSS_TRACK_ERROR,
+    "progress": contract.GUIDANCE_PROGRESS,
 }
 
 
@@ -67,12 +68,27 @@ class RunData:
     truth: Track | None
     series: dict = field(default_factory=dict)  # name -> (t, values)
     t0: float = 0.0
+    gaps: list = field(default_factory=list)  # skipped stretches (guidance/progress)
 
     @property
     def source(self) -> str:
         if self.simulated:
             return "simulated"
         return str(self.custom_data.get(bagmod.SOURCE_KEY, "recorded"))
+
+
+def gaps_from_progress(texts) -> list[dict]:
+    """The gaps of the newest ``guidance/progress`` JSON text (newest last) that has them:
+    ``{"line": 1-based, "start_m", "end_m"}`` (an open gap's ``end_m`` None)."""
+    for text in reversed(list(texts)):
+        try:
+            d = json.loads(text)
+        except (TypeError, json.JSONDecodeError):
+            continue
+        gaps = d.get("gaps") if isinstance(d, dict) else None
+        if isinstance(gaps, list):
+            return [g for g in gaps if isinstance(g, dict) and isinstance(g.get("line"), int)]
+    return []
 
 
 def _odom_rows(rows) -> Track | None:
@@ -207,6 +223,10 @@ def load_run(path, min_line_length: float = 50.0, max_turn_deg: float = 10.0) ->
         for log_ns, raw in raw_by_kind["wrench"]:
             msg = decoder("wrench")(raw)
             wrench.append((_stamp(msg.header, log_ns), msg.wrench.force.x, msg.wrench.torque.z))
+        # the gaps: the newest progress message that carries them (decoded from the end)
+        gaps = gaps_from_progress(
+            decoder("progress")(raw).data for _, raw in raw_by_kind["progress"][-50:]
+        )
         custom = dict(reader.custom_data)
         fallback = None if raw_by_kind["odom"] else tracklines.fix_track(reader)
         simulated = reader.simulated
@@ -257,6 +277,7 @@ def load_run(path, min_line_length: float = 50.0, max_turn_deg: float = 10.0) ->
         truth=truth,
         series=series,
         t0=t0,
+        gaps=gaps,
     )
 
 
@@ -275,6 +296,7 @@ class LineReport:
     t_start: float = float("nan")
     t_end: float = float("nan")
     mask: np.ndarray | None = None  # estimate samples used
+    gaps: list = field(default_factory=list)  # (start_m, end_m or None) skipped stretches
 
     def as_dict(self) -> dict:
         return {
@@ -290,6 +312,7 @@ class LineReport:
             "ekf_heading_error_deg": (
                 self.heading_error_deg.as_dict() if self.heading_error_deg else None
             ),
+            "gaps": [{"start_m": a, "end_m": b} for a, b in self.gaps],
         }
 
 
@@ -367,6 +390,8 @@ def analyse(
         _, e = stats.along_cross(est.xy[mask], line)
         e = sign * e
         rep = LineReport(line.index, line.label, line.length, stats.line_stats(e), mask=mask)
+        rep.gaps = [(g.get("start_m"), g.get("end_m")) for g in run.gaps
+                    if g["line"] == line.index + 1]  # fmt: skip
         if mask.any():
             rep.t_start, rep.t_end = float(est.t[mask][0]), float(est.t[mask][-1])
         all_e.append(e)
@@ -476,6 +501,19 @@ def format_report(rep: RunReport) -> str:
             f"{'run':>4} {'':<7}{pe.n:>6} {_f(pe.rms, 8)} {_f(pe.max_abs, 8)} "
             f"{_f(he.mean, 9, 2)} {_f(he.rms, 8, 2)}"
         )
+    if rep.run.gaps:
+        lines.append("")
+        lines.append(
+            "Gaps: stretches of line skipped while avoiding obstacles "
+            f"({contract.GUIDANCE_PROGRESS}), m along the line from its start:"
+        )
+        for ln in rep.lines:
+            parts = [
+                f"{a:.1f}-{'open' if b is None else f'{b:.1f}'}"
+                + ("" if b is None else f" ({b - a:.1f} m)")
+                for a, b in ln.gaps
+            ]
+            lines.append(f"{ln.index + 1:>4} {ln.direction:<7} {', '.join(parts) or 'none'}")
     return "\n".join(lines)
 
 

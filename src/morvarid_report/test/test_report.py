@@ -188,3 +188,33 @@ def test_column_decoding_equals_rosbags_for_every_layout():
     f_items = [(int(1e9) * i, synthetic.float64_msg(x)) for i, x in enumerate([3.5, -1.0, 7.25])]
     a = report.float64_array(f_items, lambda r: bag.deserialize(r, "std_msgs/msg/Float64"))
     assert a.tolist() == [[0.0, 3.5], [1.0, -1.0], [2.0, 7.25]]
+
+
+def test_gaps_from_guidance_progress_are_listed_per_line(tmp_path, capsys):
+    path = tmp_path / "gaps"
+    gaps = [
+        {"line": 1, "start_m": 28.8, "end_m": 48.0},
+        {"line": 3, "start_m": 140.0, "end_m": None},
+    ]
+    synthetic.write_survey_bag(path, n_lines=3, length=150.0, gaps=gaps)
+    assert report.main([str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "Gaps: stretches of line skipped while avoiding obstacles" in out
+    block = out.split("Gaps:")[1].splitlines()[1:]
+    assert block[0].split() == ["1", "W->E", "28.8-48.0", "(19.2", "m)"]
+    assert block[1].split() == ["2", "E->W", "none"]
+    assert block[2].split() == ["3", "W->E", "140.0-open"]
+    assert report.main([str(path), "--json"]) == 0
+    objs = json.loads(capsys.readouterr().out)
+    assert [o["gaps"] for o in objs] == [
+        [{"start_m": 28.8, "end_m": 48.0}], [], [{"start_m": 140.0, "end_m": None}]]  # fmt: skip
+    # the newest progress message with gaps wins; junk is skipped
+    texts = ['{"gaps": [{"line": 1, "start_m": 1, "end_m": 2}]}', "not json", '{"x": 1}']
+    assert report.gaps_from_progress(texts) == [{"line": 1, "start_m": 1, "end_m": 2}]
+    assert report.gaps_from_progress([]) == []
+
+
+def test_no_gaps_section_without_progress(sim_bag, capsys):
+    path, _ = sim_bag
+    assert report.main([str(path)]) == 0
+    assert "Gaps:" not in capsys.readouterr().out
