@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import numpy as np
 from morvarid_common.config import param
 from morvarid_model.dynamics import thrust_to_tau
 from morvarid_model.params import HullParams, resolve_hull
@@ -267,6 +268,7 @@ class Arbiter:
         self.fence = None  # morvarid_common.obstacles.Polygon of the mission area
         self._fence_armed = False
         self._fence_d: float | None = None  # m, distance outside the area (- inside)
+        self._fence_path: np.ndarray | None = None
 
     # ------------------------------------------------------------------ inputs
     def command(self, source: str, t: float, tau_u: float, tau_r: float) -> bool:
@@ -315,17 +317,25 @@ class Arbiter:
         self._check_fence(float(x), float(y))
         return True
 
-    def set_geofence(self, area) -> bool:
+    def set_geofence(self, area, path=None) -> bool:
         """The mission area (corners, map ENU m) the geofence is built on; None: off.
 
-        The fence is the area plus ``geofence_margin``; it arms once the boat is inside
-        it (a boat may start outside and transit in) and latches ``geofence`` when the
-        boat is then outside. False (and counted) for a bad area."""
+        The fence is the area, and the planned ``path`` (points) when given (its lead-outs
+        and turns may leave the area), plus ``geofence_margin``; it arms once the boat is
+        inside it (a boat may start outside and transit in) and latches ``geofence``
+        when the boat is then outside. False (and counted) for a bad area."""
         from morvarid_common.obstacles import Polygon
 
+        self._fence_path = None
         if area is None:
             self.fence, self._fence_armed, self._fence_d = None, False, None
             return True
+        if path is not None:
+            try:
+                p = np.asarray(path, float).reshape(-1, 2)
+            except (TypeError, ValueError):
+                p = np.zeros((0, 2))
+            self._fence_path = p[np.all(np.isfinite(p), axis=1)] if len(p) else None
         try:
             pts = tuple((float(p[0]), float(p[1])) for p in area)
         except (TypeError, ValueError, IndexError):
@@ -342,6 +352,9 @@ class Arbiter:
         if self.fence is None or self.cfg.geofence_margin <= 0:
             return
         d = self.fence.distance(x, y)
+        p = self._fence_path
+        if p is not None and len(p):
+            d = min(d, float(np.min(np.hypot(p[:, 0] - x, p[:, 1] - y))))
         self._fence_d = d
         outside = d > self.cfg.geofence_margin
         if not outside:

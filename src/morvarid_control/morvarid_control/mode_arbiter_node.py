@@ -134,12 +134,13 @@ class ModeArbiterNode(Node):
         self.arbiter.battery(self._now(), msg.voltage, msg.percentage)
 
     def _on_plan(self, msg: String) -> None:
-        """The geofence from the plan's mission area (``area``: ENU corners)."""
+        """The geofence from the plan's mission area (``area``: ENU corners) and path."""
         try:
-            area = json.loads(msg.data).get("area")
+            d = json.loads(msg.data)
+            area, path = d.get("area"), d.get("points")
         except (ValueError, AttributeError, RecursionError):
-            area = None
-        if not self.arbiter.set_geofence(area) or area is None:
+            area = path = None
+        if not self.arbiter.set_geofence(area, path) or area is None:
             self.get_logger().warn("mission/plan has no usable area: geofence off")
 
     def _on_request(self, msg: String) -> None:

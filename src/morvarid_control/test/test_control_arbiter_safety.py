@@ -91,6 +91,17 @@ def test_geofence_puts_the_boat_in_hold_within_two_seconds_of_crossing():
     assert a.counters.failsafe_triggers["geofence"] == 1
 
 
+def test_geofence_covers_the_planned_path_outside_the_area():
+    a = Arbiter(replace(ArbiterConfig(), geofence_margin=5.0))
+    path = [[x, 0.0] for x in range(0, 101)]  # a lead-out 40 m past the area's East edge
+    assert a.set_geofence([[0, -20], [60, -20], [60, 20], [0, 20]], path)
+    for x in (10.0, 90.0, 104.0):
+        a.odometry(x, x, 0.0, 0.0, 1.0, 0.0, 0.0, 0.5, 0.05)
+        assert "geofence" not in a.latched, x
+    a.odometry(200.0, 80.0, 10.0, 0.0, 1.0, 0.0, 0.0, 0.5, 0.05)  # 10 m off the path
+    assert "geofence" in a.latched
+
+
 def test_geofence_bad_area_is_counted_and_off_without_one():
     a = Arbiter()
     assert not a.set_geofence([[0, 0], [1, "x"]])
