@@ -172,10 +172,14 @@ class LiveBathy:
         recent = self.recent[name]
         med = float(np.median(recent)) if len(recent) >= 3 else depth
         recent.append(depth)
+        ukc = z_ws - self.cfg.keel_draft
         if abs(depth - med) > self.cfg.spike_k * tvu:
+            # kept out of the grid, not out of the alarm: on a steep shoal the running
+            # median lags the trend and flags every sounding (alarm_count in a row still
+            # has to agree, so an isolated spike does not raise it)
+            self._ukc(ukc)
             return self._flagged(name, t, ex, ny, depth, tvu, thu, "spike")
         self.counters.clean += 1
-        ukc = z_ws - self.cfg.keel_draft
         self._grid_add(ex, ny, depth)
         self._ukc(ukc)
         return Sounding(name, t, ex, ny, depth, tvu, thu, "", ukc)

@@ -263,7 +263,7 @@ class Arbiter:
         self._crit_since: float | None = None
         self._target: tuple[float, float] | None = None
         self._shallow = False
-        self._trail: list[tuple[float, float]] = []  # odometry positions >= 0.5 m apart
+        self._trail: list[tuple[float, float]] = []  # odometry positions >= 2 m apart (noise)
         self._back: dict | None = None  # back_off: phase, target, heading
         self.fence = None  # morvarid_common.obstacles.Polygon of the mission area
         self._fence_armed = False
@@ -310,10 +310,10 @@ class Arbiter:
         if self.home is None:
             self.home = (float(x), float(y))
         tr = self._trail
-        if not tr or math.hypot(x - tr[-1][0], y - tr[-1][1]) >= 0.5:
+        if not tr or math.hypot(x - tr[-1][0], y - tr[-1][1]) >= 2.0:
             if self._back is None:  # the track back_off goes back along
                 tr.append((float(x), float(y)))
-                del tr[:-400]
+                del tr[:-200]
         self._check_fence(float(x), float(y))
         return True
 
@@ -322,7 +322,7 @@ class Arbiter:
 
         The fence is the area, and the planned ``path`` (points) when given (its lead-outs
         and turns may leave the area), plus ``geofence_margin``; it arms once the boat is
-        inside it (a boat may start outside and transit in) and latches ``geofence``
+        inside the area itself (a boat may start outside and transit in) and latches ``geofence``
         when the boat is then outside. False (and counted) for a bad area."""
         from morvarid_common.obstacles import Polygon
 
@@ -352,14 +352,14 @@ class Arbiter:
         if self.fence is None or self.cfg.geofence_margin <= 0:
             return
         d = self.fence.distance(x, y)
+        if d <= 0.0:
+            self._fence_armed = True  # inside the area itself: the fence is live
         p = self._fence_path
         if p is not None and len(p):
             d = min(d, float(np.min(np.hypot(p[:, 0] - x, p[:, 1] - y))))
         self._fence_d = d
         outside = d > self.cfg.geofence_margin
-        if not outside:
-            self._fence_armed = True
-        elif self._fence_armed and "geofence" not in self.latched:
+        if outside and self._fence_armed and "geofence" not in self.latched:
             self._count_trigger("geofence")
             if self.cfg.geofence_action != "continue":
                 why = f"{d:.1f} m outside the mission area (margin {self.cfg.geofence_margin:g} m)"
@@ -385,7 +385,7 @@ class Arbiter:
         if self._shallow and "shallow_water" not in self.latched:
             self._count_trigger("shallow_water")
             if self.cfg.shallow_water_action != "continue":
-                reason = "under-keel clearance below the bathy node's min_ukc"
+                reason = "under-keel clearance below the bathy node's min_ukc + alarm_margin"
                 self.latched["shallow_water"] = (self.cfg.shallow_water_action, reason)
 
     # ------------------------------------------------------------------ requests
@@ -831,6 +831,6 @@ class Arbiter:
             else {
                 "armed": self._fence_armed,
                 "margin_m": self.cfg.geofence_margin,
-                "outside_area_m": None if self._fence_d is None else round(self._fence_d, 2),
+                "outside_m": None if self._fence_d is None else round(self._fence_d, 2),
             },
         }

@@ -238,7 +238,7 @@ class ModeArbiterNode(Node):
             "geofence": "off"
             if st["geofence"] is None
             else f"{'armed' if st['geofence']['armed'] else 'not armed'}, "
-            f"{st['geofence']['outside_area_m']} m outside the area "
+            f"{st['geofence']['outside_m']} m outside the area and path "
             f"(margin {st['geofence']['margin_m']:g} m)",
             "refused_requests": c.refused_requests,
             "time_jumps": c.time_jumps,

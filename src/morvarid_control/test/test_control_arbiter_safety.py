@@ -85,7 +85,7 @@ def test_geofence_puts_the_boat_in_hold_within_two_seconds_of_crossing():
     last = outs[-1][1]
     assert last.mode == "hold" and "geofence" in last.failsafes and "geofence" in last.reason
     st = a.status(110.0)["geofence"]
-    assert st["armed"] and st["outside_area_m"] > 10.0 and st["margin_m"] == 10.0
+    assert st["armed"] and st["outside_m"] > 10.0 and st["margin_m"] == 10.0
     # the office cannot clear it while outside
     assert not a.request(110.0, {"request": "clear_failsafe"}).ok
     assert a.counters.failsafe_triggers["geofence"] == 1

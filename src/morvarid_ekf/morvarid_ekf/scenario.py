@@ -50,6 +50,7 @@ class Scenario:
     speed: float = 1.1
     dt: float = 0.02
     skip_start: float = SKIP_START
+    obstacles: str | None = None  # an obstacle file (morvarid_common.obstacles), truth-fed
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
@@ -80,7 +81,8 @@ def run_scenario(sc: Scenario) -> dict:
     """Run ``sc``; per-line true cross-track RMSE and port-frame mean, fixed-frame
     mean (+ toward line 1's port side), the estimate's RMSE (what guidance saw), the
     line directions, and with the estimator the EKF's and the raw fixes' horizontal
-    position error RMS on the lines; ``done`` (s) is None when the mission did not end."""
+    position error RMS on the lines; ``done`` (s) is None when the mission did not end.
+    With ``obstacles`` also ``obstacle_min`` (m, true track to each edge) and ``gaps``."""
     sc.validate()
     p = sc.plan()
     est = LoopEstimator(EkfConfig(), seed=sc.seed) if sc.estimator else None
@@ -94,6 +96,7 @@ def run_scenario(sc: Scenario) -> dict:
         thrusters=ThrusterParams(misalignment=math.radians(sc.misalignment_deg)),
         dt=sc.dt,
         estimator=est,
+        obstacles=sc.obstacles,
     )
     wall = time.perf_counter() - c0
     lines = np.where(r.segment_code == 2, r.line, -1)
@@ -109,6 +112,9 @@ def run_scenario(sc: Scenario) -> dict:
         "est_rmse": [s.rmse for s in seen],
         "dirs": [s.direction for s in true],
     }
+    if sc.obstacles:  # the true track's smallest edge distance to each obstacle, the gaps
+        out["obstacle_min"] = [float(d) for d in r.obstacle_distance]
+        out["gaps"] = r.gaps
     if est is not None:
         on = r.segment_code == 2
         pe = r.estimates[on, :2] - r.xy[on]

@@ -38,3 +38,19 @@ def test_truth_fed_and_the_current_across_separate_the_laws():
 def test_bad_scenarios_are_refused(kw, reason):
     with pytest.raises(ValueError, match=reason):
         run_scenario(Scenario(**kw))
+
+
+def test_obstacles_with_the_ekf_in_the_loop_keep_the_safety_radius():
+    from pathlib import Path
+
+    data = Path(__file__).resolve().parents[3] / "bench" / "data"
+    sc = Scenario(
+        mission=(data / "obstacle_survey.yaml").read_text(),
+        obstacles=str(data / "obstacle_buoy_moored.yaml"),
+        seed=1,
+    )
+    r = run_scenario(sc)
+    assert r["done"] is not None
+    assert min(r["obstacle_min"]) >= 3.0  # the avoidance's safety radius, true track
+    assert [g["line"] for g in r["gaps"]] == [1]  # the buoy's stretch of line 1
+    assert r["gaps"][0]["start_m"] < 36.5 and r["gaps"][0]["end_m"] > 40.5

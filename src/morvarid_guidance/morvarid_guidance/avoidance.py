@@ -40,6 +40,9 @@ class AvoidanceConfig:
     horizon: float = param(20.0, "s: closest-approach horizon of the heading window")
     heading_step_deg: float = param(2.0, "deg between candidate headings of the window")
     vessel_speed: float = param(0.3, "m/s: a track faster than this is a vessel (COLREGs)")
+    vessel_lead: float = param(
+        10.0, "s: a moving track's influence radius grows by its speed times this"
+    )
     head_on_deg: float = param(15.0, "deg: reciprocal courses within this are head-on")
     active_deg: float = param(2.0, "deg of heading change counted as an avoidance manoeuvre")
     episode_gap: float = param(5.0, "s without a bend that end one manoeuvre (counting)")
@@ -55,7 +58,8 @@ class AvoidanceConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be finite and > 0, got {v}")
-        for name in ("safety_margin", "k_rep", "vessel_speed", "head_on_deg", "active_deg",
+        for name in ("safety_margin", "k_rep", "vessel_speed", "vessel_lead", "head_on_deg",
+                     "active_deg",
                      "rejoin_lookahead"):  # fmt: skip
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -101,6 +105,7 @@ class Avoidance:
 
     cfg: AvoidanceConfig = field(default_factory=AvoidanceConfig)
     sides: dict = field(default_factory=dict)  # track id -> +1 (leave it to port) / -1
+    encounters: dict = field(default_factory=dict)  # track id -> the encounter, kept
     manoeuvres: int = 0  # episodes: bends more than episode_gap s apart
     _last_active: float | None = None
 
@@ -109,6 +114,7 @@ class Avoidance:
 
     def reset(self) -> None:
         self.sides.clear()
+        self.encounters.clear()
         self._last_active = None
 
     def _side(self, tr: Track, enc: str, bx: float, by: float, heading: float) -> float:
@@ -141,18 +147,26 @@ class Avoidance:
             dc = math.hypot(px, py)
             d = dc - tr.radius
             nearest = min(nearest, d)
-            enc = classify(psi, u, tr, x, y, cfg)
+            # the encounter as seen on our course, kept while it lasts: our own turn
+            # away must not turn a head-on into a crossing
+            zone = cfg.influence_radius + (speed + math.hypot(tr.vx, tr.vy)) * cfg.horizon
+            enc = self.encounters.get(tr.id) or classify(heading, u, tr, x, y, cfg)
+            if d < zone:
+                self.encounters[tr.id] = enc
+            else:
+                self.encounters.pop(tr.id, None)
             encs[tr.id] = enc
             # relative motion: only obstacles we approach (ahead, or closing in)
             wx, wy = tr.vx - speed * ax, tr.vy - speed * ay
             closing = (px * wx + py * wy) > 0.0  # |p| shrinks: p.(v_o - v_b) > 0 with p = b - o
             ahead = (px * math.cos(psi) + py * math.sin(psi)) < 0.0  # forward of our beam
-            if d >= ri or (not (closing and ahead) and d > rs + cfg.safety_margin):
+            ri_t = ri + math.hypot(tr.vx, tr.vy) * cfg.vessel_lead
+            if d >= ri_t or (not (closing and ahead) and d > rs + cfg.safety_margin):
                 continue
             if enc in ("overtaken", "crossing_stand_on") and d > rs + 2.0 * cfg.safety_margin:
                 continue  # the other vessel keeps clear; we keep course until close
             s = self._side(tr, enc, x, y, heading)
-            w = cfg.k_rep * ((ri - max(d, rs)) / (ri - rs)) ** 2
+            w = cfg.k_rep * ((ri_t - max(d, rs)) / (ri_t - rs)) ** 2
             nx, ny = px / max(dc, 1e-6), py / max(dc, 1e-6)
             # tangent: s = +1 leaves the obstacle to port: we move clockwise around it
             tx, ty = -s * ny, s * nx
@@ -185,6 +199,7 @@ class Avoidance:
         cx, cy = np.cos(cand), np.sin(cand)
         ok = np.ones(cand.size, bool)
         ok_side = np.ones(cand.size, bool)
+        worst = np.full(cand.size, np.inf)  # smallest closest approach per candidate
         blocker = -1
         for tr in tracks:
             px, py = tr.x - x, tr.y - y  # obstacle relative to us
@@ -205,14 +220,23 @@ class Avoidance:
             if bad[0]:
                 blocker = tr.id
             ok &= ~bad
+            worst = np.minimum(worst, dmin)
             if encs.get(tr.id) in ("head_on", "crossing_give_way"):
                 # leave it to port: at closest approach it lies left of our course
                 port = (cx * qy - cy * qx) > 0.0
                 ok_side &= port | (dmin > cfg.influence_radius)
-        for mask in (ok & ok_side, ok):
-            idx = np.flatnonzero(mask)
-            if idx.size:
-                return float(wrap_pi(cand[idx[0]])), 1.0, blocker
+        idx = np.flatnonzero(ok & ok_side)
+        if idx.size:
+            return float(wrap_pi(cand[idx[0]])), 1.0, blocker
+        if not ok_side.all() and ok_side.any():
+            # the rules' side is too tight: never cross its bow; the widest pass on the
+            # rules' side, slowing down (rule 8)
+            side = np.flatnonzero(ok_side)
+            j = side[int(np.argmax(worst[side]))]
+            return float(wrap_pi(cand[j])), 0.5, blocker
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            return float(wrap_pi(cand[idx[0]])), 1.0, blocker
         # nothing admissible: brake, nose away from the nearest
         near = min(tracks, key=lambda tr: math.hypot(tr.x - x, tr.y - y) - tr.radius)
         return math.atan2(y - near.y, x - near.x), 0.0, near.id
