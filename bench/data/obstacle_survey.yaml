@@ -1,4 +1,4 @@
-# A short survey for bench/bench_obstacles.py (issue 17): three 80 m lines 20 m apart
+# A short survey for bench/bench_avoidance.py (issue 17): three 80 m lines 20 m apart
 # in the map's ENU frame about the Caspian datum, 1.1 m/s, 10 m lead-in, 5 m lead-out.
 # SIMULATED: the obstacles it meets are in obstacle_*.yaml beside it.
 mission:

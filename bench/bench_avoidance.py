@@ -27,7 +27,7 @@ TRUE track to the obstacle's edge.
    from the TRUE crossing of the fence (area + path + 20 m) to mode hold.
 5. false alarms: the survey with no obstacles (``--seeds``): avoidance manoeuvres.
 
-    nice -n 10 .venv/bin/python bench/bench_obstacles.py [--seeds 50] [--lidar]
+    nice -n 10 .venv/bin/python bench/bench_avoidance.py [--seeds 50] [--lidar]
 """
 
 from __future__ import annotations
