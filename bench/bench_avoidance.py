@@ -5,7 +5,8 @@ guidance, mixer, the 3-DOF hull simulator; no DDS) on bench/data/obstacle_survey
 (three 80 m lines 20 m apart), the guidance fed the truth plus white noise (0.3 m,
 0.01 rad, 0.02 m/s, 0.002 rad/s) and the obstacles as truth-fed tracks
 (``closed_loop.truth_tracks``: every obstacle within 30 m), or with ``--lidar`` through
-the simulated lidar and its tracker when that API is there. Distances are from the
+the simulated lidar, ultrasonic ring and obstacle_node's pure tracker (``LidarTracker``:
+sections 1 and 5; 2-4 stay truth-fed). Distances are from the
 TRUE track to the obstacle's edge.
 
 1. survey: ``--seeds`` seeds, the law cycling search_ball, los, ilos, alos; a buoy
@@ -68,13 +69,49 @@ def plan():
     return plan_survey(load_mission(DATA / "obstacle_survey.yaml"))
 
 
+class LidarTracker:
+    """The sensing half (SIMULATED): ``morvarid_sim`` lidar + ultrasonic ring on the true
+    pose into ``morvarid_obstacles.pipeline.ObstaclePipeline`` (obstacle_node's pure
+    core, fed the noisy pose the guidance gets); its confirmed tracks, the last ones
+    kept when a scan is skipped."""
+
+    def __init__(self, seed: int):  # noqa: D107
+        from morvarid_obstacles.pipeline import ObstaclePipeline
+        from morvarid_obstacles.tracker import TrackerConfig
+        from morvarid_sim.obstacle_sensors import Lidar, UltrasonicRing
+
+        from morvarid_sim.config import lidar_params, parse_mounts, ultrasonic_params
+
+        sc = SimConfig()
+        x, y, _, yaw = sc.lidar_mount
+        mount = (x, y, math.radians(yaw))
+        mounts = parse_mounts(sc.ultrasonic_mounts)
+        self.lidar = Lidar(lidar_params(sc), mount, np.random.default_rng([seed, 200]))
+        self.ring = UltrasonicRing(
+            ultrasonic_params(sc), mounts, np.random.default_rng([seed, 201])
+        )
+        self.core = ObstaclePipeline(TrackerConfig(), mount, mounts)
+        self.rng = np.random.default_rng([seed, 202])
+        self.tracks: list = []
+
+    def __call__(self, t, s, obstacles):
+        x, y, psi, u, v, r = (float(a) for a in s[:6])
+        c, sn = math.cos(psi), math.sin(psi)
+        xn, yn = x + self.rng.normal(0, NOISE.position), y + self.rng.normal(0, NOISE.position)
+        self.core.odometry(t, xn, yn, psi + self.rng.normal(0, NOISE.heading),
+                           c * u - sn * v, sn * u + c * v, r)  # fmt: skip
+        for i, rr in enumerate(self.ring.ranges((x, y, psi), obstacles, t)):
+            self.core.ultrasonic(i, t, float(rr))
+        p = self.lidar.params
+        scan = self.lidar.scan((x, y, psi), obstacles, t)
+        out = self.core.scan(t, scan, p.angle_min, p.angle_increment, p.range_min, p.range_max)
+        if out is not None:
+            self.tracks = out
+        return self.tracks
+
+
 def _lidar_tracker(seed: int):
-    """The simulated lidar + tracker of s5-i17a, if merged (else None)."""
-    try:
-        from morvarid_sim import lidar  # noqa: F401  (issue 17's sensing half)
-    except ImportError:
-        return None
-    return None  # wired once its pure API is merged
+    return LidarTracker(seed)
 
 
 def survey(p, seeds: int, lidar: bool) -> dict:

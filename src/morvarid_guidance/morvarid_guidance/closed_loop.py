@@ -219,7 +219,7 @@ def run_closed_loop(
             guidance.set_water_current(*(cur if cur is not None else (None, None)))
         elif estimator is None:  # truth-fed: the true current too, as the state is true
             guidance.set_water_current(*sim.environment.current_tuple(t), 0.0)
-        if obstacles:
+        if obstacles or tracker is not None:  # a sensor sees false returns in open water too
             for k, ob in enumerate(obstacles):
                 ob_min[k] = min(ob_min[k], ob.at(t).distance(s[0], s[1]))
             if tracker is not None:

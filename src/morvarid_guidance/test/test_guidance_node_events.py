@@ -1,5 +1,6 @@
 """The event-driven paths of guidance_node (``trigger``) and mixer_node
-(``publish_on_command``), in process on a private domain and on sim time.
+(``publish_on_command``), and guidance_node's tracked obstacles (``obstacles``), in
+process on a private domain and on sim time.
 
 Sim time is held still where a test must show that a message went out because another
 came in (no timer can fire while the clock stands), and stepped where it checks what
@@ -13,6 +14,7 @@ import json
 import pytest
 import rclpy
 from geometry_msgs.msg import TwistWithCovarianceStamped, WrenchStamped
+from morvarid_common.obstacles import TRACK_FIELDS, Track, pack_tracks
 from morvarid_common.testing import NodeTestContext
 from morvarid_common.timeutil import fill_stamp, stamp_to_sec
 from morvarid_guidance.guidance_node import GuidanceNode, GuidanceNodeConfig
@@ -22,6 +24,7 @@ from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import Float64, String
 
 RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -271,3 +274,50 @@ def test_mixer_without_publish_on_command_waits_for_its_tick():
     assert at_once == []
     assert 7 <= len(stepped) <= 9  # 20 Hz ticks over 0.4 s of sim time
     assert stepped[-1] == pytest.approx(50.0) and mixer.ticks_quiet == 0
+
+
+def cloud(tracks, fields=TRACK_FIELDS) -> PointCloud2:
+    m = PointCloud2(height=1, width=len(tracks), point_step=4 * len(fields), is_dense=True)
+    m.row_step = m.point_step * m.width
+    m.header.frame_id = "map"
+    m.fields = [PointField(name=f, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+                for i, f in enumerate(fields)]  # fmt: skip
+    m.data = pack_tracks(tracks)
+    return m
+
+
+def test_guidance_node_avoids_a_tracked_buoy_and_drops_old_tracks():
+    with NodeTestContext() as ctx:
+        node = GuidanceNode(
+            context=ctx.context,
+            parameter_overrides=[
+                Parameter("use_sim_time", value=True),
+                Parameter("trigger", value="odometry"),
+                Parameter("avoidance.safety_radius", value=3.0),
+            ],
+        )
+        helper = Helper(ctx)
+        pub = helper.node.create_publisher(PointCloud2, "obstacles", RELIABLE)
+        _start(ctx, node, helper)
+        helper.odom(100.0, 5.0, 0.0)
+        assert ctx.spin_until(lambda: node.guidance.plan is not None and node.computed, 5.0)
+        assert not node.guidance.decision.active
+        # a buoy on the line 10 m ahead: the desired heading bends to starboard
+        pub.publish(cloud([Track(15.0, 0.0, 0.5, id=4)]))
+        assert ctx.spin_until(lambda: len(node.guidance.tracks) == 1, 5.0)
+        c0 = node.computed
+        helper.odom(100.0, 5.1, 0.0)
+        assert ctx.spin_until(lambda: node.computed > c0, 5.0)
+        ctx.spin_for(0.2)
+        d = node.guidance.decision
+        assert d.active and d.heading < 0.0 and d.encounter == "static"
+        assert helper.wrenches[-1][2] < 0.0  # yaw moment to starboard
+        assert node._status().values["avoiding"] is True
+        # a cloud of another layout is refused and counted, the tracks kept
+        pub.publish(cloud([Track(1.0, 1.0, 1.0)], fields=("x", "y", "z")))
+        assert ctx.spin_until(lambda: node.bad_tracks == 1, 5.0)
+        assert len(node.guidance.tracks) == 1
+        # no cloud for longer than track_timeout: the tracks are dropped
+        helper.clock(101.5)
+        assert ctx.spin_until(lambda: node_time(node) == 101.5, 5.0)
+        assert ctx.spin_until(lambda: node.guidance.tracks == [], 5.0)
