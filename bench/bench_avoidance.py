@@ -28,7 +28,8 @@ TRUE track to the obstacle's edge.
    from the TRUE crossing of the fence (area + path + 20 m) to mode hold.
 5. false alarms: the survey with no obstacles (``--seeds``): avoidance manoeuvres.
 
-    nice -n 10 .venv/bin/python bench/bench_avoidance.py [--seeds 50] [--lidar]
+    nice -n 10 .venv/bin/python bench/bench_avoidance.py [--seeds 50] [--shoal-seeds 10]
+    nice -n 10 .venv/bin/python bench/bench_avoidance.py --lidar   # sections 1 and 5
 """
 
 from __future__ import annotations
@@ -307,14 +308,15 @@ def geofence(p, seeds: int) -> list[dict]:
     return rows
 
 
-def false_alarms(p, seeds: int, lidar: bool) -> list[int]:
+def false_alarms(p, seeds: int, lidar: bool) -> list[tuple[int, int, int]]:
+    """(manoeuvres, samples avoiding, most tracks at once) per seed, no obstacles."""
     n = []
     for seed in range(seeds):
         tracker = _lidar_tracker(seed) if lidar else None
         r = run_closed_loop(
             p, ALGORITHMS[seed % 4], obstacles=[], noise=NOISE, seed=seed, tracker=tracker
         )
-        n.append(r.guidance.avoid.manoeuvres + int(r.avoiding.sum()))
+        n.append((r.guidance.avoid.manoeuvres, int(r.avoiding.sum()), int(r.n_tracks.max())))
     return n
 
 
@@ -356,6 +358,11 @@ def main(argv=None) -> int:
                   f"moored min {min(r['d_moored'] for r in sub):.2f}  rejoin max "
                   f"{max(r['rejoin'] for r in sub):.1f} m  gap e.g. {sub[0]['gap']}")  # fmt: skip
 
+    if args.lidar:  # sections 2-4 do not depend on the sensing: run without --lidar
+        _false_alarm_section(p, args, src)
+        print(f"\nwall {time.perf_counter() - c0:.0f} s")
+        return 0
+
     cr = crossing(p, args.seeds, t_boat)
     for kind, rule in (("crossing", "rule 15: give way, astern"), ("head_on", "rule 14: to stbd")):
         rows = cr[kind]
@@ -384,11 +391,17 @@ def main(argv=None) -> int:
           f"after the true crossing in {np.nanmin(dts):.2f}-{np.nanmax(dts):.2f} s "
           f"(<= 2 s in {int(np.sum(dts <= 2.0))}/{len(gf)})")  # fmt: skip
 
-    fa = false_alarms(p, args.seeds, args.lidar)
-    print(f"\n5. no obstacles ({src}): {len(fa)} seeds: avoidance manoeuvres "
-          f"{sum(fa)} (runs with any: {sum(1 for n in fa if n)})")  # fmt: skip
+    _false_alarm_section(p, args, src)
     print(f"\nwall {time.perf_counter() - c0:.0f} s")
     return 0
+
+
+def _false_alarm_section(p, args, src: str) -> None:
+    fa = false_alarms(p, args.seeds, args.lidar)
+    print(f"\n5. no obstacles ({src}): {len(fa)} seeds: avoidance manoeuvres "
+          f"{sum(m for m, _, _ in fa)} (runs with any: {sum(1 for m, a, _ in fa if m or a)}); "
+          f"samples avoiding {sum(a for _, a, _ in fa)}; tracks at once max "
+          f"{max(k for _, _, k in fa)}")  # fmt: skip
 
 
 if __name__ == "__main__":
