@@ -205,7 +205,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic(BATHY_GRID, "nav_msgs/msg/OccupancyGrid", LATCHED, "bathy node",
           note="mean depth per cell scaled 0..100 over depth_min..depth_max; -1 no data"),
     Topic(BATHY_SHALLOW_WATER, "std_msgs/msg/Bool", LATCHED, "bathy node",
-          note="true: under-keel clearance below min_ukc (the arbiter's failsafe)"),
+          note="true: under-keel clearance below min_ukc + alarm_margin (the arbiter's failsafe)"),
     Topic(LIDAR_SCAN, "sensor_msgs/msg/LaserScan", SENSOR, "lidar driver or sim",
           note="frame lidar_link; 360 deg"),
     *(

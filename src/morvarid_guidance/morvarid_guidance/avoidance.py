@@ -1,17 +1,15 @@
 """Obstacle avoidance for the guidance: repulsive field, safety window, COLREGs (pure).
 
-``Avoidance.step(t, x, y, psi, u, heading, tracks)`` bends the law's desired heading
-``heading`` around the tracked obstacles (``morvarid_common.obstacles.Track``, map ENU):
-1. the repulsive half of the paper's potential field: every obstacle ahead within
-   ``influence_radius`` of its edge adds k_rep ((R_i - d) / (R_i - R_s))^2 (n + s t) to
-   the unit attraction along ``heading`` (n away from it, t its tangent on the side s
-   it is passed on: the circulation that keeps a field from stalling in front of it);
-2. a hard constraint on top: a heading window of candidates whose constant-velocity
-   closest approach within ``horizon`` stays ``safety_radius`` + ``margin`` off every
-   edge; the admissible one nearest the field's heading wins, none: brake and turn away;
-3. COLREGs 13-15 for moving tracks: head-on and crossing from starboard: only
-   candidates that leave the vessel to port (turn to starboard, pass astern);
-   overtaking: keep clear on the side already taken. Reasoning: docs/design/obstacles.md.
+``Avoidance.step`` bends the law's desired heading around the tracked obstacles
+(``morvarid_common.obstacles.Track``): the repulsive half of the paper's potential field
+(each obstacle ahead within ``influence_radius`` adds k_rep ((R_i - d)/(R_i - R_s))^2
+(n + s t): away from it, plus a circulation t on the side s it is passed), then a hard
+heading window (constant-velocity closest approach within ``horizon`` at least
+``safety_radius`` + ``safety_margin`` off every edge; none: brake), with COLREGs 13-15
+for moving tracks (head-on and give-way: leave it to port). ``GapRecorder`` keeps the
+stretches of line skipped.
+
+Design notes: ``docs/design/obstacles.md``, section ``Avoidance``.
 """
 
 from __future__ import annotations
