@@ -663,6 +663,20 @@ def to_json(reports: list[RunReport], comparison: dict | None = None) -> str:
     return json.dumps(_json_safe(objs), indent=2)
 
 
+def write_gap_plan(run: RunData, path) -> str | None:
+    """Write the plan re-running ``run``'s gaps to ``path``; the reason when it cannot."""
+    from morvarid_guidance.planner import Plan, PlanError, gap_plan
+
+    if run.plan is None:
+        return f"{run.bag}: no mission/plan in the bag to re-run gaps of"
+    try:
+        plan = gap_plan(Plan.from_dict(run.plan), run.gaps)
+    except PlanError as exc:
+        return f"{run.bag}: {exc}"
+    Path(path).write_text(plan.to_json())
+    return None
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="morvarid report",
@@ -686,6 +700,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.0,
         help="with --against: s of the common span left out of the estimate comparison "
         "(the filters' initialisation)",
+    )
+    ap.add_argument(
+        "--gap-plan",
+        metavar="FILE",
+        help="write a plan (morvarid.plan/1 JSON) that re-runs the gaps the guidance "
+        "reported (planner.gap_plan)",
     )
     ap.add_argument(
         "--frame",
@@ -729,6 +749,11 @@ def main(argv=None) -> int:
     if not any(r.lines for r in reports):
         print("error: no survey lines found in the recorded plan/path", file=sys.stderr)
         return 1
+    if args.gap_plan:
+        err = write_gap_plan(reports[0].run, args.gap_plan)
+        if err:
+            print(f"error: {err}", file=sys.stderr)
+            return 1
     if args.json:
         print(to_json(reports, comparison))
     else:

@@ -208,6 +208,13 @@ def test_gaps_from_guidance_progress_are_listed_per_line(tmp_path, capsys):
     objs = json.loads(capsys.readouterr().out)
     assert [o["gaps"] for o in objs] == [
         [{"start_m": 28.8, "end_m": 48.0}], [], [{"start_m": 140.0, "end_m": None}]]  # fmt: skip
+    # a plan that re-runs them
+    out_plan = tmp_path / "gaps.json"
+    assert report.main([str(path), "--gap-plan", str(out_plan)]) == 0
+    capsys.readouterr()
+    rerun = json.loads(out_plan.read_text())
+    assert len(rerun["lines"]) == 2 and rerun["schema"] == "morvarid.plan/1"
+    assert rerun["lines"][0]["start"] == pytest.approx([28.8, 0.0], abs=1e-6)
     # the newest progress message with gaps wins; junk is skipped
     texts = ['{"gaps": [{"line": 1, "start_m": 1, "end_m": 2}]}', "not json", '{"x": 1}']
     assert report.gaps_from_progress(texts) == [{"line": 1, "start_m": 1, "end_m": 2}]
