@@ -348,7 +348,8 @@ def main(argv=None) -> int:
           f">= safety radius in {int(np.sum(dm >= AV.safety_radius))}/{len(s)}")  # fmt: skip
     print(f"   rejoined (|true cte| <= {AV.gap_tolerance:g} m) after the buoy's far edge: max "
           f"{rj.max():.1f} m, median {np.median(rj):.1f} m; within 10 m in "
-          f"{int(np.sum(rj <= 10.0))}/{len(s)}")  # fmt: skip
+          f"{int(np.sum(rj <= 10.0))}/{len(s)} (over: seeds "
+          f"{[r['seed'] for r in s if r['rejoin'] > 10.0]})")  # fmt: skip
     print(f"   gap on line 1 covering the buoy listed in {sum(r['listed'] for r in s)}/{len(s)}; "
           f"gaps per run max {max(r['gaps'] for r in s)}")  # fmt: skip
     for law in ALGORITHMS:
@@ -370,7 +371,8 @@ def main(argv=None) -> int:
         print(f"\n2. {kind} vessel ({rule}): {len(rows)} seeds: on the rules' side in "
               f"{sum(r['ok'] for r in rows)}/{len(rows)}; min distance {d.min():.2f} m "
               f"(median {np.median(d):.2f}); >= safety radius in "
-              f"{int(np.sum(d >= AV.safety_radius))}/{len(rows)}")  # fmt: skip
+              f"{int(np.sum(d >= AV.safety_radius))}/{len(rows)}; not on the rules' side: seeds "
+              f"{[r['seed'] for r in rows if not r['ok']]}")  # fmt: skip
 
     sh = shoal(p, args.shoal_seeds)
     print(f"\n3. shoal across line 1 (crest 1.0 m deep, UKC 0.65 m), min_ukc 1.0 m + alarm "

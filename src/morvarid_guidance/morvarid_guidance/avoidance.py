@@ -157,7 +157,9 @@ class Avoidance:
             # relative motion: only obstacles we approach (ahead, or closing in)
             wx, wy = tr.vx - speed * ax, tr.vy - speed * ay
             closing = (px * wx + py * wy) > 0.0  # |p| shrinks: p.(v_o - v_b) > 0 with p = b - o
-            ahead = (px * math.cos(psi) + py * math.sin(psi)) < 0.0  # forward of our beam
+            # within 60 deg of the bow: abeam, the window alone keeps the distance and
+            # lets the heading come back towards the line as the obstacle passes
+            ahead = -(px * math.cos(psi) + py * math.sin(psi)) > 0.5 * max(dc, 1e-6)
             ri_t = ri + math.hypot(tr.vx, tr.vy) * cfg.vessel_lead
             if d >= ri_t or (not (closing and ahead) and d > rs + cfg.safety_margin):
                 continue

@@ -542,9 +542,10 @@ class Guidance:
             crab = self._crab_for(proj.angle) if c.warm_start else 0.0
             psi_nom = wrap(proj.angle - crab - math.atan2(e, c.lookahead))
         la = self.avoid.cfg.rejoin_lookahead
-        if avoiding and not self.decision.active and straight and alg != "search_ball" and la > 0:
+        rejoin = avoiding and not self.decision.active and straight and la > 0
+        if rejoin:
             # back to the line after an obstacle: a shorter lookahead (avoidance.py)
-            crab = self._law().crab if alg != "los" else 0.0
+            crab = self._law().crab if alg in ("ilos", "alos") else 0.0
             psi_nom = wrap(proj.angle - crab - math.atan2(e, la))
         # the repulsive half of the field and the safety window (avoidance.py)
         dec = self.avoid.step(t, x, y, psi, u, psi_nom, self._tracks)
@@ -553,17 +554,15 @@ class Guidance:
         u_d *= dec.speed_scale
         tau_u = self.speed_ctl.update(u_d, u, dt, v, r, uc, vc)
         psi_d = dec.heading
-        if alg == "search_ball":
-            if dec.active:  # eq 14 about the avoidance direction: no line terms
-                tp, ts = search_ball_thrusts(
-                    0.0, psi_d, psi, psi_d, 0.5 * tau_u, self.sb_gains, r, 0.0
-                )
-            else:
-                tp, ts = search_ball_thrusts(
-                    e, psi_d, psi, proj.angle, 0.5 * tau_u, self.sb_gains, r, r_d
-                )
+        if alg == "search_ball" and not (dec.active or rejoin):
+            tp, ts = search_ball_thrusts(
+                e, psi_d, psi, proj.angle, 0.5 * tau_u, self.sb_gains, r, r_d
+            )
             tau_u, tau_r = thrusts_to_wrench(tp, ts, self.hull)
         else:
+            # (the search ball while avoiding and rejoining too: eq 14 knows no heading
+            # but the path's; about the avoidance direction it saturated and lost the
+            # speed (0.6 m from a buoy), and its heading term slowed the return)
             rd = 0.0 if dec.active else r_d
             tau_r = self.heading_ctl.update(psi_d, psi, r, dt, rd, ur, vr)
         out = GuidanceOutput(
