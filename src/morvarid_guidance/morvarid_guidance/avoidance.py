@@ -214,7 +214,8 @@ class Avoidance:
             dmin = np.hypot(qx, qy) - tr.radius
             bad = dmin < need
             # already inside the margin: headings that open the distance stay allowed
-            opening = (px * wx + py * wy) <= 0.0
+            # (p = it relative to us, w = its velocity relative to ours: d|p|^2/dt = 2 p.w)
+            opening = (px * wx + py * wy) >= 0.0
             if math.hypot(px, py) - tr.radius < need:
                 bad = ~opening
             if bad[0]:
