@@ -146,3 +146,11 @@ def test_closed_loop_passes_the_buoy_and_the_moored_boat_and_rejoins(algorithm):
     xs, ys = r.xy[on, 0], r.xy[on, 1]
     back = xs[(xs > 40.5) & (np.abs(ys) <= CFG.gap_tolerance)]
     assert back.size and back[0] - 40.5 <= 10.0
+
+
+def test_inside_the_safety_distance_only_headings_that_open_it():
+    buoy = Track(2.0, 0.5, 0.5, id=3)  # 1.6 m off our bow: inside safety + margin
+    d = Avoidance().step(0.0, 0.0, 0.0, 0.0, 1.1, 0.0, [buoy])
+    assert d.active
+    # moving on d.heading the distance grows: (boat velocity) . (boat - buoy) > 0
+    assert math.cos(d.heading) * (0.0 - 2.0) + math.sin(d.heading) * (0.0 - 0.5) > 0.0
