@@ -7,10 +7,9 @@ pynmea2; the mappers; ``ros_convert``'s ROS messages) then ``cdr.ros_to_cdr``. H
 (fields = pynmea2's ``data``; a pynmea2 object of the same class, built without the
 regex) and hands anything else to the decoder; the mappers and ``DriverCore.handle``
 (counts, rejections) run unchanged; ``FastParser.feed`` packs each output with one
-precompiled struct per message type and frame (constant header tail and padding), and
-sends an output or value it does not cover through ``ros_convert`` + ``cdr.ros_to_cdr``.
-Held to the reference byte for byte by test_ingest_fastparse. Design notes:
-``docs/design/ingest.md``, section ``morvarid_ingest.fastparse``.
+precompiled struct per message type and frame, and sends what it does not cover through
+``ros_convert`` + ``cdr.ros_to_cdr``; held to the reference byte for byte by
+test_ingest_fastparse. Design notes: ``docs/design/ingest.md`` (``fastparse``).
 """
 
 from __future__ import annotations
