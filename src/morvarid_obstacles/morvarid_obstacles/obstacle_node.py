@@ -43,7 +43,7 @@ class ObstacleNode(Node):
         self.create_subscription(LaserScan, contract.LIDAR_SCAN, self._on_scan, qos.SENSOR)
         for i, name in enumerate(contract.ULTRASONIC_RANGES[: len(vc.ultrasonic)]):
             self.create_subscription(Range, name, lambda m, i=i: self.core.ultrasonic(
-                i, stamp_to_sec(m.header.stamp), m.range), qos.SENSOR)  # fmt: skip
+                i, stamp_to_sec(m.header.stamp), m.range, m.field_of_view), qos.SENSOR)  # fmt: skip
         self._started = self._now()
         self.diagnostics = DiagnosticsTimer(
             self, lambda: Status(*self.core.status(self._now(), self._started))

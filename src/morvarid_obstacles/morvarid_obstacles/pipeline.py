@@ -13,7 +13,14 @@ import math
 
 import numpy as np
 
-from .tracker import Tracker, TrackerConfig, range_points, scan_links, scan_points
+from .tracker import (
+    Tracker,
+    TrackerConfig,
+    explained_echoes,
+    range_points,
+    scan_links,
+    scan_points,
+)
 
 
 class ObstaclePipeline:
@@ -22,9 +29,11 @@ class ObstaclePipeline:
         self.tracker = Tracker(cfg)
         self.lidar_mount = tuple(lidar_mount)
         self.us_mounts = [tuple(m) for m in ultrasonic_mounts]
-        self._us = [(-math.inf, math.inf)] * len(self.us_mounts)  # (stamp, range)
+        fov = math.radians(cfg.ultrasonic_fov_deg)
+        self._us = [(-math.inf, math.inf, fov)] * len(self.us_mounts)  # (stamp, range, fov)
         self._pose: tuple | None = None  # (t, x, y, yaw, vx, vy, r)
-        self.counts = {"scans_skipped_no_pose": 0, "bad_scans": 0, "bad_ranges": 0}
+        self.counts = {"scans_skipped_no_pose": 0, "bad_scans": 0, "bad_ranges": 0,
+                       "echoes_used": 0, "echoes_explained": 0}  # fmt: skip
 
     def odometry(self, t, x, y, yaw, vx_map=0.0, vy_map=0.0, yaw_rate=0.0) -> None:
         vals = (t, x, y, yaw, vx_map, vy_map, yaw_rate)
@@ -41,11 +50,13 @@ class ObstaclePipeline:
             return None
         return x + vx * dt, y + vy * dt, yaw + r * dt
 
-    def ultrasonic(self, index: int, t: float, rng: float) -> None:
+    def ultrasonic(self, index: int, t: float, rng: float, fov: float = 0.0) -> None:
+        """One echo; ``fov`` its cone (Range.field_of_view, rad; 0: the configured)."""
         if not (0 <= index < len(self._us)) or math.isnan(rng) or not math.isfinite(t):
             self.counts["bad_ranges"] += 1
             return
-        self._us[index] = (t, rng)
+        ok = math.isfinite(fov) and 0.0 < fov < math.pi
+        self._us[index] = (t, rng, fov if ok else math.radians(self.cfg.ultrasonic_fov_deg))
 
     def scan(self, t, ranges, angle_min, angle_increment, range_min, range_max):
         """One LaserScan -> confirmed tracks (list of ``Track``) or None if skipped."""
@@ -61,12 +72,19 @@ class ObstaclePipeline:
                                     pose, self.lidar_mount, self.cfg.self_box)  # fmt: skip
         links = scan_links(pts, beams, r, angle_increment, self.cfg)
         fresh = [
-            (r, m)
-            for (ts, r), m in zip(self._us, self.us_mounts, strict=True)
-            if abs(t - ts) <= self.cfg.ultrasonic_max_age
+            (r, m, fov)
+            for (ts, r, fov), m in zip(self._us, self.us_mounts, strict=True)
+            if abs(t - ts) <= self.cfg.ultrasonic_max_age and math.isfinite(r)
         ]
         if fresh:
-            us = range_points([r for r, _ in fresh], [m for _, m in fresh], pose)
+            known = [(tr.x, tr.y, tr.radius) for tr in self.tracker.tracks()]
+            rs, ms, fovs = ([f[k] for f in fresh] for k in range(3))
+            mine = explained_echoes(rs, ms, fovs, pose, pts, known, self.cfg.echo_tol)
+            self.counts["echoes_explained"] += int(mine.sum())
+            fresh = [f for f, e in zip(fresh, mine, strict=True) if not e]
+            self.counts["echoes_used"] += len(fresh)
+        if fresh:
+            us = range_points([f[0] for f in fresh], [f[1] for f in fresh], pose)
             strong = np.r_[np.zeros(len(pts), dtype=bool), np.ones(len(us), dtype=bool)]
             pts = np.concatenate([pts, us])
         else:

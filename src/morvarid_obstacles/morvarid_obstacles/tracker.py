@@ -17,6 +17,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from morvarid_common.angles import wrap_pi
 from morvarid_common.config import param
 from morvarid_common.obstacles import Track
 from scipy.optimize import linear_sum_assignment
@@ -53,6 +54,12 @@ class TrackerConfig:
     meas_sigma: float = param(0.4, "a cluster centre's 1-sigma error (pose + sensor), m")
     ultrasonic_max_age: float = param(
         0.3, "ultrasonic ranges older than this at a scan are dropped, s"
+    )
+    ultrasonic_fov_deg: float = param(
+        30.0, "the ring's cone, full angle, deg, where a Range gives no field_of_view"
+    )
+    echo_tol: float = param(
+        0.5, "an echo this near in range to a lidar return or a track in its cone is theirs, m"
     )
     pose_max_age: float = param(0.5, "no pose within this of a scan: the scan is skipped, s")
 
@@ -123,6 +130,31 @@ def range_points(ranges, mounts, pose, range_min=0.0, range_max=math.inf) -> np.
         if math.isfinite(r) and range_min <= r <= range_max
     ]
     return np.concatenate(out) if out else np.zeros((0, 2))
+
+
+def explained_echoes(ranges, mounts, fovs, pose, points, circles, tol) -> np.ndarray:
+    """Mask of the echoes that a lidar point or a track (``circles``: (x, y, radius))
+    explains: something in the echo's cone at its range, within ``tol``. An echo is put
+    on its sensor's axis, up to r tan(fov / 2) beside what it hit; only the echoes the
+    lidar does not explain are kept (docs/design/obstacles.md, "Tracking")."""
+    out = np.zeros(len(ranges), dtype=bool)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    cir = np.asarray(circles, dtype=float).reshape(-1, 3)
+    for k, (r, m, fov) in enumerate(zip(ranges, mounts, fovs, strict=True)):
+        (sx, sy), th, half = _to_map(pose, m, np.zeros(1), np.zeros(1))[0], pose[2] + m[2], fov / 2
+        if len(pts):
+            dx, dy = pts[:, 0] - sx, pts[:, 1] - sy
+            off = np.abs(wrap_pi(np.arctan2(dy, dx) - th))
+            if np.any((np.abs(np.hypot(dx, dy) - r) <= tol) & (off <= half)):
+                out[k] = True
+                continue
+        if len(cir):
+            dx, dy = cir[:, 0] - sx, cir[:, 1] - sy
+            dc = np.maximum(np.hypot(dx, dy), 1e-6)
+            off = np.abs(wrap_pi(np.arctan2(dy, dx) - th))
+            wide = half + np.arcsin(np.clip(cir[:, 2] / dc, 0.0, 1.0))
+            out[k] = bool(np.any((np.abs(dc - cir[:, 2] - r) <= tol) & (off <= wide)))
+    return out
 
 
 def cluster(points: np.ndarray, eps: float, links=None) -> tuple[int, np.ndarray]:

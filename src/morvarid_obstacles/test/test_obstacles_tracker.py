@@ -13,6 +13,7 @@ from morvarid_obstacles.tracker import (
     Tracker,
     TrackerConfig,
     cluster,
+    explained_echoes,
     measurements,
     scan_points,
 )
@@ -120,6 +121,27 @@ def test_an_ultrasonic_echo_alone_makes_a_track():
         tracks = pipe.scan(t, lidar.scan((0, 0, 0), [], t), P.angle_min, P.angle_increment,
                            P.range_min, P.range_max)  # fmt: skip
     assert len(tracks) == 1 and math.hypot(tracks[0].x - 0.3, tracks[0].y + 3.5) < 0.6
+
+
+def test_echoes_the_lidar_explains_make_no_second_track():
+    # a buoy 30 deg off the beam sensor's axis: its echo, put on the axis, lies 2.4 m
+    # from the buoy; the lidar sees the buoy, so the echo is its and no track is made
+    ring = UltrasonicRing(UltrasonicParams(), [(0.0, -1.0, -math.pi / 2)])
+    buoy = Circle(2.0, -4.2, 0.5)
+    cfg = TrackerConfig(ultrasonic_fov_deg=70.0)
+    pipe = ObstaclePipeline(cfg, MOUNT, ring.mounts)
+    lidar = Lidar(P, MOUNT)
+    for k in range(10):
+        t = 0.1 * k
+        pipe.odometry(t, 0.0, 0.0, 0.0)
+        pipe.ultrasonic(0, t, 3.27, math.radians(70.0))  # the range to the buoy's edge
+        tracks = pipe.scan(t, lidar.scan((0, 0, 0), [buoy], t), P.angle_min,
+                           P.angle_increment, P.range_min, P.range_max)  # fmt: skip
+    assert len(tracks) == 1 and math.hypot(tracks[0].x - 2.0, tracks[0].y + 4.2) < 0.6
+    assert pipe.counts["echoes_explained"] == 10 and pipe.counts["echoes_used"] == 0
+    # without the lidar's view the same echo is used (the ring is the near backup)
+    assert not explained_echoes([3.27], [(0.0, -1.0, -math.pi / 2)], [math.radians(70.0)],
+                                (0.0, 0.0, 0.0), np.zeros((0, 2)), [], 0.5)[0]  # fmt: skip
 
 
 def test_bad_input_is_counted_not_raised():
