@@ -38,6 +38,9 @@ class AvoidanceConfig:
     horizon: float = param(20.0, "s: closest-approach horizon of the heading window")
     heading_step_deg: float = param(2.0, "deg between candidate headings of the window")
     vessel_speed: float = param(0.3, "m/s: a track faster than this is a vessel (COLREGs)")
+    vessel_min_age: float = param(
+        2.0, "s: a younger track's velocity is not trusted (it is taken as static)"
+    )
     vessel_lead: float = param(
         10.0, "s: a moving track's influence radius grows by its speed times this"
     )
@@ -56,7 +59,8 @@ class AvoidanceConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be finite and > 0, got {v}")
-        for name in ("safety_margin", "k_rep", "vessel_speed", "vessel_lead", "head_on_deg",
+        for name in ("safety_margin", "k_rep", "vessel_speed", "vessel_min_age", "vessel_lead",
+                     "head_on_deg",
                      "active_deg",
                      "rejoin_lookahead"):  # fmt: skip
             v = getattr(self, name)
@@ -79,7 +83,7 @@ class Decision:
 def classify(psi: float, u: float, tr: Track, bx: float, by: float, cfg: AvoidanceConfig) -> str:
     """COLREGs encounter with a track (rules 13-15, seen from our boat at (bx, by))."""
     sp = math.hypot(tr.vx, tr.vy)
-    if sp < cfg.vessel_speed:
+    if sp < cfg.vessel_speed or tr.age < cfg.vessel_min_age:
         return "static"
     course = math.atan2(tr.vy, tr.vx)
     rel = wrap_pi(math.atan2(tr.y - by, tr.x - bx) - psi)  # bearing of it from our bow
@@ -148,8 +152,9 @@ class Avoidance:
             # the encounter as seen on our course, kept while it lasts: our own turn
             # away must not turn a head-on into a crossing
             zone = cfg.influence_radius + (speed + math.hypot(tr.vx, tr.vy)) * cfg.horizon
+            # (a static one is looked at again: a young track's velocity is noise)
             enc = self.encounters.get(tr.id) or classify(heading, u, tr, x, y, cfg)
-            if d < zone:
+            if d < zone and enc != "static":
                 self.encounters[tr.id] = enc
             else:
                 self.encounters.pop(tr.id, None)
@@ -199,6 +204,8 @@ class Avoidance:
         cx, cy = np.cos(cand), np.sin(cand)
         ok = np.ones(cand.size, bool)
         ok_side = np.ones(cand.size, bool)
+        keep = np.ones(cand.size, bool)  # each remembered static pass on its side
+        passes = {}  # track id -> +1 it lies left of each candidate's course (we pass right)
         worst = np.full(cand.size, np.inf)  # smallest closest approach per candidate
         blocker = -1
         for tr in tracks:
@@ -222,12 +229,28 @@ class Avoidance:
                 blocker = tr.id
             ok &= ~bad
             worst = np.minimum(worst, dmin)
+            port = (cx * qy - cy * qx) > 0.0  # at closest approach it lies left of our course
+            near = dmin <= cfg.influence_radius
             if encs.get(tr.id) in ("head_on", "crossing_give_way"):
-                # leave it to port: at closest approach it lies left of our course
-                port = (cx * qy - cy * qx) > 0.0
-                ok_side &= port | (dmin > cfg.influence_radius)
+                ok_side &= port | ~near  # leave it to port
+            elif tr.id in self.sides or bad.any():
+                if tr.id not in self.sides:  # the window acts before the field reaches it
+                    self._side(tr, encs.get(tr.id, "static"), x, y, h0)
+                # the side the field passes it on, kept by the window too: with a noisy
+                # pose the nearest admissible heading otherwise flips between the sides
+                # (only on the headings that still close on it: once it is behind, any
+                # side is the one it was passed on)
+                keep &= (port == (self.sides[tr.id] > 0)) | ~near | (tau <= 0.0)
+                passes[tr.id] = np.where(port, 1.0, -1.0)
+        idx = np.flatnonzero(ok & ok_side & keep)
+        if idx.size:
+            return float(wrap_pi(cand[idx[0]])), 1.0, blocker
         idx = np.flatnonzero(ok & ok_side)
         if idx.size:
+            # the remembered side is closed (a new track, the boat pushed across): take
+            # the other and remember it
+            for tid, side in passes.items():
+                self.sides[tid] = float(side[idx[0]])
             return float(wrap_pi(cand[idx[0]])), 1.0, blocker
         if not ok_side.all() and ok_side.any():
             # the rules' side is too tight: never cross its bow; the widest pass on the

@@ -49,17 +49,20 @@ def test_a_buoy_dead_ahead_is_passed_to_starboard_clear_of_the_safety_radius():
 
 def test_colregs_encounters_and_the_side_they_ask_for():
     # head-on (rule 14): both turn to starboard
-    head_on = Track(40.0, 0.5, 2.0, vx=-1.0, id=1)
+    head_on = Track(40.0, 0.5, 2.0, vx=-1.0, age=5.0, id=1)
     assert classify(0.0, 1.1, head_on, 0.0, 0.0, CFG) == "head_on"
     # crossing with it on our starboard (rule 15): give way
-    give = Track(20.0, -20.0, 2.0, vy=1.0, id=2)
+    give = Track(20.0, -20.0, 2.0, vy=1.0, age=5.0, id=2)
     assert classify(0.0, 1.1, give, 0.0, 0.0, CFG) == "crossing_give_way"
-    stand = Track(20.0, 20.0, 2.0, vy=-1.0, id=3)
+    stand = Track(20.0, 20.0, 2.0, vy=-1.0, age=5.0, id=3)
     assert classify(0.0, 1.1, stand, 0.0, 0.0, CFG) == "crossing_stand_on"
     # overtaking (rule 13): a slower vessel ahead on the same course
-    slow = Track(15.0, 0.0, 2.0, vx=0.4, id=4)
+    slow = Track(15.0, 0.0, 2.0, vx=0.4, age=5.0, id=4)
     assert classify(0.0, 1.1, slow, 0.0, 0.0, CFG) == "overtaking"
     assert classify(0.0, 1.1, Track(5.0, 5.0, 1.0, id=5), 0.0, 0.0, CFG) == "static"
+    # a young track's velocity is noise: static until vessel_min_age
+    young = Track(20.0, 20.0, 2.0, vy=-1.0, age=0.5, id=6)
+    assert classify(0.0, 1.1, young, 0.0, 0.0, CFG) == "static"
     for tr in (head_on, give):
         d = Avoidance().step(0.0, 0.0, 0.0, 0.0, 1.1, 0.0, [tr])
         assert d.active and d.heading < 0.0, tr  # a turn to starboard
@@ -154,3 +157,46 @@ def test_inside_the_safety_distance_only_headings_that_open_it():
     assert d.active
     # moving on d.heading the distance grows: (boat velocity) . (boat - buoy) > 0
     assert math.cos(d.heading) * (0.0 - 2.0) + math.sin(d.heading) * (0.0 - 0.5) > 0.0
+
+
+def test_a_buoy_first_seen_with_a_noisy_velocity_is_still_avoided():
+    # a new lidar track's velocity is noise (0.5 m/s here): taken for a vessel standing
+    # on, it was left alone until 6 m (0.2 m/s tracks later); now it is static
+    a = Avoidance()
+    young = Track(15.0, 0.0, 0.5, vx=0.0, vy=-0.5, age=0.3, id=2)
+    d = a.step(0.0, 0.0, 0.0, 0.0, 1.1, 0.0, [young])
+    assert a.encounters.get(2) is None and d.active
+    later = Track(15.0, 0.0, 0.5, vx=0.05, vy=0.02, age=3.0, id=2)
+    d = a.step(3.0, 3.0, 0.0, 0.0, 1.1, 0.0, [later])
+    assert d.active and a.sides[2] == 1.0
+
+
+def test_the_window_keeps_the_side_under_a_noisy_pose():
+    # the buoy dead ahead, the pose jittering 0.3 m across: every decision passes it on
+    # the one side remembered (the nearest admissible heading alone flipped sides)
+    rng = np.random.default_rng(4)
+    a = Avoidance()
+    buoy = Track(20.0, 0.0, 0.5, id=9)
+    signs = set()
+    for k in range(60):
+        x = 0.15 * k
+        y = rng.normal(0.0, 0.3)
+        d = a.step(0.1 * k, x, y, 0.0, 1.1, rng.normal(0.0, 0.05), [buoy])
+        if d.active:
+            c, s = math.cos(d.heading), math.sin(d.heading)
+            px, py = buoy.x - x, buoy.y - y
+            wx, wy = -1.1 * c, -1.1 * s
+            tau = max(-(px * wx + py * wy) / (wx * wx + wy * wy), 0.0)
+            signs.add(c * (py + wy * tau) - s * (px + wx * tau) > 0.0)
+    assert signs == {a.sides[9] > 0}
+
+
+def test_once_passed_the_remembered_side_no_longer_holds_the_boat_off_the_line():
+    # passed north of a buoy now 10 m behind (side -1: it was left to starboard); back
+    # along the line it would lie to port, which must not count: that held the boat on
+    # a heading away from the line and it overshot by 3.6 m
+    a = Avoidance()
+    a.sides[5] = -1.0
+    buoy = Track(40.0, 0.0, 0.5, id=5)
+    d = a.step(0.0, 50.0, -1.0, 0.0, 1.1, 0.0, [buoy])
+    assert d.heading == 0.0 and not d.active
