@@ -180,7 +180,7 @@ class Avoidance:
             if w > worst_w:
                 worst, worst_w = enc, w
         h_field = math.atan2(fy, fx)
-        h, scale, tid = self._window(x, y, psi, speed, h_field, tracks, encs)
+        h, scale, tid = self._window(x, y, psi, speed, h_field, tracks, encs, heading)
         active = abs(wrap_pi(h - heading)) > math.radians(cfg.active_deg) or scale < 1.0
         if not active:
             h = heading  # a bend below active_deg is left to the law
@@ -192,7 +192,7 @@ class Avoidance:
             worst = encs.get(tid, "static")
         return Decision(float(h), scale, active, worst if active else "none", nearest, tid)
 
-    def _window(self, x, y, psi, speed, h0, tracks, encs) -> tuple[float, float, int]:
+    def _window(self, x, y, psi, speed, h0, tracks, encs, h_path=None) -> tuple[float, float, int]:
         """Admissible heading nearest ``h0`` (closest approach >= safety + margin)."""
         cfg = self.cfg
         need = cfg.safety_radius + cfg.safety_margin
@@ -238,9 +238,11 @@ class Avoidance:
                     self._side(tr, encs.get(tr.id, "static"), x, y, h0)
                 # the side the field passes it on, kept by the window too: with a noisy
                 # pose the nearest admissible heading otherwise flips between the sides
-                # (only on the headings that still close on it: once it is behind, any
-                # side is the one it was passed on)
-                keep &= (port == (self.sides[tr.id] > 0)) | ~near | (tau <= 0.0)
+                # (not once it is behind, along the law's heading: any side is then the
+                # one it was passed on, and holding it kept the boat off the line)
+                hp = h0 if h_path is None else h_path
+                if px * math.cos(hp) + py * math.sin(hp) > 0.0:
+                    keep &= (port == (self.sides[tr.id] > 0)) | ~near
                 passes[tr.id] = np.where(port, 1.0, -1.0)
         idx = np.flatnonzero(ok & ok_side & keep)
         if idx.size:

@@ -127,7 +127,7 @@ def test_truth_tracks_range_and_polygons():
     assert len(poly) >= 5 and all(t.radius == 1.0 for t in poly)
 
 
-@pytest.mark.parametrize("algorithm", ["alos", "search_ball"])
+@pytest.mark.parametrize("algorithm", ["search_ball", "los", "ilos", "alos"])
 def test_closed_loop_passes_the_buoy_and_the_moored_boat_and_rejoins(algorithm):
     plan = plan_survey(load_mission(DATA / "obstacle_survey.yaml"))
     r = run_closed_loop(
