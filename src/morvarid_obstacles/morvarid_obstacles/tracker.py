@@ -137,23 +137,27 @@ def explained_echoes(ranges, mounts, fovs, pose, points, circles, tol) -> np.nda
     explains: something in the echo's cone at its range, within ``tol``. An echo is put
     on its sensor's axis, up to r tan(fov / 2) beside what it hit; only the echoes the
     lidar does not explain are kept (docs/design/obstacles.md, "Tracking")."""
-    out = np.zeros(len(ranges), dtype=bool)
+    r = np.asarray(ranges, dtype=float)[:, None]
+    m = np.asarray(mounts, dtype=float).reshape(-1, 3)
+    half = 0.5 * np.asarray(fovs, dtype=float)[:, None]
+    x, y, psi = pose
+    c, s = math.cos(psi), math.sin(psi)
+    sx = (x + c * m[:, 0] - s * m[:, 1])[:, None]  # each sensor in map, (E, 1)
+    sy = (y + s * m[:, 0] + c * m[:, 1])[:, None]
+    th = (psi + m[:, 2])[:, None]
+    out = np.zeros(len(m), dtype=bool)
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts):
+        dx, dy = pts[None, :, 0] - sx, pts[None, :, 1] - sy  # (E, N)
+        off = np.abs(wrap_pi(np.arctan2(dy, dx) - th))
+        out |= ((np.abs(np.hypot(dx, dy) - r) <= tol) & (off <= half)).any(axis=1)
     cir = np.asarray(circles, dtype=float).reshape(-1, 3)
-    for k, (r, m, fov) in enumerate(zip(ranges, mounts, fovs, strict=True)):
-        (sx, sy), th, half = _to_map(pose, m, np.zeros(1), np.zeros(1))[0], pose[2] + m[2], fov / 2
-        if len(pts):
-            dx, dy = pts[:, 0] - sx, pts[:, 1] - sy
-            off = np.abs(wrap_pi(np.arctan2(dy, dx) - th))
-            if np.any((np.abs(np.hypot(dx, dy) - r) <= tol) & (off <= half)):
-                out[k] = True
-                continue
-        if len(cir):
-            dx, dy = cir[:, 0] - sx, cir[:, 1] - sy
-            dc = np.maximum(np.hypot(dx, dy), 1e-6)
-            off = np.abs(wrap_pi(np.arctan2(dy, dx) - th))
-            wide = half + np.arcsin(np.clip(cir[:, 2] / dc, 0.0, 1.0))
-            out[k] = bool(np.any((np.abs(dc - cir[:, 2] - r) <= tol) & (off <= wide)))
+    if len(cir):
+        dx, dy = cir[None, :, 0] - sx, cir[None, :, 1] - sy
+        dc = np.maximum(np.hypot(dx, dy), 1e-6)
+        off = np.abs(wrap_pi(np.arctan2(dy, dx) - th))
+        wide = half + np.arcsin(np.clip(cir[None, :, 2] / dc, 0.0, 1.0))
+        out |= ((np.abs(dc - cir[None, :, 2] - r) <= tol) & (off <= wide)).any(axis=1)
     return out
 
 
