@@ -49,7 +49,7 @@ class AvoidanceConfig:
     episode_gap: float = param(5.0, "s without a bend that end one manoeuvre (counting)")
     gap_tolerance: float = param(1.5, "m off the line while avoiding: the line is skipped")
     rejoin_lookahead: float = param(
-        4.0, "m: LOS lookahead back to the line after an obstacle (LOS family; 0 = the law's)"
+        3.0, "m: LOS lookahead back to the line after an obstacle (LOS family; 0 = the law's)"
     )
     track_timeout: float = param(1.0, "s: tracks older than this are dropped (node)")
 
