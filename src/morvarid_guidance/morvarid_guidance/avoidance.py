@@ -109,6 +109,7 @@ class Avoidance:
     sides: dict = field(default_factory=dict)  # track id -> +1 (leave it to port) / -1
     encounters: dict = field(default_factory=dict)  # track id -> the encounter, kept
     manoeuvres: int = 0  # episodes: bends more than episode_gap s apart
+    _drift: tuple = (0.0, 0.0)
     _last_active: float | None = None
 
     def __post_init__(self):
@@ -133,10 +134,20 @@ class Avoidance:
         return s
 
     def step(
-        self, t: float, x: float, y: float, psi: float, u: float, heading: float, tracks
+        self,
+        t: float,
+        x: float,
+        y: float,
+        psi: float,
+        u: float,
+        heading: float,
+        tracks,
+        drift=(0.0, 0.0),
     ) -> Decision:
-        """The heading (and speed scale) to steer at time ``t`` instead of ``heading``."""
+        """The heading (and speed scale) to steer at time ``t`` instead of ``heading``;
+        ``drift`` the water current (ENU, m/s) added to the boat's velocity on each."""
         cfg = self.cfg
+        self._drift = (float(drift[0]), float(drift[1]))
         if not cfg.enabled or not tracks:
             return Decision(heading)
         speed = max(u, 0.3)
@@ -160,7 +171,7 @@ class Avoidance:
                 self.encounters.pop(tr.id, None)
             encs[tr.id] = enc
             # relative motion: only obstacles we approach (ahead, or closing in)
-            wx, wy = tr.vx - speed * ax, tr.vy - speed * ay
+            wx, wy = tr.vx - speed * ax - self._drift[0], tr.vy - speed * ay - self._drift[1]
             closing = (px * wx + py * wy) > 0.0  # |p| shrinks: p.(v_o - v_b) > 0 with p = b - o
             # within 60 deg of the bow: abeam, the window alone keeps the distance and
             # lets the heading come back towards the line as the obstacle passes
@@ -213,8 +224,10 @@ class Avoidance:
             reach = (speed + math.hypot(tr.vx, tr.vy)) * cfg.horizon
             if math.hypot(px, py) - tr.radius > need + reach + 5.0:
                 continue
-            wx = tr.vx - speed * cx
-            wy = tr.vy - speed * cy
+            # the boat's velocity over ground on each heading: through the water plus the
+            # current (without it, abeam in a 0.2 m/s set the boat drifted into the margin)
+            wx = tr.vx - speed * cx - self._drift[0]
+            wy = tr.vy - speed * cy - self._drift[1]
             w2 = np.maximum(wx * wx + wy * wy, 1e-9)
             tau = np.clip(-(px * wx + py * wy) / w2, 0.0, cfg.horizon)
             qx, qy = px + wx * tau, py + wy * tau  # it, relative to us, at closest approach

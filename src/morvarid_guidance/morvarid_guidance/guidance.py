@@ -548,7 +548,8 @@ class Guidance:
             crab = self._law().crab if alg in ("ilos", "alos") else 0.0
             psi_nom = wrap_pi(proj.angle - crab - math.atan2(e, la))
         # the repulsive half of the field and the safety window (avoidance.py)
-        dec = self.avoid.step(t, x, y, psi, u, psi_nom, self._tracks)
+        drift = (0.0, 0.0) if self._current is None else tuple(self._current)
+        dec = self.avoid.step(t, x, y, psi, u, psi_nom, self._tracks, drift)
         self.decision = dec
         self._record_gap(proj)
         u_d *= dec.speed_scale

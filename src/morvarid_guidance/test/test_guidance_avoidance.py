@@ -200,3 +200,27 @@ def test_once_passed_the_remembered_side_no_longer_holds_the_boat_off_the_line()
     buoy = Track(40.0, 0.0, 0.5, id=5)
     d = a.step(0.0, 50.0, -1.0, 0.0, 1.1, 0.0, [buoy])
     assert d.heading == 0.0 and not d.active
+
+
+@pytest.mark.parametrize("north", [0.2, -0.2])
+def test_a_cross_current_is_in_the_window(north):
+    # 0.2 m/s across the line: without the current in the boat's velocity the window
+    # let it drift to 3.6 m of the buoy and swerve 7-8 m off the line (rejoin 10.3 m)
+    from morvarid_model.environment import EnvironmentParams
+
+    plan = plan_survey(load_mission(DATA / "obstacle_survey.yaml"))
+    r = run_closed_loop(
+        plan,
+        "alos",
+        obstacles=[Circle(40.0, 0.3, 0.5, name="buoy")],
+        noise=Noise(0.3, 0.01, 0.02, 0.002),
+        seed=3,
+        env=EnvironmentParams(current_north=north, seed=3),
+    )
+    assert r.done_time is not None
+    assert r.obstacle_distance[0] >= CFG.safety_radius + 1.0
+    on = (r.line == 0) & (r.segment_code == 2)
+    xs, ys = r.xy[on, 0], r.xy[on, 1]
+    assert np.abs(ys).max() < 6.5
+    back = xs[(xs > 40.5) & (np.abs(ys) <= CFG.gap_tolerance)]
+    assert back.size and back[0] - 40.5 <= 10.0
