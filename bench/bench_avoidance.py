@@ -30,6 +30,7 @@ TRUE track to the obstacle's edge.
 
     nice -n 10 .venv/bin/python bench/bench_avoidance.py [--seeds 50] [--shoal-seeds 10]
     nice -n 10 .venv/bin/python bench/bench_avoidance.py --lidar   # sections 1 and 5
+    nice -n 10 .venv/bin/python bench/bench_avoidance.py --current 0.2   # 1 in a current
 """
 
 from __future__ import annotations
@@ -115,16 +116,19 @@ def _lidar_tracker(seed: int):
     return LidarTracker(seed)
 
 
-def survey(p, seeds: int, lidar: bool) -> dict:
+def survey(p, seeds: int, lidar: bool, current: float = 0.0) -> dict:
     rows = []
     for seed in range(seeds):
+        # a cross current (North, the sign alternating with the seed), or none
+        north = current if seed % 2 == 0 else -current
+        env = EnvironmentParams(current_north=north, seed=seed) if current else None
         rng = np.random.default_rng(1000 + seed)
         law = ALGORITHMS[seed % 4]
         bx, by = 40.0 + rng.uniform(-5, 5), rng.uniform(-0.5, 0.5)
         mx, my = 108.0 + rng.uniform(-1, 1), 10.0 + rng.uniform(-2, 2)
         obs = [Circle(bx, by, 0.5, name="buoy"), Circle(mx, my, 2.5, name="moored boat")]
         tracker = _lidar_tracker(seed) if lidar else None
-        r = run_closed_loop(p, law, obstacles=obs, noise=NOISE, seed=seed, tracker=tracker)
+        r = run_closed_loop(p, law, obstacles=obs, noise=NOISE, seed=seed, tracker=tracker, env=env)
         on = (r.line == 0) & (r.segment_code == 2)
         xs, ys = r.xy[on, 0], r.xy[on, 1]
         past = np.flatnonzero((xs > bx + 0.5) & (np.abs(ys) <= AV.gap_tolerance))
@@ -325,6 +329,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--shoal-seeds", type=int, default=10)
     ap.add_argument("--lidar", action="store_true", help="tracks through the simulated lidar")
+    ap.add_argument("--current", type=float, default=0.0,
+                    help="section 1 in a cross current of this speed, m/s (North / South "
+                    "alternating with the seed)")  # fmt: skip
     args = ap.parse_args(argv)
     p = plan()
     c0 = time.perf_counter()
@@ -334,11 +341,12 @@ def main(argv=None) -> int:
     print(f"SIMULATED; pure loop; {src}; safety radius {AV.safety_radius:g} m, "
           f"influence {AV.influence_radius:g} m, gap tolerance {AV.gap_tolerance:g} m")  # fmt: skip
 
-    s = survey(p, args.seeds, args.lidar)["rows"]
+    s = survey(p, args.seeds, args.lidar, args.current)["rows"]
     db = np.array([r["d_buoy"] for r in s])
     dm = np.array([r["d_moored"] for r in s])
     rj = np.array([r["rejoin"] for r in s])
-    print(f"\n1. survey, buoy on line 1 + moored boat beside turn 1: {len(s)} seeds "
+    cur = f", cross current +-{args.current:g} m/s" if args.current else ""
+    print(f"\n1. survey, buoy on line 1 + moored boat beside turn 1{cur}: {len(s)} seeds "
           f"(laws cycling {', '.join(ALGORITHMS)})")  # fmt: skip
     print(f"   missions done {sum(r['done'] for r in s)}/{len(s)}; collisions "
           f"{int(np.sum(np.minimum(db, dm) < 0))}")  # fmt: skip
