@@ -312,7 +312,12 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
     # (log times are reception times: the stamps of its edges are up to 1 s earlier)
     # (and but for what the EKF published before the first recorder had subscribed: the
     # probe may start a few odometry messages earlier)
-    lo, hi = gap["from_ns"] - 2 * S, gap["to_ns"] + S
+    # (and but for the new recorder's first second on this topic: its subscriptions are
+    # matched one by one, so odometry may start up to a second after the file's first
+    # write; a quiet run once lost 20 of 898 there, 40.48-40.8 s)
+    after = [t for t in recorded if t > gap["to_ns"]]
+    lo = gap["from_ns"] - 2 * S
+    hi = max(gap["to_ns"] + S, min(after, default=gap["to_ns"]))
     first = min(recorded)
     missing = [t for t in live if t >= first and t not in recorded and not lo <= t <= hi]
     in_gap = [t for t in live if lo <= t <= hi and t not in recorded]
