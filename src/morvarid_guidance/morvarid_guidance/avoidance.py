@@ -109,7 +109,6 @@ class Avoidance:
     sides: dict = field(default_factory=dict)  # track id -> +1 (leave it to port) / -1
     encounters: dict = field(default_factory=dict)  # track id -> the encounter, kept
     manoeuvres: int = 0  # episodes: bends more than episode_gap s apart
-    _drift: tuple = (0.0, 0.0)
     _last_active: float | None = None
 
     def __post_init__(self):
@@ -147,7 +146,7 @@ class Avoidance:
         """The heading (and speed scale) to steer at time ``t`` instead of ``heading``;
         ``drift`` the water current (ENU, m/s) added to the boat's velocity on each."""
         cfg = self.cfg
-        self._drift = (float(drift[0]), float(drift[1]))
+        dx, dy = float(drift[0]), float(drift[1])
         if not cfg.enabled or not tracks:
             return Decision(heading)
         speed = max(u, 0.3)
@@ -171,7 +170,7 @@ class Avoidance:
                 self.encounters.pop(tr.id, None)
             encs[tr.id] = enc
             # relative motion: only obstacles we approach (ahead, or closing in)
-            wx, wy = tr.vx - speed * ax - self._drift[0], tr.vy - speed * ay - self._drift[1]
+            wx, wy = tr.vx - speed * ax - dx, tr.vy - speed * ay - dy
             closing = (px * wx + py * wy) > 0.0  # |p| shrinks: p.(v_o - v_b) > 0 with p = b - o
             # within 60 deg of the bow: abeam, the window alone keeps the distance and
             # lets the heading come back towards the line as the obstacle passes
@@ -191,7 +190,7 @@ class Avoidance:
             if w > worst_w:
                 worst, worst_w = enc, w
         h_field = math.atan2(fy, fx)
-        h, scale, tid = self._window(x, y, psi, speed, h_field, tracks, encs, heading)
+        h, scale, tid = self._window(x, y, psi, speed, h_field, tracks, encs, heading, (dx, dy))
         active = abs(wrap_pi(h - heading)) > math.radians(cfg.active_deg) or scale < 1.0
         if not active:
             h = heading  # a bend below active_deg is left to the law
@@ -203,8 +202,11 @@ class Avoidance:
             worst = encs.get(tid, "static")
         return Decision(float(h), scale, active, worst if active else "none", nearest, tid)
 
-    def _window(self, x, y, psi, speed, h0, tracks, encs, h_path=None) -> tuple[float, float, int]:
-        """Admissible heading nearest ``h0`` (closest approach >= safety + margin)."""
+    def _window(
+        self, x, y, psi, speed, h0, tracks, encs, h_path=None, drift=(0.0, 0.0)
+    ) -> tuple[float, float, int]:
+        """Admissible heading nearest ``h0`` (closest approach >= safety + margin);
+        ``drift`` the current added to the boat's velocity through the water."""
         cfg = self.cfg
         need = cfg.safety_radius + cfg.safety_margin
         step = math.radians(cfg.heading_step_deg)
@@ -226,8 +228,8 @@ class Avoidance:
                 continue
             # the boat's velocity over ground on each heading: through the water plus the
             # current (without it, abeam in a 0.2 m/s set the boat drifted into the margin)
-            wx = tr.vx - speed * cx - self._drift[0]
-            wy = tr.vy - speed * cy - self._drift[1]
+            wx = tr.vx - speed * cx - drift[0]
+            wy = tr.vy - speed * cy - drift[1]
             w2 = np.maximum(wx * wx + wy * wy, 1e-9)
             tau = np.clip(-(px * wx + py * wy) / w2, 0.0, cfg.horizon)
             qx, qy = px + wx * tau, py + wy * tau  # it, relative to us, at closest approach

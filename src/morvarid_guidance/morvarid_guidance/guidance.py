@@ -540,13 +540,13 @@ class Guidance:
             psi_nom = self._law().heading(e, proj.angle, dt, adapt=adapt)
         else:  # turn: frozen state, crab along the arc from the drift estimate
             crab = self._crab_for(proj.angle) if c.warm_start else 0.0
-            psi_nom = wrap_pi(proj.angle - crab - math.atan2(e, c.lookahead))
+            psi_nom = los_heading(e, proj.angle - crab, c.lookahead)
         la = self.avoid.cfg.rejoin_lookahead
         rejoin = avoiding and not self.decision.active and straight and la > 0
         if rejoin:
             # back to the line after an obstacle: a shorter lookahead (avoidance.py)
             crab = self._law().crab if alg in ("ilos", "alos") else 0.0
-            psi_nom = wrap_pi(proj.angle - crab - math.atan2(e, la))
+            psi_nom = los_heading(e, proj.angle - crab, la)
         # the repulsive half of the field and the safety window (avoidance.py)
         drift = (0.0, 0.0) if self._current is None else tuple(self._current)
         dec = self.avoid.step(t, x, y, psi, u, psi_nom, self._tracks, drift)
