@@ -77,7 +77,7 @@ class ObstaclePipeline:
             if abs(t - ts) <= self.cfg.ultrasonic_max_age and math.isfinite(r)
         ]
         if fresh:
-            known = [(tr.x, tr.y, tr.radius) for tr in self.tracker.tracks()]
+            known = self.tracker.circles()
             rs, ms, fovs = ([f[k] for f in fresh] for k in range(3))
             mine = explained_echoes(rs, ms, fovs, pose, pts, known, self.cfg.echo_tol)
             self.counts["echoes_explained"] += int(mine.sum())
@@ -95,7 +95,7 @@ class ObstaclePipeline:
         """(level, message, values) for diagnostics at time ``now`` (the scans' clock):
         WARN when no scan was tracked within ``stale_after`` s (after as long a start)."""
         c = self.tracker.counts
-        n = len(self.tracker.tracks())
+        n = self.tracker.n_confirmed
         values = {
             "tracks": n,
             "tentative": self.tracker.tentative,

@@ -358,6 +358,14 @@ class Tracker:
             if tr.confirmed
         ]
 
+    def circles(self) -> list[tuple[float, float, float]]:
+        """(x, y, radius) of each confirmed track, without building ``Track`` objects."""
+        return [(float(tr.x[0]), float(tr.x[1]), tr.radius) for tr in self._tracks if tr.confirmed]
+
+    @property
+    def n_confirmed(self) -> int:
+        return sum(1 for tr in self._tracks if tr.confirmed)
+
     @property
     def last_time(self) -> float | None:
         """Stamp of the last scan tracked (None before the first)."""
