@@ -1039,6 +1039,11 @@ def gap_lines(custom: dict) -> list[str]:
             f"{prefix}{float(g['seconds']):.3f} s from {_fmt_time(int(g['from_ns']))} to "
             f"{_fmt_time(int(g['to_ns']))} before {g['file']} ({g['why']})"
         )
+        for topic, tg in sorted((g.get("topics") or {}).items()):
+            out.append(
+                f"                     {topic}: {float(tg['seconds']):.3f} s from "
+                f"{_fmt_time(int(tg['from_ns']))} to {_fmt_time(int(tg['to_ns']))}"
+            )
     return out
 
 

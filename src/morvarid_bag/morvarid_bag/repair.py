@@ -172,26 +172,73 @@ def _summary_of_complete(path: Path) -> ScanResult:
     return res
 
 
+# how far into a restarted file (and back from the cut in the files before it) the
+# per-topic edges of a gap are looked for: a topic not seen within it has no edge
+TOPIC_EDGE_WINDOW_NS = 30 * 1_000_000_000
+
+
+def _topic_edges(scan: ScanResult, last: bool, window_ns: int) -> dict[str, int]:
+    """Each topic's first (``last`` False) or last log time in one file, looked for
+    within ``window_ns`` of the file's own first (last) message."""
+    found: dict[str, int] = {}
+    if scan.messages:  # a scanned (cut-short) file: its messages are at hand
+        topic = {cid: c.topic for cid, c in scan.channels.items()}
+        msgs = sorted(scan.messages, key=lambda m: m.log_time, reverse=last)
+        for m in msgs:
+            if abs(m.log_time - msgs[0].log_time) > window_ns:
+                break
+            found.setdefault(topic.get(m.channel_id, "?"), int(m.log_time))
+        return found
+    from mcap.reader import make_reader
+
+    with open(scan.path, "rb") as f:
+        reader = make_reader(f)
+        want = {c.topic for c in scan.channels.values()}
+        edge = None
+        for _, ch, m in reader.iter_messages(reverse=last):
+            edge = m.log_time if edge is None else edge
+            if abs(m.log_time - edge) > window_ns or len(found) == len(want):
+                break
+            found.setdefault(ch.topic, int(m.log_time))
+    return found
+
+
 def gaps_of(scans: list[ScanResult], files: list) -> list[dict]:
     """The recording's gaps: before each file a restarted recorder began (its
-    ``morvarid.resume`` record), from the last message before it to its first."""
+    ``morvarid.resume`` record), from the last message before it to its first; and
+    per topic (``topics``: each topic's own last message before and first after, where
+    they differ from the file's: a new recorder matches its subscriptions one by one,
+    so a topic can start later than the file)."""
     gaps = []
     for i in range(1, len(scans)):
         resume = scans[i].metadata.get(bagmod.RESUME_RECORD)
         if resume is None:
             continue
-        before = [f for f in files[:i] if f.count]
-        start = max((f.end_ns for f in before), default=0)
+        before = [k for k in range(i) if files[k].count]
+        start = max((files[k].end_ns for k in before), default=0)
         end = files[i].start_ns if files[i].count else start
-        gaps.append(
-            {
-                "file": files[i].path,
-                "from_ns": int(start),
-                "to_ns": int(end),
-                "seconds": round(max(0, end - start) / 1e9, 3),
-                "why": str(resume.get("why", "recorder restarted")),
-            }
-        )
+        per_topic = {}
+        if before and files[i].count:
+            prev = _topic_edges(scans[before[-1]], True, TOPIC_EDGE_WINDOW_NS)
+            first = _topic_edges(scans[i], False, TOPIC_EDGE_WINDOW_NS)
+            for topic in sorted(set(prev) & set(first)):
+                a, b = prev[topic], first[topic]
+                if (a, b) != (start, end):
+                    per_topic[topic] = {
+                        "from_ns": a,
+                        "to_ns": b,
+                        "seconds": round(max(0, b - a) / 1e9, 3),
+                    }
+        gap = {
+            "file": files[i].path,
+            "from_ns": int(start),
+            "to_ns": int(end),
+            "seconds": round(max(0, end - start) / 1e9, 3),
+            "why": str(resume.get("why", "recorder restarted")),
+        }
+        if per_topic:
+            gap["topics"] = per_topic
+        gaps.append(gap)
     return gaps
 
 

@@ -30,6 +30,7 @@ def test_a_resumed_bag_gets_a_new_split_and_its_gap(tmp_path, capsys):
     first = bag.BagWriter(path, custom_data={"morvarid.source": "simulated"})
     early = _write(first, 100.0, 101.0, topic="/early")  # only before the restart
     n1 = _write(first, 100.0, 110.0)
+    slow = _write(first, 100.0, 109.0, topic="/slow")  # in both files, late in the second
     first.flush()
     first._file.stream.close()  # SIGKILL: the file is cut after its last closed chunk
     with pytest.raises(bag.BagError, match="not overwriting"):
@@ -41,15 +42,20 @@ def test_a_resumed_bag_gets_a_new_split_and_its_gap(tmp_path, capsys):
     assert second.repair_earlier() == ["bag_0.mcap"]  # in a child process, meanwhile
     late = _write(second, 112.5, 113.0, topic="/late")  # only after it: a new channel id
     n2 = _write(second, 112.5, 120.0)
+    slow += _write(second, 114.0, 120.0, topic="/slow")
     second.close()  # then that child rebuilds metadata.yaml over both files
     assert _wait_for(lambda: not bag.bag_health(path), 120, step=0.2), bag.bag_health(path)
     info = bag.read_metadata(path)
     assert info["relative_file_paths"] == ["bag_0.mcap", "bag_1.mcap"]
-    assert info["message_count"] == early + n1 + late + n2
+    assert info["message_count"] == early + n1 + late + n2 + slow
     (gap,) = json.loads(info["custom_data"][bag.GAPS_KEY])
     assert gap["file"] == "bag_1.mcap" and gap["why"] == "recorder restarted (restart 1)"
     assert (gap["from_ns"], gap["to_ns"]) == (round(109.9 * S), round(112.5 * S))
     assert abs(gap["seconds"] - 2.6) < 0.01
+    # per topic where it differs from the file's: /slow from 108.9 to 114.0 s
+    assert gap["topics"] == {
+        "/slow": {"from_ns": round(108.9 * S), "to_ns": round(114.0 * S), "seconds": 5.1}
+    }
     assert info["custom_data"]["morvarid.source"] == "simulated"  # from the first file
     with bag.BagReader(path) as r:
         times = [t for _, t, _ in r.messages(["/thrusters/port/thrust"])]
@@ -60,10 +66,11 @@ def test_a_resumed_bag_gets_a_new_split_and_its_gap(tmp_path, capsys):
     assert bag.info_main([str(path)]) == 0
     out = capsys.readouterr().out
     assert "Gaps:              2.600 s from" in out and "before bag_1.mcap" in out
+    assert "/slow: 5.100 s from" in out
     # bag repair, run again later, finds the same gap
     summary = repair.repair(path, force=True)
     assert json.loads(bag.read_metadata(path)["custom_data"][bag.GAPS_KEY]) == [gap]
-    assert summary["message_count"] == early + n1 + late + n2
+    assert summary["message_count"] == early + n1 + late + n2 + slow
 
 
 def test_restart_policy_in_profiles():
@@ -308,16 +315,14 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
         for t, _, raw in r.messages(["/odometry/filtered"]):
             st = r.decode(t, raw).header.stamp
             recorded.add(st.sec * 1_000_000_000 + st.nanosec)
-    # every odometry message the EKF published is in the bag, but for the gap's
-    # (log times are reception times: the stamps of its edges are up to 1 s earlier)
-    # (and but for what the EKF published before the first recorder had subscribed: the
-    # probe may start a few odometry messages earlier)
-    # (and but for the new recorder's first second on this topic: its subscriptions are
-    # matched one by one, so odometry may start up to a second after the file's first
-    # write; a quiet run once lost 20 of 898 there, 40.48-40.8 s)
-    after = [t for t in recorded if t > gap["to_ns"]]
-    lo = gap["from_ns"] - 2 * S
-    hi = max(gap["to_ns"] + S, min(after, default=gap["to_ns"]))
+    # every odometry message the EKF published is in the bag, but for the gap's on this
+    # topic (the gap's per-topic entry: the new recorder matches its subscriptions one by
+    # one, so odometry may start later than the file; a quiet run once lost 20 of 898
+    # there before the gap had per-topic edges); log times are reception times, so the
+    # stamps of its edges are up to 1 s earlier (and but for what the EKF published before
+    # the first recorder had subscribed: the probe may start a few messages earlier)
+    og = (gap.get("topics") or {}).get("/odometry/filtered", gap)
+    lo, hi = og["from_ns"] - 2 * S, og["to_ns"] + S
     first = min(recorded)
     missing = [t for t in live if t >= first and t not in recorded and not lo <= t <= hi]
     in_gap = [t for t in live if lo <= t <= hi and t not in recorded]
@@ -337,6 +342,6 @@ def test_recorder_killed_mid_survey_on_the_boat_profile_the_survey_goes_on(
     print(
         f"load {load:.1f} per core: new split {new_split_s:.2f} s after the kill, first "
         f"write {first_write_s:.2f} s after it; odometry: {len(live)} published, "
-        f"{len(in_gap)} lost in the gap, {len(missing)} elsewhere; gap {gap['seconds']:.2f} s of sim "
+        f"{len(in_gap)} lost in its gap ({og['seconds']:.2f} s), {len(missing)} elsewhere; gap {gap['seconds']:.2f} s of sim "
         f"time at {speedup:g}x; per-line n {[ln['truth']['n'] for ln in lines]}"
     )
