@@ -13,7 +13,7 @@ lint: setup
 	$(VENV)/bin/ruff format --no-cache --check src bench tools
 
 test: setup lint
-	$(PY) -m pytest --durations=25
+	$(PY) -m pytest -n auto --dist loadgroup --durations=25
 
 # the unit tier (no node, no process) without the slow survey simulations and fuzzing;
 # the other tiers: pytest -m node, -m process, -m slow

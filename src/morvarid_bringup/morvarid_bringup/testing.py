@@ -240,9 +240,74 @@ SLOW = (
 )
 
 
+# The tests that took over 25 s in a ``make test`` on this 2-core machine kind
+# (2026-12-22, ``--durations``), longest first: started first, one per free worker.
+LONGEST = (
+    "src/morvarid_bringup/test/test_bringup_restart.py::test_recorder_killed_mid_survey",
+    "src/morvarid_bringup/test/test_bringup_sim_survey.py",
+    "src/morvarid_campaign/test/test_campaign_runner.py::test_a_graph_sample_runs",
+    "src/morvarid_bringup/test/test_bringup_control_process.py::test_mission_sent_by",
+    "src/morvarid_bringup/test/test_bringup_tell_user.py::test_two_simulated_runs",
+    "src/morvarid_report/test/test_report_replay_fidelity.py",
+    "src/morvarid_console/test/test_console_survey_process.py",
+    "src/morvarid_bringup/test/test_bringup_board_process.py",
+    "src/morvarid_ident/test/test_ident_claims.py::test_misalignment_and_cross_current",
+    "src/morvarid_bringup/test/test_bringup_colcon.py",
+    "src/morvarid_bringup/test/test_bringup_control_process.py::test_rc_gui_loss",
+    "src/morvarid_ekf/test/test_ekf_process.py",
+    "src/morvarid_campaign/test/test_campaign_ray.py::test_ray_gives_the_pool_table",
+)
+
+# Modules whose module fixture costs seconds (a colcon build, simulated surveys): kept on
+# one worker under ``--dist loadgroup`` (``pytest_xdist_make_scheduler``) so the fixture
+# is made once.
+ONE_WORKER = (
+    "src/morvarid_bringup/test/test_bringup_colcon.py",
+    "src/morvarid_guidance/test/test_guidance_closed_loop.py",
+    "src/morvarid_ekf/test/test_ekf_survey.py",
+    "src/morvarid_ident/test/test_ident_claims.py",
+    "src/morvarid_report/test/test_report_bags.py",
+)
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if not any(item.get_closest_marker(t) for t in TIERS):
             item.add_marker(getattr(pytest.mark, classify(item)))
         if item.nodeid.startswith(SLOW):
             item.add_marker(pytest.mark.slow)
+    # longest first (``LONGEST``), then the modules that start processes or simulate
+    # surveys, then the rest: with ``-n auto`` (make test) the workers share the long
+    # tests out first and the short ones fill in at the end
+    heavy = {
+        item.nodeid.split("::")[0]
+        for item in items
+        if item.get_closest_marker("process") or item.get_closest_marker("slow")
+    }
+
+    def rank(item):
+        first = next((i for i, p in enumerate(LONGEST) if item.nodeid.startswith(p)), None)
+        if first is not None:
+            return (0, first)
+        return (1 if item.nodeid.split("::")[0] in heavy else 2, 0)
+
+    items.sort(key=rank)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    """``--dist loadgroup``: every test its own work unit, in collection order (longest
+    first), but each ``ONE_WORKER`` module one unit. (xdist 3.8's own loadgroup renames
+    ``item._nodeid``, which pytest 9 no longer reads, so its ``xdist_group`` marks do not
+    group.)"""
+    if config.getvalue("dist") != "loadgroup":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class ModuleGroups(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            module = nodeid.split("::")[0]
+            return module if module in ONE_WORKER else nodeid
+
+    config.option.loadscopereorder = False  # keep the collection's order
+    return ModuleGroups(config, log)
