@@ -102,6 +102,11 @@ rosdep_keys:
     rule: "ubuntu: [python3-pytest-timeout]"
     noble: {apt: [python3-pytest-timeout]}
     imports: [pytest_timeout]
+  python3-pytest-xdist:
+    file: rosdep/python.yaml
+    rule: "ubuntu: [python3-pytest-xdist]"
+    noble: {apt: [python3-pytest-xdist]}
+    imports: [xdist]
   python3-setuptools:
     file: rosdep/python.yaml
     rule: "ubuntu: [python3-setuptools]"
