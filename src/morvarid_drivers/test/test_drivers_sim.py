@@ -160,9 +160,16 @@ def test_drivers_follow_the_simulated_hull(tmp_path):
         def enough() -> bool:
             if not truth.rows or not all(got[k] for k in streams) or not all(depth.values()):
                 return False
-            first = [stamp_to_sec(got[k][0].header.stamp) for k in streams]
-            first += [stamp_to_sec(m[0].header.stamp) for m in depth.values()]
-            return truth.rows[-1][0] >= max(DROPOUT[1] + 6.0, max(first) + MIN_SPAN + 1.0)
+            # every stream covers MIN_SPAN (and a second) inside what the truth covers,
+            # the only part judged (each stream's queue may be behind the others)
+            t_lo, t_hi = truth.rows[0][0], truth.rows[-1][0]
+            msgs = [got[k] for k in streams] + list(depth.values())
+            spans = [
+                min(stamp_to_sec(m[-1].header.stamp), t_hi)
+                - max(stamp_to_sec(m[0].header.stamp), t_lo)
+                for m in msgs
+            ]
+            return t_hi >= DROPOUT[1] + 6.0 and min(spans) >= MIN_SPAN + 1.0
 
         end = time.monotonic() + 120
         while time.monotonic() < end and not enough():
@@ -174,6 +181,20 @@ def test_drivers_follow_the_simulated_hull(tmp_path):
         assert enough(), "not enough data in 120 s"
         node.destroy_node()
 
+    # only the samples the truth covers: this test's executor takes one message per spin
+    # and may be behind on sim/ground_truth when collection ends, and the interpolation
+    # would hold the last truth row for later samples (a run beside other tests compared
+    # fixes with a truth seconds old: 4.9 m along the track, all of it the test's)
+    t_lo, t_hi = truth.rows[0][0], truth.rows[-1][0]
+
+    def covered(msgs):
+        return [m for m in msgs if t_lo <= stamp_to_sec(m.header.stamp) <= t_hi]
+
+    for k in ("fix", "vel", "time", "heading", "imu"):
+        got[k] = covered(got[k])
+    for n in depth:
+        depth[n] = covered(depth[n])
+
     # ---- GNSS: position within the error model, GST covariance, velocity, time ----------
     fixes = [f for f in got["fix"] if f.status.status >= 0]
     ts = np.array([stamp_to_sec(f.header.stamp) for f in fixes])
@@ -182,24 +203,10 @@ def test_drivers_follow_the_simulated_hull(tmp_path):
     enu = np.array([pymap3d.geodetic2enu(f.latitude, f.longitude, 0.0, *DATUM)[:2] for f in fixes])
     err = enu - np.column_stack([tr["x"], tr["y"]])
     sigma = math.hypot(0.7, 0.2)
-    # across the track (North: it sails East) a fix holds only the receiver's error
-    # model; along it also the driver's reading delay (it stamps on receipt, as on the
-    # boat): a driver starved of CPU (a loaded machine, tests on both cores) stamps a
-    # fix late by as long as it waited, speed x delay along the track. So East is judged
-    # on its median and robust spread, and the fixes more than 5 sigma off counted
-    e_err, n_err = err[:, 0], err[:, 1]
-    e_mid = float(np.median(e_err))
-    e_spread = 1.4826 * float(np.median(np.abs(e_err - e_mid)))
-    late = np.abs(e_err - e_mid) > 5 * sigma
-    print(
-        f"GNSS error E/N: mean {err.mean(axis=0)}, std {err.std(axis=0)}, East median "
-        f"{e_mid:.3f} robust sd {e_spread:.3f}, {int(late.sum())} of {len(err)} fixes "
-        "more than 5 sigma along the track"
-    )
-    # bias 0.2 m + white noise / sqrt(n)
-    assert abs(float(n_err.mean())) < 0.8 and abs(e_mid) < 0.8
-    assert 0.5 * 0.7 < n_err.std() < 1.5 * sigma and np.abs(n_err).max() < 5 * sigma
-    assert 0.5 * 0.7 < e_spread < 1.5 * sigma and late.mean() <= 0.1
+    print(f"GNSS error E/N: mean {err.mean(axis=0)}, std {err.std(axis=0)}, n {len(err)}")
+    assert np.all(np.abs(err.mean(axis=0)) < 0.8)  # bias 0.2 m + white noise / sqrt(n)
+    assert np.all(err.std(axis=0) < 1.5 * sigma) and np.all(err.std(axis=0) > 0.5 * 0.7)
+    assert np.abs(err).max() < 5 * sigma
     assert tr["x"][-1] > 10.0  # it did sail East
     assert all(
         f.position_covariance_type == NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN for f in fixes[1:]
@@ -221,7 +228,10 @@ def test_drivers_follow_the_simulated_hull(tmp_path):
     utc = np.array([stamp_to_sec(m.time_ref) - start_epoch for m in got["time"]])
     rx = np.array([stamp_to_sec(m.header.stamp) for m in got["time"]])
     assert_rate(rx, 5.0, "gnss/time_reference")
-    assert np.all(np.diff(utc) > 0)
+    bad = np.flatnonzero(np.diff(utc) <= 0)
+    assert not bad.size, [
+        (utc[i - 2 : i + 3].round(3).tolist(), rx[i - 2 : i + 3].round(3).tolist()) for i in bad
+    ]
     assert np.abs(utc * 5 - np.round(utc * 5)).max() < 0.06
     # (beside a CPU hog that lag reached 1.66 s of sim time at the run's start; an epoch
     # error - a wrong date, the 18 s of leap seconds - is far larger)
