@@ -2,6 +2,7 @@
 # test). Both run `make setup` first, which creates or reuses .venv.
 VENV ?= $(CURDIR)/.venv
 PY := $(VENV)/bin/python
+# `make test PYTEST_ARGS="-n auto --dist loadgroup"` runs the suite on every core (README)
 
 .PHONY: setup test lint unit demo bench lock clean
 
@@ -13,7 +14,7 @@ lint: setup
 	$(VENV)/bin/ruff format --no-cache --check src bench tools
 
 test: setup lint
-	$(PY) -m pytest -n auto --dist loadgroup --durations=25
+	$(PY) -m pytest $(PYTEST_ARGS) --durations=25
 
 # the unit tier (no node, no process) without the slow survey simulations and fuzzing;
 # the other tiers: pytest -m node, -m process, -m slow
