@@ -177,29 +177,32 @@ def _summary_of_complete(path: Path) -> ScanResult:
 TOPIC_EDGE_WINDOW_NS = 30 * 1_000_000_000
 
 
+def _by_log_time(scan: ScanResult, reverse: bool):
+    """(topic, log time) of one file's messages in log-time order: from the scan when
+    the file was cut short (its messages are at hand), else through the mcap reader."""
+    if scan.messages:
+        topic = {cid: c.topic for cid, c in scan.channels.items()}
+        for m in sorted(scan.messages, key=lambda m: m.log_time, reverse=reverse):
+            yield topic.get(m.channel_id, "?"), m.log_time
+        return
+    from mcap.reader import make_reader
+
+    with open(scan.path, "rb") as f:
+        for _, ch, m in make_reader(f).iter_messages(reverse=reverse):
+            yield ch.topic, m.log_time
+
+
 def _topic_edges(scan: ScanResult, last: bool, window_ns: int) -> dict[str, int]:
     """Each topic's first (``last`` False) or last log time in one file, looked for
     within ``window_ns`` of the file's own first (last) message."""
     found: dict[str, int] = {}
-    if scan.messages:  # a scanned (cut-short) file: its messages are at hand
-        topic = {cid: c.topic for cid, c in scan.channels.items()}
-        msgs = sorted(scan.messages, key=lambda m: m.log_time, reverse=last)
-        for m in msgs:
-            if abs(m.log_time - msgs[0].log_time) > window_ns:
-                break
-            found.setdefault(topic.get(m.channel_id, "?"), int(m.log_time))
-        return found
-    from mcap.reader import make_reader
-
-    with open(scan.path, "rb") as f:
-        reader = make_reader(f)
-        want = {c.topic for c in scan.channels.values()}
-        edge = None
-        for _, ch, m in reader.iter_messages(reverse=last):
-            edge = m.log_time if edge is None else edge
-            if abs(m.log_time - edge) > window_ns or len(found) == len(want):
-                break
-            found.setdefault(ch.topic, int(m.log_time))
+    want = {c.topic for c in scan.channels.values()}
+    edge = None
+    for topic, t in _by_log_time(scan, reverse=last):
+        edge = t if edge is None else edge
+        if abs(t - edge) > window_ns or want <= found.keys():
+            break
+        found.setdefault(topic, int(t))
     return found
 
 
